@@ -1,0 +1,147 @@
+// The one source of truth for robot parameters, gains and rates.
+//
+// Both processes read the same YAML file (config/hexapod.yaml) into this
+// struct; nothing here is copied between them. Every field carries its unit in
+// its name or comment; docs/config.md documents the defaults (the shipped file).
+// The structs are plain data: the model, never the state (../shared/STYLE.md).
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+
+namespace hexapod {
+
+constexpr int kNumLegs = 6;
+constexpr int kNumJoints = 12;
+
+// Joint index = 2*(leg-1) + 0 (hip) or + 1 (knee); legs are 0-based here.
+constexpr int hipIndex(int leg) { return 2 * leg; }
+constexpr int kneeIndex(int leg) { return 2 * leg + 1; }
+
+enum class Gait : int { Tripod = 0, Ripple = 1, Wave = 2, Stand = 3 };
+constexpr int kNumWalkingGaits = 3;
+
+const char* gaitName(Gait gait);
+// Returns false for an unknown name; `gait` is then left unchanged.
+bool parseGaitName(const std::string& name, Gait& gait);
+
+struct BoxLink {
+  double length_m = 0;
+  double width_m = 0;
+  double thickness_m = 0;
+  double mass_kg = 0;
+};
+
+// Table 2.1, plus where the legs attach and how far they may turn.
+struct RobotParams {
+  BoxLink body;           // length along x, width along y, thickness along z
+  BoxLink thigh;          // length along the leg
+  BoxLink shank;
+  // Hip joint positions in the body frame, metres. Index 0..2 is front,
+  // middle, back; the left legs sit at +hip_y_m, the right legs at -hip_y_m.
+  std::array<double, 3> hip_x_m{};
+  double hip_y_m = 0;
+  double hip_z_m = 0;
+  double hip_min_rad = 0, hip_max_rad = 0;
+  double knee_min_rad = 0, knee_max_rad = 0;
+  // Hip height above the ground in the standing pose, with the foot straight
+  // below the hip.
+  double stand_height_m = 0;
+};
+
+// Table 2.2 and section 2.2.
+struct GroundParams {
+  double kx_n_per_m = 0;     // horizontal (x and y) spring, anchored at touchdown
+  double bx_n_s_per_m = 0;   // horizontal damper, relative to the (still) ground
+  double ky_n_per_m = 0;     // vertical spring
+  double by_n_s_per_m = 0;   // vertical damper
+  bool clamp_normal = true;  // no pull: the normal force is clamped at zero
+  double mu = 0;             // Coulomb limit; 0 means unbounded (the thesis)
+};
+
+enum class Interpolation { ZeroVelocityCubic, Hermite };
+
+struct JointControlParams {
+  double hip_kp_n_m_per_rad = 0, hip_kd_n_m_s_per_rad = 0;
+  double knee_kp_n_m_per_rad = 0, knee_kd_n_m_s_per_rad = 0;
+  double torque_limit_n_m = 0;
+  Interpolation interpolation = Interpolation::Hermite;
+};
+
+struct SimulatorParams {
+  double physics_dt_s = 0;           // physics step
+  int state_publish_every = 1;       // publish HEXAPOD_STATE every N control periods
+  double target_timeout_s = 0;       // targets older than this: hold the last one
+  double hold_before_ramp_s = 0;     // then hold this long before ramping to stand
+  double ramp_to_stand_s = 0;        // duration of the ramp to the standing pose
+  double gravity_m_per_s2 = 0;
+  double initial_drop_m = 0;         // start with the feet this far above the ground
+  std::string ode_stepper = "step";  // "step" (dWorldStep) or "quickstep"
+};
+
+struct DmpParams {
+  double alpha_z = 0;  // Eq 3.3
+  double beta_z = 0;   // Eq 3.3
+};
+
+struct ElanfisParams {
+  int rules = 0;                 // the one meta-parameter
+  std::string membership = "von_mises";  // "von_mises" (Eq 3.9) or "bell"
+  double center_jitter = 0;      // fraction of the centre spacing
+  double width_min = 0, width_max = 0;  // von Mises h (or bell a, in rad)
+  double bell_exponent_min = 0, bell_exponent_max = 0;
+  double ridge = 0;              // Tikhonov term on the consequents
+  int draws = 1;                 // best of N draws
+  unsigned seed = 0;
+};
+
+enum class StanceProfile { Ellipse, ConstantSpeed };
+
+struct GaitParams {
+  double stride_a_m = 0;          // A: half the stride (x = A cos phi)
+  double swing_height_b_m = 0;    // B: foot lift in swing
+  double stance_depth_b2_m = 0;   // B': depth of the stance arc below the nominal foot height
+  StanceProfile stance_profile = StanceProfile::ConstantSpeed;
+  double period_s = 0;            // cycle period at tau = 1
+  double coupling_k = 0;          // Eq 4.10
+  double transition_s = 0;        // default gait-transition time
+  std::array<double, kNumWalkingGaits> duty_factor{};  // tripod, ripple, wave
+  Gait initial_gait = Gait::Tripod;
+};
+
+struct ControllerParams {
+  double rate_hz = 0;             // control (and DMP integration) rate
+  double stats_period_s = 0;      // HEXAPOD_CONTROLLER_STATS period
+  double state_timeout_s = 0;     // lock-step: give up when states stop
+  double gait_command_min_interval_s = 0;  // rate limit on gait commands
+};
+
+struct Config {
+  std::string source;  // the file it was read from, for messages
+  RobotParams robot;
+  GroundParams ground;
+  JointControlParams joint_control;
+  SimulatorParams simulator;
+  ControllerParams controller;
+  GaitParams gait;
+  DmpParams dmp;
+  ElanfisParams elanfis;
+};
+
+// A bad config file: the message names the file, the field and what was
+// expected. Processes exit with code 2 on it.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses and validates; every field is required and unknown fields are
+// refused, so a typo cannot silently fall back to a default.
+Config loadConfig(const std::string& path);
+Config parseConfig(const std::string& yaml_text, const std::string& source_name);
+
+// The shipped default file, resolved from the build (for tests and tools).
+std::string defaultConfigPath();
+
+}  // namespace hexapod

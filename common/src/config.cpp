@@ -1,0 +1,320 @@
+#include "hexapod/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#ifndef HEXAPOD_DEFAULT_CONFIG
+#define HEXAPOD_DEFAULT_CONFIG "config/hexapod.yaml"
+#endif
+
+namespace hexapod {
+
+const char* gaitName(Gait gait) {
+  switch (gait) {
+    case Gait::Tripod: return "tripod";
+    case Gait::Ripple: return "ripple";
+    case Gait::Wave: return "wave";
+    case Gait::Stand: return "stand";
+  }
+  return "unknown";
+}
+
+bool parseGaitName(const std::string& name, Gait& gait) {
+  for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave, Gait::Stand}) {
+    if (name == gaitName(g)) {
+      gait = g;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string defaultConfigPath() { return HEXAPOD_DEFAULT_CONFIG; }
+
+namespace {
+
+// Walks a YAML mapping, checking each field's type and range, and refuses any
+// key it was not asked for: a misspelt field is an error, not a silent default.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string path, const std::string& source)
+      : node_(node), path_(std::move(path)), source_(source) {
+    if (!node_ || !node_.IsMap()) fail(path_.empty() ? "(top level)" : path_, "a mapping");
+  }
+
+  Section child(const std::string& key) {
+    return Section(get(key, "a mapping"), name(key), source_);
+  }
+
+  double number(const std::string& key, double min, double max, bool min_open = false) {
+    const YAML::Node n = get(key, "a number");
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v) ||
+        isBool(n)) {
+      fail(name(key), "a finite number", n);
+    }
+    if (v < min || v > max || (min_open && v == min)) {
+      std::ostringstream want;
+      want << "a number in " << (min_open ? "(" : "[") << min << ", " << max << "]";
+      fail(name(key), want.str(), n);
+    }
+    return v;
+  }
+
+  int integer(const std::string& key, long min, long max) {
+    const YAML::Node n = get(key, "an integer");
+    long v = 0;
+    if (!n.IsScalar() || !YAML::convert<long>::decode(n, v) || isBool(n)) {
+      fail(name(key), "an integer", n);
+    }
+    if (v < min || v > max) {
+      fail(name(key), "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]", n);
+    }
+    return static_cast<int>(v);
+  }
+
+  bool boolean(const std::string& key) {
+    const YAML::Node n = get(key, "true or false");
+    bool v = false;
+    if (!n.IsScalar() || !isBool(n) || !YAML::convert<bool>::decode(n, v)) {
+      fail(name(key), "true or false", n);
+    }
+    return v;
+  }
+
+  std::string choice(const std::string& key, const std::set<std::string>& allowed) {
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "" : " | ") + a;
+    const YAML::Node n = get(key, "one of " + list);
+    if (!n.IsScalar() || allowed.count(n.Scalar()) == 0) fail(name(key), "one of " + list, n);
+    return n.Scalar();
+  }
+
+  // A fixed-length sequence of numbers, each in [min, max].
+  template <std::size_t N>
+  std::array<double, N> numbers(const std::string& key, double min, double max) {
+    const YAML::Node n = get(key, "a list of " + std::to_string(N) + " numbers");
+    if (!n.IsSequence() || n.size() != N) {
+      fail(name(key), "a list of " + std::to_string(N) + " numbers", n);
+    }
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) {
+      double v = 0;
+      if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], v) || !std::isfinite(v) ||
+          v < min || v > max) {
+        std::ostringstream want;
+        want << "a number in [" << min << ", " << max << "]";
+        fail(name(key) + "[" + std::to_string(i) + "]", want.str(), n[i]);
+      }
+      out[i] = v;
+    }
+    return out;
+  }
+
+  // Call once every field has been read.
+  void done() const {
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (used_.count(key) == 0) fail(name(key), "no such field (misspelt?)");
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& field, const std::string& expected) const {
+    throw ConfigError(source_ + ": field '" + field + "': expected " + expected);
+  }
+  [[noreturn]] void fail(const std::string& field, const std::string& expected,
+                         const YAML::Node& got) const {
+    std::string shown = got.IsScalar() ? "'" + got.Scalar() + "'"
+                        : got.IsSequence() ? "a list of " + std::to_string(got.size())
+                        : got.IsMap() ? std::string("a mapping")
+                                      : std::string("nothing");
+    throw ConfigError(source_ + ": field '" + field + "': expected " + expected + ", got " +
+                      shown);
+  }
+
+ private:
+  static bool isBool(const YAML::Node& n) {
+    bool b;
+    return n.Tag() != "!" && YAML::convert<bool>::decode(n, b) && n.Scalar() != "0" &&
+           n.Scalar() != "1";
+  }
+  std::string name(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+  YAML::Node get(const std::string& key, const std::string& expected) {
+    used_.insert(key);
+    YAML::Node n = node_[key];
+    if (!n.IsDefined() || n.IsNull()) fail(name(key), expected + " (the field is missing)");
+    return n;
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  const std::string& source_;
+  std::set<std::string> used_;
+};
+
+BoxLink readBox(Section s, double min_size) {
+  BoxLink b;
+  b.length_m = s.number("length_m", min_size, 10.0, true);
+  b.width_m = s.number("width_m", min_size, 10.0, true);
+  b.thickness_m = s.number("thickness_m", min_size, 10.0, true);
+  b.mass_kg = s.number("mass_kg", 0.0, 1000.0, true);
+  s.done();
+  return b;
+}
+
+void readLimits(Section& s, const std::string& key, double& lo, double& hi) {
+  const auto v = s.numbers<2>(key, -M_PI, M_PI);
+  if (v[0] >= v[1]) s.fail(key, "[min, max] with min < max");
+  lo = v[0];
+  hi = v[1];
+}
+
+Config parseRoot(const YAML::Node& root, const std::string& source) {
+  Config c;
+  c.source = source;
+  Section top(root, "", c.source);
+  const int version = top.integer("format_version", 0, 1000);
+  if (version != 1) top.fail("format_version", "1 (this build reads format 1)", root["format_version"]);
+
+  {
+    Section s = top.child("robot");
+    c.robot.body = readBox(s.child("body"), 0.0);
+    c.robot.thigh = readBox(s.child("thigh"), 0.0);
+    c.robot.shank = readBox(s.child("shank"), 0.0);
+    c.robot.hip_x_m = s.numbers<3>("hip_x_m", -5.0, 5.0);
+    c.robot.hip_y_m = s.number("hip_y_m", 0.0, 5.0, true);
+    c.robot.hip_z_m = s.number("hip_z_m", -5.0, 5.0);
+    readLimits(s, "hip_limits_rad", c.robot.hip_min_rad, c.robot.hip_max_rad);
+    readLimits(s, "knee_limits_rad", c.robot.knee_min_rad, c.robot.knee_max_rad);
+    const double reach = c.robot.thigh.length_m + c.robot.shank.length_m;
+    c.robot.stand_height_m = s.number("stand_height_m", 0.0, reach, true);
+    s.done();
+  }
+  {
+    Section s = top.child("ground");
+    c.ground.kx_n_per_m = s.number("kx_n_per_m", 0.0, 1e9);
+    c.ground.bx_n_s_per_m = s.number("bx_n_s_per_m", 0.0, 1e9);
+    c.ground.ky_n_per_m = s.number("ky_n_per_m", 0.0, 1e9, true);
+    c.ground.by_n_s_per_m = s.number("by_n_s_per_m", 0.0, 1e9);
+    c.ground.clamp_normal = s.boolean("clamp_normal");
+    c.ground.mu = s.number("mu", 0.0, 100.0);
+    s.done();
+  }
+  {
+    Section s = top.child("joint_control");
+    c.joint_control.hip_kp_n_m_per_rad = s.number("hip_kp_n_m_per_rad", 0.0, 1e6);
+    c.joint_control.hip_kd_n_m_s_per_rad = s.number("hip_kd_n_m_s_per_rad", 0.0, 1e6);
+    c.joint_control.knee_kp_n_m_per_rad = s.number("knee_kp_n_m_per_rad", 0.0, 1e6);
+    c.joint_control.knee_kd_n_m_s_per_rad = s.number("knee_kd_n_m_s_per_rad", 0.0, 1e6);
+    c.joint_control.torque_limit_n_m = s.number("torque_limit_n_m", 0.0, 1e6, true);
+    c.joint_control.interpolation = s.choice("interpolation", {"hermite", "zero_velocity_cubic"}) == "hermite"
+                                        ? Interpolation::Hermite
+                                        : Interpolation::ZeroVelocityCubic;
+    s.done();
+  }
+  {
+    Section s = top.child("simulator");
+    c.simulator.physics_dt_s = s.number("physics_dt_s", 0.0, 0.1, true);
+    c.simulator.state_publish_every = s.integer("state_publish_every", 1, 1000);
+    c.simulator.target_timeout_s = s.number("target_timeout_s", 0.0, 60.0, true);
+    c.simulator.hold_before_ramp_s = s.number("hold_before_ramp_s", 0.0, 60.0);
+    c.simulator.ramp_to_stand_s = s.number("ramp_to_stand_s", 0.0, 60.0, true);
+    c.simulator.gravity_m_per_s2 = s.number("gravity_m_per_s2", 0.0, 100.0);
+    c.simulator.initial_drop_m = s.number("initial_drop_m", 0.0, 1.0);
+    c.simulator.ode_stepper = s.choice("ode_stepper", {"step", "quickstep"});
+    s.done();
+  }
+  {
+    Section s = top.child("controller");
+    c.controller.rate_hz = s.number("rate_hz", 1.0, 10000.0);
+    c.controller.stats_period_s = s.number("stats_period_s", 0.01, 3600.0);
+    c.controller.state_timeout_s = s.number("state_timeout_s", 0.0, 3600.0, true);
+    c.controller.gait_command_min_interval_s = s.number("gait_command_min_interval_s", 0.0, 60.0);
+    s.done();
+  }
+  {
+    Section s = top.child("gait");
+    c.gait.stride_a_m = s.number("stride_a_m", 0.0, 1.0);
+    c.gait.swing_height_b_m = s.number("swing_height_b_m", 0.0, 1.0);
+    c.gait.stance_depth_b2_m = s.number("stance_depth_b2_m", 0.0, 1.0);
+    c.gait.stance_profile = s.choice("stance_profile", {"constant_speed", "ellipse"}) == "ellipse"
+                                ? StanceProfile::Ellipse
+                                : StanceProfile::ConstantSpeed;
+    c.gait.period_s = s.number("period_s", 0.01, 100.0);
+    c.gait.coupling_k = s.number("coupling_k", 0.0, 1000.0);
+    c.gait.transition_s = s.number("transition_s", 0.0, 100.0);
+    {
+      Section d = s.child("duty_factor");
+      c.gait.duty_factor[0] = d.number("tripod", 0.0, 1.0, true);
+      c.gait.duty_factor[1] = d.number("ripple", 0.0, 1.0, true);
+      c.gait.duty_factor[2] = d.number("wave", 0.0, 1.0, true);
+      for (double beta : c.gait.duty_factor) {
+        if (beta >= 1.0) d.fail("gait.duty_factor", "values below 1 (a leg must swing)");
+      }
+      d.done();
+    }
+    Gait g = Gait::Tripod;
+    parseGaitName(s.choice("initial_gait", {"tripod", "ripple", "wave", "stand"}), g);
+    c.gait.initial_gait = g;
+    s.done();
+  }
+  {
+    Section s = top.child("dmp");
+    c.dmp.alpha_z = s.number("alpha_z", 0.0, 1e4, true);
+    c.dmp.beta_z = s.number("beta_z", 0.0, 1e4, true);
+    s.done();
+  }
+  {
+    Section s = top.child("elanfis");
+    c.elanfis.rules = s.integer("rules", 1, 500);
+    c.elanfis.membership = s.choice("membership", {"von_mises", "bell"});
+    c.elanfis.center_jitter = s.number("center_jitter", 0.0, 0.5);
+    c.elanfis.width_min = s.number("width_min", 0.0, 1e4, true);
+    c.elanfis.width_max = s.number("width_max", 0.0, 1e4, true);
+    if (c.elanfis.width_max < c.elanfis.width_min) s.fail("width_max", "a number >= width_min");
+    c.elanfis.bell_exponent_min = s.number("bell_exponent_min", 0.0, 100.0, true);
+    c.elanfis.bell_exponent_max = s.number("bell_exponent_max", 0.0, 100.0, true);
+    if (c.elanfis.bell_exponent_max < c.elanfis.bell_exponent_min) {
+      s.fail("bell_exponent_max", "a number >= bell_exponent_min");
+    }
+    c.elanfis.ridge = s.number("ridge", 0.0, 1e6);
+    c.elanfis.draws = s.integer("draws", 1, 1000);
+    c.elanfis.seed = static_cast<unsigned>(s.integer("seed", 0, 2147483647));
+    s.done();
+  }
+  top.done();
+  return c;
+}
+
+}  // namespace
+
+Config parseConfig(const std::string& yaml_text, const std::string& source_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source_name + ": not valid YAML (line " + std::to_string(e.mark.line + 1) +
+                      "): " + e.msg);
+  }
+  try {
+    return parseRoot(root, source_name);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source_name + ": " + e.msg);
+  }
+}
+
+Config loadConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open the config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parseConfig(buffer.str(), path);
+}
+
+}  // namespace hexapod
