@@ -2,7 +2,8 @@
 # processes use. No LCM, no ODE.
 add_library(hexapod_common
   src/config.cpp
-  src/kinematics.cpp)
+  src/kinematics.cpp
+  src/periodic_loop.cpp)
 target_include_directories(hexapod_common PUBLIC include)
 target_link_libraries(hexapod_common PUBLIC yaml-cpp)
 target_compile_definitions(hexapod_common PRIVATE

@@ -1,0 +1,71 @@
+// Fixed-rate loops for both processes: absolute deadlines on CLOCK_MONOTONIC,
+// missed-cycle accounting, and timing statistics kept without allocating.
+//
+// The pattern is ros2_control's: next += period; when a wake is late by more
+// than a period, count the deadlines skipped and move on rather than running
+// a burst of catch-up cycles (../shared/STYLE.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hexapod {
+
+int64_t monotonicNs();
+int64_t wallClockUs();  // CLOCK_REALTIME, for LCM utime fields
+
+// Percentiles over a window of cycles. The buffers are sized once, up front;
+// record() and summarize() never allocate.
+struct TimingSummary {
+  int64_t cycles = 0;
+  int64_t overruns = 0;
+  int64_t missed_cycles = 0;
+  int64_t wake_latency_p50_ns = 0, wake_latency_p99_ns = 0, wake_latency_max_ns = 0;
+  int64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
+};
+
+class TimingWindow {
+ public:
+  explicit TimingWindow(std::size_t capacity);
+  void record(int64_t wake_latency_ns, int64_t compute_ns, bool overrun, int64_t missed);
+  // Summarises the window and starts a new one. Sorting happens in the
+  // preallocated scratch buffer.
+  TimingSummary takeSummary();
+  std::size_t size() const { return count_; }
+
+ private:
+  std::vector<int64_t> wake_, compute_, scratch_;
+  std::size_t count_ = 0;
+  int64_t overruns_ = 0, missed_ = 0, dropped_ = 0;
+};
+
+class PeriodicClock {
+ public:
+  explicit PeriodicClock(int64_t period_ns);
+  int64_t periodNs() const { return period_ns_; }
+  // The first deadline is one period from now.
+  void start();
+  // Sleeps until the next absolute deadline. If the wake is later than a whole
+  // period, the deadlines in between are skipped and counted.
+  // Returns the deadlines missed on this wake (0 when on time).
+  int64_t waitNext();
+  // Call when the cycle's work is done; true if it ran past the next deadline.
+  bool finishCycle();
+  int64_t lastWakeLatencyNs() const { return last_latency_ns_; }
+  int64_t lastComputeNs() const { return last_compute_ns_; }
+  int64_t deadlineNs() const { return deadline_ns_; }
+
+ private:
+  int64_t period_ns_;
+  int64_t deadline_ns_ = 0;
+  int64_t wake_ns_ = 0;
+  int64_t last_latency_ns_ = 0;
+  int64_t last_compute_ns_ = 0;
+};
+
+// mlockall and SCHED_FIFO where allowed. Returns one line saying what was
+// granted or why it was refused; the caller prints it and carries on.
+std::string requestRealtime(int fifo_priority);
+
+}  // namespace hexapod

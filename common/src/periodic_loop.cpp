@@ -1,0 +1,124 @@
+#include "hexapod/periodic_loop.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+namespace hexapod {
+
+namespace {
+constexpr int64_t kNsPerS = 1000000000;
+
+int64_t toNs(const timespec& ts) { return ts.tv_sec * kNsPerS + ts.tv_nsec; }
+
+timespec fromNs(int64_t ns) {
+  timespec ts;
+  ts.tv_sec = ns / kNsPerS;
+  ts.tv_nsec = ns % kNsPerS;
+  return ts;
+}
+
+int64_t percentile(const int64_t* sorted, std::size_t n, double p) {
+  if (n == 0) return 0;
+  const std::size_t index = std::min(n - 1, static_cast<std::size_t>(p * static_cast<double>(n - 1) + 0.5));
+  return sorted[index];
+}
+}  // namespace
+
+int64_t monotonicNs() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return toNs(ts);
+}
+
+int64_t wallClockUs() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return toNs(ts) / 1000;
+}
+
+TimingWindow::TimingWindow(std::size_t capacity)
+    : wake_(capacity), compute_(capacity), scratch_(capacity) {}
+
+void TimingWindow::record(int64_t wake_latency_ns, int64_t compute_ns, bool overrun,
+                          int64_t missed) {
+  if (count_ < wake_.size()) {
+    wake_[count_] = wake_latency_ns;
+    compute_[count_] = compute_ns;
+    ++count_;
+  } else {
+    ++dropped_;  // window full: keep counting cycles, not samples
+  }
+  overruns_ += overrun ? 1 : 0;
+  missed_ += missed;
+}
+
+TimingSummary TimingWindow::takeSummary() {
+  TimingSummary s;
+  s.cycles = static_cast<int64_t>(count_) + dropped_;
+  s.overruns = overruns_;
+  s.missed_cycles = missed_;
+  auto fill = [&](const std::vector<int64_t>& src, int64_t& p50, int64_t& p99, int64_t& max) {
+    std::copy(src.begin(), src.begin() + static_cast<std::ptrdiff_t>(count_), scratch_.begin());
+    int64_t* first = scratch_.data();
+    std::sort(first, first + count_);
+    p50 = percentile(first, count_, 0.50);
+    p99 = percentile(first, count_, 0.99);
+    max = count_ ? first[count_ - 1] : 0;
+  };
+  fill(wake_, s.wake_latency_p50_ns, s.wake_latency_p99_ns, s.wake_latency_max_ns);
+  fill(compute_, s.compute_p50_ns, s.compute_p99_ns, s.compute_max_ns);
+  count_ = 0;
+  overruns_ = missed_ = dropped_ = 0;
+  return s;
+}
+
+PeriodicClock::PeriodicClock(int64_t period_ns) : period_ns_(period_ns) {}
+
+void PeriodicClock::start() { deadline_ns_ = monotonicNs() + period_ns_; }
+
+int64_t PeriodicClock::waitNext() {
+  const timespec deadline = fromNs(deadline_ns_);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
+  }
+  wake_ns_ = monotonicNs();
+  last_latency_ns_ = wake_ns_ - deadline_ns_;
+  int64_t missed = 0;
+  if (last_latency_ns_ >= period_ns_) {
+    // Late by whole periods: skip those deadlines instead of bursting.
+    missed = last_latency_ns_ / period_ns_;
+    deadline_ns_ += missed * period_ns_;
+  }
+  deadline_ns_ += period_ns_;
+  return missed;
+}
+
+bool PeriodicClock::finishCycle() {
+  const int64_t now = monotonicNs();
+  last_compute_ns_ = now - wake_ns_;
+  return now > deadline_ns_;
+}
+
+std::string requestRealtime(int fifo_priority) {
+  std::string msg;
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    msg = "memory locked";
+  } else {
+    msg = std::string("mlockall refused (") + std::strerror(errno) + ")";
+  }
+  sched_param param{};
+  param.sched_priority = fifo_priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) == 0) {
+    msg += ", SCHED_FIFO priority " + std::to_string(fifo_priority);
+  } else {
+    msg += std::string(", SCHED_FIFO refused (") + std::strerror(errno) +
+           "; needs CAP_SYS_NICE or an rtprio limit): running at normal priority";
+  }
+  return msg;
+}
+
+}  // namespace hexapod

@@ -1,0 +1,1 @@
+# hexapod_motion: filled in by the movement-primitive core.

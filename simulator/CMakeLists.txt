@@ -1,0 +1,1 @@
+# hexapod-simulator: filled in by the simulator work.
