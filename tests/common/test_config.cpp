@@ -1,0 +1,103 @@
+// The config reader refuses bad files with a message naming the file and the
+// field. Each case edits one line of the shipped file, so the test follows the
+// file as it grows.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "hexapod/config.hpp"
+
+namespace hexapod {
+namespace {
+
+std::string shippedText() {
+  std::ifstream in(defaultConfigPath());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Replaces the first line matching `pattern` (a regex on one line).
+std::string withLine(const std::string& pattern, const std::string& replacement) {
+  const std::string text = shippedText();
+  std::regex re(pattern);
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(text, m, re)) << pattern;
+  return m.prefix().str() + replacement + m.suffix().str();
+}
+
+std::string refusal(const std::string& text) {
+  try {
+    parseConfig(text, "test.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, ShippedFileLoads) {
+  const Config c = loadConfig(defaultConfigPath());
+  EXPECT_DOUBLE_EQ(c.robot.body.mass_kg, 2.0);  // Table 2.1
+  EXPECT_DOUBLE_EQ(c.ground.ky_n_per_m, 3910.0);  // Table 2.2
+  EXPECT_GT(c.controller.rate_hz, 0.0);
+}
+
+TEST(Config, WrongTypeIsRefusedNamingTheField) {
+  const std::string msg = refusal(withLine("  ky_n_per_m: [0-9.]+", "  ky_n_per_m: stiff"));
+  EXPECT_NE(msg.find("test.yaml"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("ground.ky_n_per_m"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("number"), std::string::npos) << msg;
+}
+
+TEST(Config, MissingFieldIsRefusedNamingTheField) {
+  const std::string msg = refusal(withLine("  rate_hz: [0-9.]+[^\n]*\n", ""));
+  EXPECT_NE(msg.find("controller.rate_hz"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("missing"), std::string::npos) << msg;
+}
+
+TEST(Config, OutOfRangeValueIsRefusedNamingTheField) {
+  const std::string msg = refusal(withLine("  physics_dt_s: [0-9.]+", "  physics_dt_s: -0.001"));
+  EXPECT_NE(msg.find("simulator.physics_dt_s"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("in ("), std::string::npos) << msg;
+}
+
+TEST(Config, BooleanWhereANumberIsExpectedIsRefused) {
+  const std::string msg = refusal(withLine("  mu: [0-9.]+", "  mu: true"));
+  EXPECT_NE(msg.find("ground.mu"), std::string::npos) << msg;
+}
+
+TEST(Config, UnknownFieldIsRefused) {
+  const std::string msg = refusal(withLine("  mu: [0-9.]+", "  mu: 0.0\n  muu: 1.0"));
+  EXPECT_NE(msg.find("ground.muu"), std::string::npos) << msg;
+}
+
+TEST(Config, WrongFormatVersionIsRefused) {
+  const std::string msg = refusal(withLine("format_version: 1", "format_version: 7"));
+  EXPECT_NE(msg.find("format_version"), std::string::npos) << msg;
+}
+
+TEST(Config, TruncatedFileIsRefused) {
+  const std::string text = shippedText();
+  EXPECT_FALSE(refusal(text.substr(0, text.size() / 2)).empty());
+}
+
+TEST(Config, UnknownChoiceIsRefusedListingTheChoices) {
+  const std::string msg = refusal(withLine("  interpolation: [a-z_]+", "  interpolation: linear"));
+  EXPECT_NE(msg.find("joint_control.interpolation"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("hermite"), std::string::npos) << msg;
+}
+
+TEST(Config, NotYamlIsRefusedWithTheLine) {
+  const std::string msg = refusal("robot: {body: [1, 2\n");
+  EXPECT_NE(msg.find("test.yaml"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("YAML"), std::string::npos) << msg;
+}
+
+TEST(Config, MissingFileIsRefused) {
+  EXPECT_THROW(loadConfig("/nonexistent/hexapod.yaml"), ConfigError);
+}
+
+}  // namespace
+}  // namespace hexapod
