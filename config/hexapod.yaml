@@ -20,6 +20,9 @@ ground:                      # Table 2.2, section 2.2
   by_n_s_per_m: 2745.0
   clamp_normal: true         # a ground only pushes
   mu: 0.0                    # Coulomb limit; 0 = unbounded, as in the thesis
+  model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
+  cvode_rtol: 1.0e-6
+  cvode_atol_m: 1.0e-9       # on foot positions; velocities use the same figure per second
 
 joint_control:               # section 4.1
   hip_kp_n_m_per_rad: 80.0

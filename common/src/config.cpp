@@ -204,6 +204,9 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.ground.by_n_s_per_m = s.number("by_n_s_per_m", 0.0, 1e9);
     c.ground.clamp_normal = s.boolean("clamp_normal");
     c.ground.mu = s.number("mu", 0.0, 100.0);
+    c.ground.model = s.choice("model", {"cvode", "explicit", "ode_soft_contact"});
+    c.ground.cvode_rtol = s.number("cvode_rtol", 0.0, 0.1, true);
+    c.ground.cvode_atol_m = s.number("cvode_atol_m", 0.0, 0.1, true);
     s.done();
   }
   {

@@ -1,1 +1,21 @@
-# hexapod_motion: filled in by the movement-primitive core.
+# hexapod_motion: the movement-primitive core (issue 3). Plain C++17 on Eigen:
+# gait demonstration -> function approximator (ELANFIS, LWR baseline) ->
+# rhythmic DMP -> coupled CPG -> gait library -> controller step. No LCM, no ODE.
+add_library(hexapod_motion
+  src/gait_demo.cpp
+  src/elanfis.cpp
+  src/lwr.cpp
+  src/function_approximator.cpp
+  src/rhythmic_dmp.cpp
+  src/cpg.cpp
+  src/gait_library.cpp
+  src/locomotion_controller.cpp)
+target_include_directories(hexapod_motion PUBLIC include)
+target_link_libraries(hexapod_motion PUBLIC hexapod_common Eigen3::Eigen)
+# Eigen's malloc check must be compiled into the library too (and identically in
+# every user, for the ODR), so that the real-time tests can arm it.
+target_compile_definitions(hexapod_motion PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+
+# Offline trainer: writes the gait library file the controller loads.
+add_executable(hexapod-train src/hexapod_train_main.cpp)
+target_link_libraries(hexapod-train PRIVATE hexapod_motion)

@@ -72,7 +72,8 @@ def test_cpp_python_and_java_encode_identical_bytes(name, cpp_vectors, java_vect
 def test_cpp_bytes_decode_in_python_to_the_rule(name, cpp_vectors):
     decoded = getattr(hexapod, name).decode(bytes.fromhex(cpp_vectors[name]))
     expected = python_vector(name)
-    as_lists = lambda v: [as_lists(x) for x in v] if isinstance(v, (list, tuple)) else v
+    # lcm-gen 1.3.1 decodes boolean arrays to a map object under Python 3.
+    as_lists = lambda v: [as_lists(x) for x in v] if isinstance(v, (list, tuple, map)) else v
     for field in expected.__slots__:
         assert as_lists(getattr(decoded, field)) == getattr(expected, field), field
 

@@ -58,6 +58,13 @@ struct GroundParams {
   double by_n_s_per_m = 0;   // vertical damper
   bool clamp_normal = true;  // no pull: the normal force is clamped at zero
   double mu = 0;             // Coulomb limit; 0 means unbounded (the thesis)
+  // How the simulator integrates the ground force (docs/simulator.md):
+  // "cvode" (stiff, the default), "explicit" (force at the step start; for the
+  // stability demonstration) or "ode_soft_contact" (ODE's own contact joint
+  // with ERP/CFM from ky, by; the cross-check).
+  std::string model = "cvode";
+  double cvode_rtol = 1e-6;     // CVODE relative tolerance
+  double cvode_atol_m = 1e-9;   // CVODE absolute tolerance on foot positions, m (velocities: / 1 s)
 };
 
 enum class Interpolation { ZeroVelocityCubic, Hermite };
