@@ -1,1 +1,10 @@
-# hexapod-simulator: filled in by the simulator work.
+# hexapod-simulator: the thesis robot in ODE with a stiff CVODE ground force.
+# hexapod_sim is the library (model, ground force, world, LCM node); the
+# executable's main only wires it together. docs/simulator.md explains it.
+add_library(hexapod_sim
+  src/ground_force.cpp)
+target_include_directories(hexapod_sim PUBLIC include)
+target_link_libraries(hexapod_sim
+  PUBLIC hexapod_common hexapod_lcmtypes PkgConfig::ODE
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
+          SUNDIALS::sunmatrixdense_shared)

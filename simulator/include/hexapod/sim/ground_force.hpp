@@ -1,0 +1,117 @@
+// The ground reaction force of section 2.2 (Table 2.2), integrated stiffly.
+//
+// This unit knows nothing about ODE. It sees the feet as points with a
+// mobility matrix A (foot acceleration per unit foot force, 3n x 3n, world
+// axes) and integrates, over one physics step h,
+//
+//     p' = v,   v' = a_ext + A F(p, v),
+//
+// with SUNDIALS CVODE (BDF, dense direct solver, analytic Jacobian), locating
+// touchdown (z = 0 going down) and lift-off (z = 0 going up) inside the step by
+// CVODE's root finding. It returns the impulse-averaged force of each foot,
+// (1/h) * integral of F dt, which the caller hands to the rigid-body engine as a
+// constant force for the step. docs/simulator.md explains the split and its
+// error.
+//
+// Force law per foot (world z up, anchor a set at touchdown):
+//   normal      Fn = -ky z - by vz           (clamped at >= 0 by default)
+//   tangential  Ft = -kx (p_xy - a) - bx v_xy (x and y; damper relative to the
+//                                              still ground, not the touchdown velocity)
+//   Coulomb     |Ft| <= mu max(Fn, 0) when mu > 0; a slipping foot is re-anchored
+//               at the end of the step so that its spring alone sits on the cone.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "hexapod/config.hpp"
+
+namespace hexapod::sim {
+
+constexpr int kMaxFeet = kNumLegs;
+
+// Per-foot contact state that lives from step to step (part of the state, not
+// the model).
+struct FootContact {
+  bool anchored = false;   // between touchdown and lift-off
+  double anchor[2] = {0, 0};  // m, touchdown point (x, y), world
+};
+
+struct FootPointState {
+  double p[3] = {0, 0, 0};  // m, world
+  double v[3] = {0, 0, 0};  // m/s, world
+};
+
+// The force the ground exerts on one foot at (p, v), given its contact state.
+// Pure; used by the integrator, by the explicit variant and by the tests.
+void groundForce(const GroundParams& g, const FootContact& c, const double p[3], const double v[3],
+                 double f[3]);
+
+// Counters for the benchmark and the docs.
+struct GroundStats {
+  int64_t steps = 0;          // calls to integrate()
+  int64_t cvode_calls = 0;    // steps that needed CVODE (some foot near or in contact)
+  int64_t touchdowns = 0;     // located inside a step by root finding
+  int64_t liftoffs = 0;
+  int64_t late_touchdowns = 0;  // found below ground at a step's start, unanchored
+  int64_t slips = 0;          // Coulomb re-anchorings
+  int64_t cvode_failures = 0; // integration errors (the force then falls back to explicit)
+};
+
+// The problem handed to integrate(): n feet, their states, their mobility.
+struct GroundProblem {
+  int num_feet = 0;
+  std::array<FootPointState, kMaxFeet> feet{};
+  // Row-major 3n x 3n (stride 3 * kMaxFeet): d(accel of foot i, axis a) / d(force
+  // on foot j, axis b) at index (3i+a) * (3*kMaxFeet) + (3j+b).
+  std::array<double, 9 * kMaxFeet * kMaxFeet> mobility{};
+  // Free acceleration of each foot during the step (e.g. gravity for a lone
+  // mass); the simulator passes zero (operator splitting, docs/simulator.md).
+  std::array<double, 3 * kMaxFeet> accel_ext{};
+
+  double& A(int row, int col) { return mobility[row * 3 * kMaxFeet + col]; }
+  double A(int row, int col) const { return mobility[row * 3 * kMaxFeet + col]; }
+};
+
+struct GroundResult {
+  std::array<double, 3 * kMaxFeet> mean_force{};  // N, impulse-averaged over the step
+  std::array<double, 3 * kMaxFeet> end_force{};   // N, at the end of the step
+  std::array<FootPointState, kMaxFeet> end_state{};  // the sub-model's foot states at the step's end
+};
+
+// Stiff integrator. All CVODE memory is made in the constructor, one solver per
+// possible number of active feet, so integrate() never allocates.
+class GroundForceIntegrator {
+ public:
+  GroundForceIntegrator(const GroundParams& params, int num_feet);
+  ~GroundForceIntegrator();
+  GroundForceIntegrator(const GroundForceIntegrator&) = delete;
+  GroundForceIntegrator& operator=(const GroundForceIntegrator&) = delete;
+
+  // Advances the sub-model over h from `problem`, updating `contacts`
+  // (touchdown, lift-off, re-anchoring) and filling `result`.
+  void integrate(const GroundProblem& problem, double h, std::array<FootContact, kMaxFeet>& contacts,
+                 GroundResult& result);
+
+  const GroundStats& stats() const { return stats_; }
+  const GroundParams& params() const { return params_; }
+
+  struct Solver;  // one CVODE instance (implementation detail)
+  struct Work;    // the problem as the CVODE callbacks see it
+
+ private:
+  GroundParams params_;
+  int num_feet_;
+  GroundStats stats_;
+  std::unique_ptr<Work> work_;
+  std::array<std::unique_ptr<Solver>, kMaxFeet + 1> solvers_;  // index = active feet
+  void* sundials_context_ = nullptr;
+};
+
+// The explicit alternative: the force at the step's start, held over the step.
+// Unstable at Table 2.2's gains and a 1 ms step (the test shows it).
+void explicitGroundForce(const GroundParams& params, const GroundProblem& problem,
+                         std::array<FootContact, kMaxFeet>& contacts, GroundResult& result);
+
+}  // namespace hexapod::sim

@@ -1,0 +1,393 @@
+#include "hexapod/sim/ground_force.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hexapod::sim {
+
+namespace {
+
+// Force and its derivatives d f / d p and d f / d v (3 x 3, row-major).
+void forceAndJacobian(const GroundParams& g, const FootContact& c, const double p[3],
+                      const double v[3], double f[3], double* dfdp, double* dfdv) {
+  f[0] = f[1] = f[2] = 0;
+  if (dfdp) std::fill(dfdp, dfdp + 9, 0.0);
+  if (dfdv) std::fill(dfdv, dfdv + 9, 0.0);
+  if (!c.anchored) return;
+
+  // Normal.
+  double fn = -g.ky_n_per_m * p[2] - g.by_n_s_per_m * v[2];
+  double dfn_dz = -g.ky_n_per_m, dfn_dvz = -g.by_n_s_per_m;
+  if (g.clamp_normal && fn < 0) {
+    fn = 0;
+    dfn_dz = dfn_dvz = 0;
+  }
+  f[2] = fn;
+
+  // Tangential, anchored at touchdown, damper relative to the still ground.
+  double ft[2];
+  for (int a = 0; a < 2; ++a) {
+    ft[a] = -g.kx_n_per_m * (p[a] - c.anchor[a]) - g.bx_n_s_per_m * v[a];
+  }
+  const double limit = g.mu * std::max(fn, 0.0);
+  const double mag = std::hypot(ft[0], ft[1]);
+  if (g.mu > 0 && mag > limit && mag > 0) {
+    // Saturated: f_t = limit * u, u = ft / |ft|.
+    const double u[2] = {ft[0] / mag, ft[1] / mag};
+    f[0] = limit * u[0];
+    f[1] = limit * u[1];
+    if (dfdp && dfdv) {
+      const double dlim_dz = fn > 0 ? g.mu * dfn_dz : 0.0;
+      const double dlim_dvz = fn > 0 ? g.mu * dfn_dvz : 0.0;
+      for (int a = 0; a < 2; ++a) {
+        for (int b = 0; b < 2; ++b) {
+          // d(limit * u_a)/d ft_b = limit/|ft| (delta_ab - u_a u_b); d ft_b/d p_b = -kx.
+          const double proj = (a == b ? 1.0 : 0.0) - u[a] * u[b];
+          dfdp[a * 3 + b] = limit / mag * proj * (-g.kx_n_per_m);
+          dfdv[a * 3 + b] = limit / mag * proj * (-g.bx_n_s_per_m);
+        }
+        dfdp[a * 3 + 2] = dlim_dz * u[a];
+        dfdv[a * 3 + 2] = dlim_dvz * u[a];
+      }
+    }
+  } else {
+    f[0] = ft[0];
+    f[1] = ft[1];
+    if (dfdp && dfdv) {
+      dfdp[0] = dfdp[4] = -g.kx_n_per_m;
+      dfdv[0] = dfdv[4] = -g.bx_n_s_per_m;
+    }
+  }
+  if (dfdp && dfdv) {
+    dfdp[8] = dfn_dz;
+    dfdv[8] = dfn_dvz;
+  }
+}
+
+void check(int flag, const char* what) {
+  if (flag < 0) throw std::runtime_error(std::string("CVODE setup failed: ") + what);
+}
+
+}  // namespace
+
+void groundForce(const GroundParams& g, const FootContact& c, const double p[3], const double v[3],
+                 double f[3]) {
+  forceAndJacobian(g, c, p, v, f, nullptr, nullptr);
+}
+
+// What the callbacks see: the active feet, their mobility block, their contacts.
+struct GroundForceIntegrator::Work {
+  const GroundParams* params = nullptr;
+  int k = 0;                                   // active feet
+  std::array<int, kMaxFeet> foot{};            // active index -> foot index
+  std::array<double, 9 * kMaxFeet * kMaxFeet> A{};  // 3k x 3k, row-major, stride 3k
+  std::array<double, 3 * kMaxFeet> accel{};
+  std::array<FootContact, kMaxFeet>* contacts = nullptr;
+  std::array<double, 3 * kMaxFeet> f{};        // scratch
+  std::array<double, 9 * kMaxFeet> dfdp{}, dfdv{};  // scratch, 3x3 per active foot
+};
+
+struct GroundForceIntegrator::Solver {
+  int k = 0;
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr, ytmp = nullptr, atol = nullptr;
+  std::array<double, 3 * kMaxFeet> impulse{};
+  SUNMatrix J = nullptr;
+  SUNLinearSolver ls = nullptr;
+  void* mem = nullptr;
+  std::array<int, kMaxFeet> roots{};
+  std::array<int, kMaxFeet> direction{};
+
+  static int rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
+    auto* w = static_cast<Work*>(user);
+    const double* Y = N_VGetArrayPointer(y);
+    double* D = N_VGetArrayPointer(ydot);
+    const int n3 = 3 * w->k;
+    for (int i = 0; i < w->k; ++i) {
+      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + n3 + 3 * i,
+                       w->f.data() + 3 * i, nullptr, nullptr);
+    }
+    for (int r = 0; r < n3; ++r) {
+      D[r] = Y[n3 + r];
+      double a = w->accel[r];
+      const double* row = w->A.data() + r * n3;
+      for (int c = 0; c < n3; ++c) a += row[c] * w->f[c];
+      D[n3 + r] = a;
+    }
+    return 0;
+  }
+
+  // Adds the integral of the force over [t0, t1], a part of CVODE's last
+  // internal step, by 3-point Gauss-Legendre on CVODE's own interpolant
+  // (exact for polynomials of degree 5, the highest BDF order).
+  void addImpulse(Work& w, double t0, double t1, double* impulse) {
+    static constexpr double kNode[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+    static constexpr double kWeight[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+    if (t1 <= t0) return;
+    const double mid = 0.5 * (t0 + t1), half = 0.5 * (t1 - t0);
+    const int n3 = 3 * k;
+    const double* Y = N_VGetArrayPointer(ytmp);
+    for (int g = 0; g < 3; ++g) {
+      CVodeGetDky(mem, mid + half * kNode[g], 0, ytmp);
+      for (int i = 0; i < k; ++i) {
+        double f[3];
+        forceAndJacobian(*w.params, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, nullptr,
+                         nullptr);
+        for (int a = 0; a < 3; ++a) impulse[3 * i + a] += half * kWeight[g] * f[a];
+      }
+    }
+  }
+
+  static int jac(sunrealtype, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
+                 N_Vector) {
+    auto* w = static_cast<Work*>(user);
+    const double* Y = N_VGetArrayPointer(y);
+    const int n3 = 3 * w->k;
+    SUNMatZero(J);
+    for (int i = 0; i < w->k; ++i) {
+      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + n3 + 3 * i,
+                       w->f.data() + 3 * i, w->dfdp.data() + 9 * i, w->dfdv.data() + 9 * i);
+    }
+    for (int r = 0; r < n3; ++r) SM_ELEMENT_D(J, r, n3 + r) = 1.0;  // dp'/dv = I
+    // dv'/dp = A * blockdiag(dfdp), dv'/dv = A * blockdiag(dfdv).
+    for (int r = 0; r < n3; ++r) {
+      const double* row = w->A.data() + r * n3;
+      for (int j = 0; j < w->k; ++j) {
+        for (int c = 0; c < 3; ++c) {
+          double sp = 0, sv = 0;
+          for (int b = 0; b < 3; ++b) {
+            const double a = row[3 * j + b];
+            sp += a * w->dfdp[9 * j + 3 * b + c];
+            sv += a * w->dfdv[9 * j + 3 * b + c];
+          }
+          SM_ELEMENT_D(J, n3 + r, 3 * j + c) = sp;
+          SM_ELEMENT_D(J, n3 + r, n3 + 3 * j + c) = sv;
+        }
+      }
+    }
+    return 0;
+  }
+
+  static int root(sunrealtype, N_Vector y, sunrealtype* g, void* user) {
+    auto* w = static_cast<Work*>(user);
+    const double* Y = N_VGetArrayPointer(y);
+    for (int i = 0; i < w->k; ++i) g[i] = Y[3 * i + 2];  // foot height
+    return 0;
+  }
+
+  Solver(int k_, SUNContext c, Work* work, const GroundParams& p) : k(k_), ctx(c) {
+    const int n = 6 * k;
+    y = N_VNew_Serial(n, ctx);
+    ytmp = N_VNew_Serial(n, ctx);
+    atol = N_VNew_Serial(n, ctx);
+    N_VConst(0.0, y);
+    N_VConst(0.0, ytmp);
+    N_VConst(p.cvode_atol_m, atol);  // m on positions, m/s on velocities
+    mem = CVodeCreate(CV_BDF, ctx);
+    if (!mem) throw std::runtime_error("CVodeCreate failed");
+    check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
+    check(CVodeSVtolerances(mem, p.cvode_rtol, atol), "tolerances");
+    check(CVodeSetUserData(mem, work), "user data");
+    J = SUNDenseMatrix(n, n, ctx);
+    ls = SUNLinSol_Dense(y, J, ctx);
+    check(CVodeSetLinearSolver(mem, ls, J), "linear solver");
+    check(CVodeSetJacFn(mem, jac), "Jacobian");
+    check(CVodeRootInit(mem, k, root), "root finding");
+    check(CVodeSetMaxNumSteps(mem, 20000), "max steps");
+    check(CVodeSetNoInactiveRootWarn(mem), "root warning");
+  }
+  ~Solver() {
+    CVodeFree(&mem);
+    SUNLinSolFree(ls);
+    SUNMatDestroy(J);
+    N_VDestroy(atol);
+    N_VDestroy(ytmp);
+    N_VDestroy(y);
+  }
+};
+
+GroundForceIntegrator::GroundForceIntegrator(const GroundParams& params, int num_feet)
+    : params_(params), num_feet_(num_feet), work_(std::make_unique<Work>()) {
+  if (num_feet < 1 || num_feet > kMaxFeet) throw std::invalid_argument("GroundForceIntegrator: num_feet");
+  SUNContext ctx = nullptr;
+  if (SUNContext_Create(nullptr, &ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
+  sundials_context_ = ctx;
+  work_->params = &params_;
+  for (int k = 1; k <= num_feet; ++k) solvers_[k] = std::make_unique<Solver>(k, ctx, work_.get(), params_);
+}
+
+GroundForceIntegrator::~GroundForceIntegrator() {
+  for (auto& s : solvers_) s.reset();
+  SUNContext ctx = static_cast<SUNContext>(sundials_context_);
+  SUNContext_Free(&ctx);
+}
+
+void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
+                                      std::array<FootContact, kMaxFeet>& contacts, GroundResult& result) {
+  ++stats_.steps;
+  const int n = std::min(problem.num_feet, num_feet_);
+  Work& w = *work_;
+  w.k = 0;
+  for (int i = 0; i < n; ++i) {
+    const FootPointState& s = problem.feet[i];
+    FootContact& c = contacts[i];
+    if (!c.anchored && s.p[2] < 0) {
+      // Went below ground during the rigid-body step without the sub-model
+      // predicting it: anchor where it is found.
+      c.anchored = true;
+      c.anchor[0] = s.p[0];
+      c.anchor[1] = s.p[1];
+      ++stats_.late_touchdowns;
+    }
+    // An unanchored foot moves ballistically in the sub-model; it needs CVODE
+    // only if it can reach the ground within the step.
+    const double az = std::min(problem.accel_ext[3 * i + 2], 0.0);
+    const double z_end = s.p[2] + std::min(s.v[2], 0.0) * h + 0.5 * az * h * h;
+    if (c.anchored || z_end < 0) w.foot[w.k++] = i;
+  }
+
+  for (int i = 0; i < 3 * kMaxFeet; ++i) result.mean_force[i] = result.end_force[i] = 0;
+  for (int i = 0; i < n; ++i) {  // default: ballistic end state
+    const FootPointState& s = problem.feet[i];
+    for (int a = 0; a < 3; ++a) {
+      const double acc = problem.accel_ext[3 * i + a];
+      result.end_state[i].p[a] = s.p[a] + s.v[a] * h + 0.5 * acc * h * h;
+      result.end_state[i].v[a] = s.v[a] + acc * h;
+    }
+  }
+  if (w.k == 0) return;
+  ++stats_.cvode_calls;
+
+  const int k = w.k, n3 = 3 * k;
+  for (int r = 0; r < n3; ++r) {
+    const int fr = 3 * w.foot[r / 3] + r % 3;
+    w.accel[r] = problem.accel_ext[fr];
+    for (int c = 0; c < n3; ++c) w.A[r * n3 + c] = problem.A(fr, 3 * w.foot[c / 3] + c % 3);
+  }
+  w.contacts = &contacts;
+
+  Solver& sv = *solvers_[k];
+  double* Y = N_VGetArrayPointer(sv.y);
+  for (int i = 0; i < k; ++i) {
+    const FootPointState& s = problem.feet[w.foot[i]];
+    for (int a = 0; a < 3; ++a) {
+      Y[3 * i + a] = s.p[a];
+      Y[n3 + 3 * i + a] = s.v[a];
+    }
+  }
+  sv.impulse.fill(0.0);
+
+  auto setDirections = [&]() {
+    for (int i = 0; i < k; ++i) sv.direction[i] = contacts[w.foot[i]].anchored ? +1 : -1;
+    CVodeSetRootDirection(sv.mem, sv.direction.data());
+  };
+
+  // One internal BDF step at a time, so that the impulse can be gathered on
+  // each step's interpolant; stop exactly at h.
+  bool ok = CVodeReInit(sv.mem, 0.0, sv.y) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
+  setDirections();
+  double t = 0, t_last = 0;
+  for (int guard = 0; ok && t < h && guard < 100000; ++guard) {
+    const int flag = CVode(sv.mem, h, sv.y, &t, CV_ONE_STEP);
+    if (flag < 0) {
+      ok = false;
+      break;
+    }
+    sv.addImpulse(w, t_last, t, sv.impulse.data());
+    t_last = t;
+    if (flag == CV_ROOT_RETURN) {
+      CVodeGetRootInfo(sv.mem, sv.roots.data());
+      for (int i = 0; i < k; ++i) {
+        if (sv.roots[i] == 0) continue;
+        FootContact& c = contacts[w.foot[i]];
+        if (!c.anchored && sv.roots[i] < 0) {
+          c.anchored = true;
+          c.anchor[0] = Y[3 * i];
+          c.anchor[1] = Y[3 * i + 1];
+          ++stats_.touchdowns;
+        } else if (c.anchored && sv.roots[i] > 0) {
+          c.anchored = false;
+          ++stats_.liftoffs;
+        }
+      }
+      // The force law changed: restart the BDF history from here.
+      if (CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeSetStopTime(sv.mem, h) < 0) {
+        ok = false;
+        break;
+      }
+      setDirections();
+    }
+  }
+  if (ok && t < h * (1 - 1e-12)) ok = false;
+
+  if (ok) {
+    const double* Q = sv.impulse.data();
+    for (int i = 0; i < k; ++i) {
+      const int f = w.foot[i];
+      for (int a = 0; a < 3; ++a) {
+        result.mean_force[3 * f + a] = Q[3 * i + a] / h;
+        result.end_state[f].p[a] = Y[3 * i + a];
+        result.end_state[f].v[a] = Y[n3 + 3 * i + a];
+      }
+    }
+  } else {
+    // Never silently: counted, and the step falls back to the explicit force.
+    ++stats_.cvode_failures;
+    for (int i = 0; i < k; ++i) {
+      const int f = w.foot[i];
+      groundForce(params_, contacts[f], problem.feet[f].p, problem.feet[f].v, &result.mean_force[3 * f]);
+    }
+  }
+
+  // End-of-step force and Coulomb re-anchoring.
+  for (int i = 0; i < k; ++i) {
+    const int f = w.foot[i];
+    FootContact& c = contacts[f];
+    const FootPointState& e = result.end_state[f];
+    if (c.anchored && params_.mu > 0 && params_.kx_n_per_m > 0) {
+      double fn = -params_.ky_n_per_m * e.p[2] - params_.by_n_s_per_m * e.v[2];
+      fn = std::max(fn, 0.0);
+      const double limit = params_.mu * fn;
+      const double sx = -params_.kx_n_per_m * (e.p[0] - c.anchor[0]);
+      const double sy = -params_.kx_n_per_m * (e.p[1] - c.anchor[1]);
+      const double mag = std::hypot(sx, sy);
+      if (mag > limit) {
+        // Move the anchor so that the spring alone sits on the friction cone.
+        const double scale = mag > 0 ? limit / (params_.kx_n_per_m * mag) : 0.0;
+        c.anchor[0] = e.p[0] + sx * scale;
+        c.anchor[1] = e.p[1] + sy * scale;
+        ++stats_.slips;
+      }
+    }
+    groundForce(params_, c, e.p, e.v, &result.end_force[3 * f]);
+  }
+}
+
+void explicitGroundForce(const GroundParams& params, const GroundProblem& problem,
+                         std::array<FootContact, kMaxFeet>& contacts, GroundResult& result) {
+  for (int i = 0; i < 3 * kMaxFeet; ++i) result.mean_force[i] = result.end_force[i] = 0;
+  for (int i = 0; i < problem.num_feet; ++i) {
+    const FootPointState& s = problem.feet[i];
+    FootContact& c = contacts[i];
+    if (s.p[2] < 0 && !c.anchored) {
+      c.anchored = true;
+      c.anchor[0] = s.p[0];
+      c.anchor[1] = s.p[1];
+    } else if (s.p[2] >= 0) {
+      c.anchored = false;
+    }
+    groundForce(params, c, s.p, s.v, &result.mean_force[3 * i]);
+    for (int a = 0; a < 3; ++a) result.end_force[3 * i + a] = result.mean_force[3 * i + a];
+    result.end_state[i] = s;
+  }
+}
+
+}  // namespace hexapod::sim
