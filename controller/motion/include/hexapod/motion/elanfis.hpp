@@ -1,0 +1,86 @@
+// ELANFIS (thesis section 3.2; Pillai, Pushpak and Nair's extreme learning
+// ANFIS): an ANFIS whose premise (membership) parameters are drawn once at
+// random and never trained, and whose first-order Sugeno consequents are solved
+// in one shot by least squares.
+//
+// Inputs. The phase is periodic, so the rules see x = (cos phase, sin phase),
+// never the raw phase: a consequent linear in a raw phase would jump at the wrap.
+// Rule i: if x1 is A_i and x2 is B_i then f_i = p_i x1 + q_i x2 + r_i.
+// Firing strength w_i = mu_Ai(x1) * mu_Bi(x2) (product T-norm, Eq 3.7); output
+// sum(w_i f_i) / sum(w_i) (Eq 3.8 with normalised strengths).
+//
+// Memberships, with (m1, m2) = (cos c_i, sin c_i) the rule's centre on the circle:
+//   von Mises:  mu_d(x) = exp(h_i m_d (x - m_d)); the product is exactly
+//               exp(h_i (cos(phase - c_i) - 1)), Eq 3.9.
+//   bell:       mu_d(x) = 1 / (1 + |(x - m_d) / a_i|^(2 b_i)), the generalised
+//               bell ("ball shape function") on each input; a_i is about the
+//               half width in radians of phase.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "hexapod/config.hpp"
+#include "hexapod/motion/function_approximator.hpp"
+
+namespace hexapod::motion {
+
+enum class Membership { VonMises, Bell };
+
+struct ElanfisPremise {
+  Membership membership = Membership::VonMises;
+  Eigen::ArrayXd center_rad;  // c_i
+  Eigen::ArrayXd width;       // von Mises h_i, or bell a_i
+  Eigen::ArrayXd exponent;    // bell b_i (1 for von Mises, unused)
+  int rules() const { return static_cast<int>(center_rad.size()); }
+};
+
+// Centres evenly spaced around the circle, each moved by a uniform jitter of
+// +-center_jitter of the spacing; widths uniform in [width_min, width_max],
+// bell exponents uniform in [bell_exponent_min, bell_exponent_max]. The draw is
+// a pure function of (params, seed): std::mt19937 is the same everywhere and the
+// uniform mapping is ours, not the library's.
+ElanfisPremise drawElanfisPremise(const ElanfisParams& params, std::uint32_t seed);
+
+struct ElanfisFitReport {
+  int chosen_draw = 0;
+  double train_rms = 0;       // of the forcing term, on the training samples
+  double validation_rms = 0;  // on the held-out samples (= train_rms if none)
+};
+
+class Elanfis final : public FunctionApproximator {
+ public:
+  Elanfis(ElanfisPremise premise, Eigen::ArrayXd p, Eigen::ArrayXd q, Eigen::ArrayXd r);
+
+  // Best of params.draws premise draws (seeds seed, seed+1, ...), judged on the
+  // validation samples; consequents by a complete orthogonal decomposition of
+  // the ridge-augmented system [Phi; sqrt(ridge) I] theta = [t; 0].
+  static Elanfis fit(const ElanfisParams& params, std::uint32_t seed,
+                     const Eigen::Ref<const Eigen::VectorXd>& phases,
+                     const Eigen::Ref<const Eigen::VectorXd>& targets,
+                     const Eigen::Ref<const Eigen::VectorXd>& validation_phases,
+                     const Eigen::Ref<const Eigen::VectorXd>& validation_targets,
+                     ElanfisFitReport* report = nullptr);
+
+  std::unique_ptr<FunctionApproximator> clone() const override;
+  std::string typeName() const override { return "elanfis"; }
+  int basisCount() const override { return premise_.rules(); }
+  Eigen::VectorXd predict(const Eigen::Ref<const Eigen::VectorXd>& phases) const override;
+  double predictRealTime(double phase) const override;
+  void write(std::ostream& out) const override;
+  // After the "elanfis <version>" header has been consumed.
+  static Elanfis read(std::istream& in, const std::string& context, int& line_number);
+
+  static constexpr int kFormatVersion = 1;
+  const ElanfisPremise& premise() const { return premise_; }
+
+ private:
+  void firingStrengths(double x1, double x2, Eigen::ArrayXd& w) const;
+
+  ElanfisPremise premise_;
+  Eigen::ArrayXd center_cos_, center_sin_;  // derived from the centres
+  Eigen::ArrayXd p_, q_, r_;                 // consequents
+  mutable Eigen::ArrayXd scratch_;           // firing strengths, sized once
+};
+
+}  // namespace hexapod::motion

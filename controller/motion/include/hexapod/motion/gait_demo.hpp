@@ -1,0 +1,70 @@
+// Gait demonstrations (thesis section 4.2): the foot path of one leg relative
+// to its hip, sampled at the control rate and turned into hip and knee
+// trajectories by inverse kinematics.
+//
+// Phase convention (fixed by the project): leg phase 0 is touchdown. Stance is
+// phase [0, 2*pi*beta): the foot moves from x = +A to x = -A while the body moves
+// forward. Swing is [2*pi*beta, 2*pi): the foot lifts by up to B and returns
+// forward. docs/motion.md derives both profiles.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "hexapod/config.hpp"
+#include "hexapod/kinematics.hpp"
+
+namespace hexapod::motion {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
+
+// Wraps to [0, 2*pi).
+double wrapPhase(double phase);
+// a - b wrapped to [-pi, pi).
+double wrappedDifference(double a, double b);
+
+struct FootPathParams {
+  double stride_a_m = 0;         // A: the foot moves between x = +A and x = -A
+  double swing_height_b_m = 0;   // B: largest lift in swing
+  double stance_depth_b2_m = 0;  // B': largest dip below the stance line
+  StanceProfile profile = StanceProfile::ConstantSpeed;
+  double duty_factor = 0.5;      // beta: the stance fraction of the cycle
+  double stand_height_m = 0;     // the stance line is z = -stand_height_m
+
+  static FootPathParams fromConfig(const Config& config, Gait gait);
+};
+
+// The foot relative to the hip at a leg phase (any real number; it is wrapped).
+//   Ellipse (the thesis's path): the ellipse angle psi runs linearly over
+//     [0, pi) in stance and [pi, 2*pi) in swing, x = A cos psi, z = -h - B' sin psi
+//     in stance and -h - B sin psi in swing.
+//   ConstantSpeed: x falls linearly in stance; the swing is a quintic that
+//     joins it with matching velocity and zero acceleration, and the lift is
+//     B * 64 u^3 (1-u)^3, so the path is twice continuously differentiable.
+FootPoint footPosition(const FootPathParams& path, double phase);
+bool inStance(const FootPathParams& path, double phase);
+
+// Hip and knee angles at a phase. Throws std::runtime_error if the path leaves
+// the leg's reach (never returns NaN).
+LegAngles legAnglesAt(const FootPathParams& path, const LegGeometry& leg, double phase);
+
+// One joint, sampled periodically: sample k is at phase 2*pi*(k + offset)/N.
+// qd and qdd are periodic central differences.
+struct JointDemonstration {
+  Eigen::VectorXd phase, q, qd, qdd;
+};
+
+struct LegDemonstration {
+  double period_s = 0;
+  double dt_s = 0;  // period_s / N; equals 1/rate when the period holds a whole number of ticks
+  Eigen::VectorXd foot_x, foot_z;
+  JointDemonstration hip, knee;
+  const JointDemonstration& joint(int j) const { return j == 0 ? hip : knee; }
+};
+
+// Samples at the control rate, N = round(period * rate) samples per cycle,
+// shifted by offset_ticks (in [0, 1)) of a tick.
+LegDemonstration sampleDemonstration(const FootPathParams& path, const LegGeometry& leg,
+                                     double period_s, double rate_hz, double offset_ticks = 0.0);
+
+}  // namespace hexapod::motion

@@ -1,0 +1,62 @@
+#include "hexapod/motion/cpg.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "hexapod/motion/gait_demo.hpp"
+
+namespace hexapod::motion {
+
+const CouplingMatrix& couplingMatrix() {
+  static const CouplingMatrix c = [] {
+    CouplingMatrix m{};
+    for (int i = 0; i < kNumLegs; ++i) {
+      for (int j = 0; j < kNumLegs; ++j) {
+        m[i][j] = i == j ? 0.0 : (isLeftLeg(i) == isLeftLeg(j) ? 1.0 : -1.0);  // Eq 4.8
+      }
+    }
+    return m;
+  }();
+  return c;
+}
+
+LegArray gaitPhaseOffsets(Gait gait) {
+  switch (gait) {  // Table 4.1
+    case Gait::Wave: return {0, kPi / 3, 2 * kPi / 3, 0, kPi / 3, 2 * kPi / 3};
+    case Gait::Ripple: return {0, kPi / 2, kPi, 0, kPi / 2, kPi};
+    case Gait::Tripod: return {0, kPi, 0, 0, kPi, 0};
+    case Gait::Stand: break;
+  }
+  throw std::invalid_argument("gaitPhaseOffsets: Stand has no phase offsets");
+}
+
+LegArray equilibriumPhases(const LegArray& alpha, double theta) {
+  // phi'_i equal within a side and pi apart across (Eq 4.8 at its minimum),
+  // with phi' = phi + alpha (Eq 4.9); measured relative to leg 0.
+  LegArray phase{};
+  for (int i = 0; i < kNumLegs; ++i) {
+    phase[i] = wrapPhase(theta + alpha[0] - alpha[i] + (isLeftLeg(i) ? 0.0 : kPi));
+  }
+  return phase;
+}
+
+double maxLagError(const LegArray& phase, const LegArray& alpha) {
+  const LegArray expected = equilibriumPhases(alpha, phase[0]);
+  double worst = 0;
+  for (int i = 1; i < kNumLegs; ++i) worst = std::max(worst, std::abs(wrappedDifference(phase[i], expected[i])));
+  return worst;
+}
+
+void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
+             LegArray& phase_rate) {
+  LegArray pseudo{};
+  for (int i = 0; i < kNumLegs; ++i) pseudo[i] = state.phase[i] + alpha[i];  // Eq 4.9
+  for (int i = 0; i < kNumLegs; ++i) {
+    double pull = 0;
+    for (int j = 0; j < kNumLegs; ++j) pull += params.coupling[i][j] * std::sin(pseudo[i] - pseudo[j]);
+    phase_rate[i] = 1.0 / tau - params.coupling_k * pull;  // Eq 4.10
+  }
+  for (int i = 0; i < kNumLegs; ++i) state.phase[i] = wrapPhase(state.phase[i] + dt * phase_rate[i]);
+}
+
+}  // namespace hexapod::motion
