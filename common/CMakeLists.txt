@@ -8,3 +8,7 @@ target_include_directories(hexapod_common PUBLIC include)
 target_link_libraries(hexapod_common PUBLIC yaml-cpp)
 target_compile_definitions(hexapod_common PRIVATE
   HEXAPOD_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/hexapod.yaml")
+
+# Checks on received messages, shared by both processes (needs the generated types).
+add_library(hexapod_messages src/message_checks.cpp)
+target_link_libraries(hexapod_messages PUBLIC hexapod_common hexapod_lcmtypes)

@@ -1,0 +1,64 @@
+// What every subscriber checks before it uses a message (issue: reliability).
+// A message that fails is dropped, counted, and never applied. The checks are
+// pure functions on the generated types, shared by both processes.
+#pragma once
+
+#include <hexapod/cpg_state_t.hpp>
+#include <hexapod/gait_command_t.hpp>
+#include <hexapod/joint_targets_t.hpp>
+#include <hexapod/robot_state_t.hpp>
+
+#include <cstdint>
+#include <limits>
+
+#include "hexapod/config.hpp"
+
+namespace hexapod {
+
+enum class Verdict {
+  Ok,
+  NotFinite,      // NaN or Inf in a field
+  OutOfLimits,    // a joint target outside the joint limits
+  SeqBackwards,   // seq not after the last accepted one
+  TimeBackwards,  // t before the last accepted one
+  UnknownGait,
+  BadPeriod,
+  BadTransition,
+  RateLimited,
+};
+
+const char* verdictText(Verdict verdict);
+
+// The order of one stream: seq strictly increasing, t never decreasing.
+class StreamOrder {
+ public:
+  Verdict check(int64_t seq, double t) const;
+  void accept(int64_t seq, double t);
+  void reset() { seen_ = false; }
+  bool seen() const { return seen_; }
+  double lastTime() const { return last_t_; }
+
+ private:
+  bool seen_ = false;
+  int64_t last_seq_ = -1;
+  double last_t_ = -std::numeric_limits<double>::infinity();
+};
+
+Verdict checkJointTargets(const joint_targets_t& msg, const RobotParams& robot);
+Verdict checkRobotState(const robot_state_t& msg);
+
+// Gait periods a command may ask for, in seconds.
+constexpr double kMinGaitPeriodS = 0.25;
+constexpr double kMaxGaitPeriodS = 10.0;
+constexpr double kMaxTransitionS = 30.0;
+
+// Fills `gait` on success. A period of 0 means "keep the current one".
+Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait);
+
+// Decodes a raw LCM payload; false on a fingerprint mismatch or short data.
+template <typename Msg>
+bool decodeMessage(const void* data, uint32_t size, Msg& msg) {
+  return msg.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+}
+
+}  // namespace hexapod

@@ -1,0 +1,86 @@
+#include "hexapod/message_checks.hpp"
+
+#include <cmath>
+
+namespace hexapod {
+
+namespace {
+template <std::size_t N>
+bool allFinite(const double (&values)[N]) {
+  for (double v : values) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+template <std::size_t N, std::size_t M>
+bool allFinite(const double (&values)[N][M]) {
+  for (const auto& row : values) {
+    if (!allFinite(row)) return false;
+  }
+  return true;
+}
+}  // namespace
+
+const char* verdictText(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::Ok: return "ok";
+    case Verdict::NotFinite: return "NaN or Inf in a field";
+    case Verdict::OutOfLimits: return "joint target outside the joint limits";
+    case Verdict::SeqBackwards: return "seq did not increase";
+    case Verdict::TimeBackwards: return "t went backwards";
+    case Verdict::UnknownGait: return "unknown gait";
+    case Verdict::BadPeriod: return "period out of range";
+    case Verdict::BadTransition: return "transition time out of range";
+    case Verdict::RateLimited: return "too many gait commands (rate limit)";
+  }
+  return "?";
+}
+
+Verdict StreamOrder::check(int64_t seq, double t) const {
+  if (!seen_) return Verdict::Ok;
+  if (seq <= last_seq_) return Verdict::SeqBackwards;
+  if (t < last_t_) return Verdict::TimeBackwards;
+  return Verdict::Ok;
+}
+
+void StreamOrder::accept(int64_t seq, double t) {
+  seen_ = true;
+  last_seq_ = seq;
+  last_t_ = t;
+}
+
+Verdict checkJointTargets(const joint_targets_t& msg, const RobotParams& robot) {
+  if (!std::isfinite(msg.t) || !allFinite(msg.q) || !allFinite(msg.qd)) return Verdict::NotFinite;
+  if (msg.gait < joint_targets_t::TRIPOD || msg.gait > joint_targets_t::STAND) return Verdict::UnknownGait;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const double hip = msg.q[hipIndex(leg)], knee = msg.q[kneeIndex(leg)];
+    if (hip < robot.hip_min_rad || hip > robot.hip_max_rad || knee < robot.knee_min_rad ||
+        knee > robot.knee_max_rad) {
+      return Verdict::OutOfLimits;
+    }
+  }
+  return Verdict::Ok;
+}
+
+Verdict checkRobotState(const robot_state_t& msg) {
+  if (!std::isfinite(msg.t) || !allFinite(msg.body_pos) || !allFinite(msg.body_quat) ||
+      !allFinite(msg.body_vel) || !allFinite(msg.body_omega) || !allFinite(msg.q) ||
+      !allFinite(msg.qd) || !allFinite(msg.tau) || !allFinite(msg.foot_pos) || !allFinite(msg.grf)) {
+    return Verdict::NotFinite;
+  }
+  return Verdict::Ok;
+}
+
+Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait) {
+  if (!std::isfinite(msg.period) || !std::isfinite(msg.transition_s)) return Verdict::NotFinite;
+  Gait parsed = Gait::Tripod;
+  if (!parseGaitName(msg.gait, parsed)) return Verdict::UnknownGait;
+  if (msg.period != 0.0 && (msg.period < kMinGaitPeriodS || msg.period > kMaxGaitPeriodS)) {
+    return Verdict::BadPeriod;
+  }
+  if (msg.transition_s < 0.0 || msg.transition_s > kMaxTransitionS) return Verdict::BadTransition;
+  gait = parsed;
+  return Verdict::Ok;
+}
+
+}  // namespace hexapod

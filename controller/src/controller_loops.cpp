@@ -1,0 +1,211 @@
+#include "controller_loops.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+
+namespace hexapod {
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+double secondsNow() { return static_cast<double>(monotonicNs()) * 1e-9; }
+
+// Routes raw LCM payloads to the node; decoding happens there, so a payload of
+// the wrong type is counted rather than dropped by lcm-cpp with a print.
+class Inbox {
+ public:
+  Inbox(lcm::LCM& lcm, ControllerNode& node) : node_(node) {
+    lcm.subscribe(channels::kState, &Inbox::onState, this);
+    lcm.subscribe(channels::kGaitCommand, &Inbox::onCommand, this);
+  }
+  bool gotState() const { return got_state_; }
+  void clear() { got_state_ = false; }
+
+ private:
+  void onState(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    node_.onState(rbuf->data, rbuf->data_size);
+    got_state_ = true;
+  }
+  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    node_.onGaitCommand(rbuf->data, rbuf->data_size, secondsNow());
+  }
+  ControllerNode& node_;
+  bool got_state_ = false;
+};
+
+void drain(lcm::LCM& lcm) {
+  while (lcm.handleTimeout(0) > 0) {
+  }
+}
+
+}  // namespace
+
+void installStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = onSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+bool stopRequested() { return g_stop.load(); }
+
+void printSentCounts(const ControllerNode& node) {
+  std::printf("controller: sent %s=%lld %s=%lld %s=%lld\n", channels::kJointTargets,
+              static_cast<long long>(node.sentTargets()), channels::kCpg,
+              static_cast<long long>(node.sentCpg()), channels::kControllerStats,
+              static_cast<long long>(node.sentStats()));
+  std::fflush(stdout);
+}
+
+int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s) {
+  Inbox inbox(lcm, node);
+  const int64_t period_ns = static_cast<int64_t>(1e9 / config.controller.rate_hz + 0.5);
+  const int64_t stats_every =
+      std::max<int64_t>(1, static_cast<int64_t>(config.controller.stats_period_s * config.controller.rate_hz + 0.5));
+  TimingWindow window(static_cast<std::size_t>(stats_every) + 16);
+  PeriodicClock clock(period_ns);
+  const int64_t max_ticks = duration_s > 0 ? static_cast<int64_t>(duration_s * config.controller.rate_hz + 0.5) : -1;
+  int64_t total_overruns = 0, total_missed = 0, total_cycles = 0;
+  clock.start();
+  while (!stopRequested() && (max_ticks < 0 || node.ticks() < max_ticks)) {
+    const int64_t missed = clock.waitNext();
+    drain(lcm);
+    node.tick();
+    const bool overrun = clock.finishCycle();
+    window.record(clock.lastWakeLatencyNs(), clock.lastComputeNs(), overrun, missed);
+    total_overruns += overrun ? 1 : 0;
+    total_missed += missed;
+    ++total_cycles;
+    if (static_cast<int64_t>(window.size()) >= stats_every) node.publishStats(window.takeSummary(), period_ns);
+  }
+  if (window.size() > 0) node.publishStats(window.takeSummary(), period_ns);
+  std::printf("controller: %lld cycles, %lld overruns, %lld missed, %lld rejected messages\n",
+              static_cast<long long>(total_cycles), static_cast<long long>(total_overruns),
+              static_cast<long long>(total_missed), static_cast<long long>(node.rejectedMessages()));
+  printSentCounts(node);
+  return 0;
+}
+
+int runLockstep(lcm::LCM& lcm, ControllerNode& node, const Config& config) {
+  Inbox inbox(lcm, node);
+  const int64_t period_ns = static_cast<int64_t>(1e9 / config.controller.rate_hz + 0.5);
+  TimingWindow window(100000);
+  double last_state_s = secondsNow();
+  double last_stats_s = last_state_s;
+  double last_wait_note_s = last_state_s;
+  int64_t ticks_before = 0;
+  int exit_code = 0;
+  while (!stopRequested()) {
+    inbox.clear();
+    lcm.handleTimeout(100);
+    const double now = secondsNow();
+    if (inbox.gotState()) {
+      last_state_s = now;
+      if (node.ticks() != ticks_before) {
+        window.record(0, static_cast<int64_t>(node.lastComputeNs()), false, 0);
+        ticks_before = node.ticks();
+      }
+    } else if (!node.seenState() && now - last_wait_note_s > 5.0) {
+      std::fprintf(stderr, "controller: lock-step: waiting for %s\n", channels::kState);
+      last_wait_note_s = now;
+    } else if (node.seenState() && now - last_state_s > config.controller.state_timeout_s) {
+      std::fprintf(stderr, "controller: lock-step: no %s for %.1f s; stopping\n", channels::kState,
+                   config.controller.state_timeout_s);
+      break;
+    }
+    if (now - last_stats_s >= config.controller.stats_period_s) {
+      node.publishStats(window.takeSummary(), period_ns);
+      last_stats_s = now;
+    }
+  }
+  node.publishStats(window.takeSummary(), period_ns);
+  std::printf("controller: lock-step: %lld ticks, %lld rejected messages\n",
+              static_cast<long long>(node.ticks()), static_cast<long long>(node.rejectedMessages()));
+  printSentCounts(node);
+  return exit_code;
+}
+
+namespace {
+// Collects what a fresh node sends, for comparison with the log.
+class CaptureSink : public MessageSink {
+ public:
+  void publish(const char* channel, const uint8_t* data, int size) override {
+    if (std::strcmp(channel, channels::kJointTargets) != 0) return;
+    joint_targets_t msg;
+    if (msg.decode(data, 0, size) == size) produced.push_back(msg);
+  }
+  std::deque<joint_targets_t> produced;
+};
+
+bool sameTargets(const joint_targets_t& a, const joint_targets_t& b) {
+  return std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && std::memcmp(a.q, b.q, sizeof a.q) == 0 &&
+         std::memcmp(a.qd, b.qd, sizeof a.qd) == 0 && a.gait == b.gait;
+}
+}  // namespace
+
+int checkLog(const std::string& log_path, const Config& config, const motion::GaitLibrary& library,
+             ControllerOptions options) {
+  lcm::LogFile log(log_path, "r");
+  if (!log.good()) {
+    std::fprintf(stderr, "controller: check: cannot open the log %s\n", log_path.c_str());
+    return 2;
+  }
+  options.lockstep = true;
+  CaptureSink sink;
+  ControllerNode node(config, library, sink, std::move(options));
+  int64_t compared = 0;
+  int64_t events = 0;
+  while (const lcm::LogEvent* event = log.readNextEvent()) {
+    ++events;
+    const char* channel = event->channel.c_str();
+    if (event->channel == channels::kState) {
+      node.onState(event->data, static_cast<uint32_t>(event->datalen));
+    } else if (event->channel == channels::kGaitCommand) {
+      node.onGaitCommand(event->data, static_cast<uint32_t>(event->datalen),
+                         static_cast<double>(event->timestamp) * 1e-6);
+    } else if (std::strcmp(channel, channels::kJointTargets) == 0) {
+      joint_targets_t logged;
+      if (logged.decode(event->data, 0, event->datalen) != event->datalen) continue;
+      // The logger may record a target before the state that caused it only
+      // if the network reorders; lock-step over one host does not.
+      if (sink.produced.empty()) {
+        std::printf("check: FAIL at tick seq %lld (t = %.6f s): the log has a target the fresh controller did not produce\n",
+                    static_cast<long long>(logged.seq), logged.t);
+        return 1;
+      }
+      const joint_targets_t mine = sink.produced.front();
+      sink.produced.pop_front();
+      if (!sameTargets(mine, logged)) {
+        int joint = -1;
+        for (int j = 0; j < kNumJoints && joint < 0; ++j) {
+          if (std::memcmp(&mine.q[j], &logged.q[j], sizeof(double)) != 0 ||
+              std::memcmp(&mine.qd[j], &logged.qd[j], sizeof(double)) != 0) {
+            joint = j;
+          }
+        }
+        std::printf("check: FAIL: first difference at tick seq %lld (t = %.6f s), joint %d: logged q %.17g, re-run q %.17g\n",
+                    static_cast<long long>(logged.seq), logged.t, joint,
+                    joint >= 0 ? logged.q[joint] : 0.0, joint >= 0 ? mine.q[joint] : 0.0);
+        return 1;
+      }
+      ++compared;
+    }
+  }
+  if (compared == 0) {
+    std::printf("check: FAIL: the log holds no %s to compare (%lld events read)\n", channels::kJointTargets,
+                static_cast<long long>(events));
+    return 1;
+  }
+  std::printf("check: OK: %lld targets identical, bit for bit (%lld events read)\n",
+              static_cast<long long>(compared), static_cast<long long>(events));
+  return 0;
+}
+
+}  // namespace hexapod

@@ -1,0 +1,30 @@
+// The controller's three ways to run: real time on its own clock, lock-step on
+// the simulator's clock, and the log check that replays a lock-step log.
+#pragma once
+
+#include <string>
+
+#include "controller_node.hpp"
+
+namespace lcm {
+class LCM;
+}
+
+namespace hexapod {
+
+// Stop flag set by SIGINT and SIGTERM.
+void installStopHandlers();
+bool stopRequested();
+
+// Each returns the process exit code.
+int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s);
+int runLockstep(lcm::LCM& lcm, ControllerNode& node, const Config& config);
+// Feeds the logged states and gait commands to a fresh node in log order and
+// compares the targets it produces with the logged ones, bit for bit.
+int checkLog(const std::string& log_path, const Config& config, const motion::GaitLibrary& library,
+             ControllerOptions options);
+
+// One line for the end-of-run completeness check in tools/hexapod run.
+void printSentCounts(const ControllerNode& node);
+
+}  // namespace hexapod

@@ -1,0 +1,149 @@
+#include "controller_node.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace hexapod {
+
+namespace {
+// Log the first rejections in full, then every 100th: a flood of bad input
+// must not turn into a flood of output.
+bool shouldLog(int64_t count) { return count <= 10 || count % 100 == 0; }
+
+template <typename Msg>
+std::vector<uint8_t> bufferFor(const Msg& msg) {
+  return std::vector<uint8_t>(static_cast<std::size_t>(msg.getEncodedSize()));
+}
+}  // namespace
+
+ControllerNode::ControllerNode(const Config& config, const motion::GaitLibrary& library,
+                               MessageSink& sink, ControllerOptions options)
+    : config_(config),
+      sink_(sink),
+      options_(std::move(options)),
+      controller_(config, library),
+      targets_buffer_(bufferFor(targets_)),
+      cpg_buffer_(bufferFor(cpg_)),
+      stats_buffer_(bufferFor(stats_)) {
+  controller_.reset();
+  if (options_.initial_gait != config.gait.initial_gait || options_.initial_period_s != 0) {
+    if (!controller_.requestGait(options_.initial_gait, options_.initial_period_s, 0.0)) {
+      throw std::invalid_argument("the initial gait or period was refused");
+    }
+  }
+}
+
+template <typename Msg>
+void ControllerNode::send(const char* channel, Msg& msg, std::vector<uint8_t>& buffer,
+                          int64_t& sent) {
+  msg.utime = wallClockUs();
+  msg.seq = sent++;
+  msg.encode(buffer.data(), 0, static_cast<int>(buffer.size()));
+  sink_.publish(channel, buffer.data(), static_cast<int>(buffer.size()));
+}
+
+void ControllerNode::reject(const char* what, Verdict verdict) {
+  ++rejected_;
+  if (shouldLog(rejected_)) {
+    std::fprintf(stderr, "controller: rejected %s: %s (%lld rejected so far)\n", what,
+                 verdictText(verdict), static_cast<long long>(rejected_));
+  }
+}
+
+void ControllerNode::onState(const void* data, uint32_t size) {
+  if (!decodeMessage(data, size, state_in_)) {
+    ++wrong_type_;
+    if (shouldLog(wrong_type_)) std::fprintf(stderr, "controller: %s: not a robot_state_t, ignored\n", channels::kState);
+    return;
+  }
+  Verdict verdict = checkRobotState(state_in_);
+  if (verdict == Verdict::Ok) verdict = state_order_.check(state_in_.seq, state_in_.t);
+  if (verdict != Verdict::Ok) return reject(channels::kState, verdict);
+  state_order_.accept(state_in_.seq, state_in_.t);
+  ++received_;
+  if (!options_.lockstep) return;  // open loop: the state is watched, not used
+  if (ticks_ > 0 && state_in_.t <= last_tick_t_) {
+    sendTargets();  // the simulator is still waiting for this tick's targets
+    return;
+  }
+  runTick(state_in_.t);
+}
+
+void ControllerNode::onGaitCommand(const void* data, uint32_t size, double now_s) {
+  if (!decodeMessage(data, size, command_in_)) {
+    ++wrong_type_;
+    if (shouldLog(wrong_type_)) std::fprintf(stderr, "controller: %s: not a gait_command_t, ignored\n", channels::kGaitCommand);
+    return;
+  }
+  Gait gait = Gait::Tripod;
+  Verdict verdict = checkGaitCommand(command_in_, gait);
+  if (verdict == Verdict::Ok && now_s - last_command_s_ < config_.controller.gait_command_min_interval_s) {
+    verdict = Verdict::RateLimited;
+  }
+  if (verdict == Verdict::Ok &&
+      !controller_.requestGait(gait, command_in_.period, command_in_.transition_s)) {
+    verdict = Verdict::BadPeriod;
+  }
+  if (verdict != Verdict::Ok) return reject(channels::kGaitCommand, verdict);
+  last_command_s_ = now_s;
+  ++received_;
+  std::fprintf(stderr, "controller: t=%.3f s: gait command: %s, period %.3f s, transition %.3f s\n",
+               controller_.time(), gaitName(gait), command_in_.period, command_in_.transition_s);
+}
+
+void ControllerNode::tick() { runTick(controller_.time()); }
+
+void ControllerNode::runTick(double t) {
+  const auto start = std::chrono::steady_clock::now();
+  if (const ScheduleEntry* due = options_.schedule.takeDue(t)) {
+    controller_.requestGait(due->gait, 0.0, 0.0);
+    std::fprintf(stderr, "controller: t=%.3f s: schedule: %s\n", t, gaitName(due->gait));
+  }
+  controller_.step(joint_out_, cpg_out_);
+  last_tick_t_ = t;
+  ++ticks_;
+
+  targets_.t = t;
+  for (int j = 0; j < kNumJoints; ++j) {
+    targets_.q[j] = joint_out_.q[j];
+    targets_.qd[j] = joint_out_.qd[j];
+  }
+  targets_.gait = static_cast<int8_t>(cpg_out_.gait);
+  sendTargets();
+
+  cpg_.t = t;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    cpg_.phase[leg] = cpg_out_.phase[leg];
+    cpg_.alpha[leg] = cpg_out_.alpha[leg];
+    cpg_.omega[leg] = cpg_out_.omega[leg];
+  }
+  cpg_.gait = static_cast<int8_t>(cpg_out_.gait);
+  cpg_.duty_factor = cpg_out_.duty_factor;
+  send(channels::kCpg, cpg_, cpg_buffer_, sent_cpg_);
+  last_compute_ns_ = static_cast<double>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
+}
+
+void ControllerNode::sendTargets() { send(channels::kJointTargets, targets_, targets_buffer_, sent_targets_); }
+
+void ControllerNode::publishStats(const TimingSummary& timing, int64_t period_ns) {
+  stats_.period_ns = period_ns;
+  stats_.cycles = timing.cycles;
+  stats_.overruns = timing.overruns;
+  stats_.missed_cycles = timing.missed_cycles;
+  stats_.wake_latency_p50_ns = timing.wake_latency_p50_ns;
+  stats_.wake_latency_p99_ns = timing.wake_latency_p99_ns;
+  stats_.wake_latency_max_ns = timing.wake_latency_max_ns;
+  stats_.compute_p50_ns = timing.compute_p50_ns;
+  stats_.compute_p99_ns = timing.compute_p99_ns;
+  stats_.compute_max_ns = timing.compute_max_ns;
+  stats_.rejected_messages = rejected_;
+  stats_.wrong_type_messages = wrong_type_;
+  stats_.messages_received = received_;
+  stats_.t = last_tick_t_ < 0 ? 0.0 : last_tick_t_;
+  stats_.watchdog = !state_order_.seen() ? loop_stats_t::WATCHDOG_WAITING : loop_stats_t::WATCHDOG_OK;
+  send(channels::kControllerStats, stats_, stats_buffer_, sent_stats_);
+}
+
+}  // namespace hexapod

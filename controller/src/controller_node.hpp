@@ -1,0 +1,102 @@
+// The controller process's core, between the motion library and LCM: it
+// validates what arrives, runs one controller step per tick, and encodes what
+// leaves into buffers sized once at start-up. It sees LCM only through
+// MessageSink, so a test or the log checker can stand in for the network.
+#pragma once
+
+#include <hexapod/cpg_state_t.hpp>
+#include <hexapod/joint_targets_t.hpp>
+#include <hexapod/loop_stats_t.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include "gait_schedule.hpp"
+#include "hexapod/config.hpp"
+#include "hexapod/message_checks.hpp"
+#include "hexapod/motion/locomotion_controller.hpp"
+#include "hexapod/periodic_loop.hpp"
+
+namespace hexapod {
+
+namespace channels {
+constexpr const char* kJointTargets = "HEXAPOD_JOINT_TARGETS";
+constexpr const char* kState = "HEXAPOD_STATE";
+constexpr const char* kCpg = "HEXAPOD_CPG";
+constexpr const char* kGaitCommand = "HEXAPOD_GAIT_COMMAND";
+constexpr const char* kControllerStats = "HEXAPOD_CONTROLLER_STATS";
+}  // namespace channels
+
+class MessageSink {
+ public:
+  virtual ~MessageSink() = default;
+  virtual void publish(const char* channel, const uint8_t* data, int size) = 0;
+};
+
+struct ControllerOptions {
+  bool lockstep = false;
+  Gait initial_gait = Gait::Tripod;
+  double initial_period_s = 0;  // 0: the config's
+  GaitSchedule schedule;
+};
+
+class ControllerNode {
+ public:
+  ControllerNode(const Config& config, const motion::GaitLibrary& library, MessageSink& sink,
+                 ControllerOptions options);
+
+  // Raw payloads from the wire. In lock-step a state whose t is new runs one
+  // tick at that time; a repeated t re-sends the last targets (the simulator
+  // repeats its state until a target for it arrives).
+  void onState(const void* data, uint32_t size);
+  // `now_s` is any monotonic clock in seconds; it drives the rate limit.
+  void onGaitCommand(const void* data, uint32_t size, double now_s);
+
+  // One tick on the controller's own clock (real-time mode).
+  void tick();
+  void publishStats(const TimingSummary& timing, int64_t period_ns);
+
+  int64_t ticks() const { return ticks_; }
+  int64_t rejectedMessages() const { return rejected_; }
+  int64_t wrongTypeMessages() const { return wrong_type_; }
+  bool seenState() const { return state_order_.seen(); }
+  double lastComputeNs() const { return last_compute_ns_; }
+  const joint_targets_t& lastTargets() const { return targets_; }
+  // Messages sent per channel, for the end-of-run completeness check.
+  int64_t sentTargets() const { return sent_targets_; }
+  int64_t sentCpg() const { return sent_cpg_; }
+  int64_t sentStats() const { return sent_stats_; }
+
+ private:
+  void runTick(double t);
+  void reject(const char* what, Verdict verdict);
+  void sendTargets();
+  template <typename Msg>
+  void send(const char* channel, Msg& msg, std::vector<uint8_t>& buffer, int64_t& sent);
+
+  const Config& config_;
+  MessageSink& sink_;
+  ControllerOptions options_;
+  motion::LocomotionController controller_;
+  motion::JointTargets joint_out_;
+  motion::CpgOutput cpg_out_;
+
+  joint_targets_t targets_{};
+  cpg_state_t cpg_{};
+  loop_stats_t stats_{};
+  robot_state_t state_in_{};
+  gait_command_t command_in_{};
+  std::vector<uint8_t> targets_buffer_, cpg_buffer_, stats_buffer_;
+
+  StreamOrder state_order_;
+  double last_tick_t_ = -1;
+  double last_command_s_ = -1e300;
+  int64_t ticks_ = 0;
+  int64_t sent_targets_ = 0, sent_cpg_ = 0, sent_stats_ = 0;
+  int64_t rejected_ = 0;
+  int64_t wrong_type_ = 0;
+  int64_t received_ = 0;
+  double last_compute_ns_ = 0;
+};
+
+}  // namespace hexapod

@@ -1,0 +1,144 @@
+// hexapod-controller: config, then the gait library, then the loop.
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "controller_loops.hpp"
+#include "hexapod/motion/gait_library.hpp"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: hexapod-controller [options]
+
+Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.
+
+  --mode realtime|lockstep   realtime: own clock at controller.rate_hz (default);
+                             lockstep: one tick per HEXAPOD_STATE, on its time
+  --lcm-url URL              LCM URL (default: LCM's own default)
+  --config FILE              robot, gains and rates (default: config/hexapod.yaml)
+  --gait-library FILE        trained DMPs from `tools/hexapod train` (default: train at start-up)
+  --gait NAME                initial gait: tripod, ripple, wave or stand (default: the config's)
+  --period S                 initial gait period in seconds (default: the config's)
+  --schedule LIST            gait changes in controller time, e.g. "0:tripod,10:ripple,20:wave"
+  --duration S               realtime: stop after S seconds (default: run until SIGINT/SIGTERM)
+  --check-log LOG            feed a lock-step log's states to a fresh controller and compare
+                             its targets with the logged ones bit for bit; exit 1 on a difference
+  --help                     this text
+
+Channels: publishes HEXAPOD_JOINT_TARGETS and HEXAPOD_CPG every tick and
+HEXAPOD_CONTROLLER_STATS about once a second; listens on HEXAPOD_STATE and
+HEXAPOD_GAIT_COMMAND. Exit codes: 0 done, 1 runtime failure, 2 bad input.
+)";
+
+[[noreturn]] void badUsage(const std::string& message) {
+  std::fprintf(stderr, "hexapod-controller: %s\n(see --help)\n", message.c_str());
+  std::exit(2);
+}
+
+struct Arguments {
+  std::string mode = "realtime";
+  std::string lcm_url;
+  std::string config_path = hexapod::defaultConfigPath();
+  std::string library_path;
+  std::string gait;
+  std::string schedule;
+  std::string check_log;
+  double period_s = 0;
+  double duration_s = 0;
+};
+
+double parseSeconds(const char* flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(v >= 0)) badUsage(std::string(flag) + " needs a number of seconds >= 0, got '" + text + "'");
+  return v;
+}
+
+Arguments parseArguments(int argc, char** argv) {
+  Arguments a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "--help" || flag == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (i + 1 >= argc) badUsage("unknown option or missing value: " + flag);
+    const std::string value = argv[++i];
+    if (flag == "--mode") a.mode = value;
+    else if (flag == "--lcm-url") a.lcm_url = value;
+    else if (flag == "--config") a.config_path = value;
+    else if (flag == "--gait-library") a.library_path = value;
+    else if (flag == "--gait") a.gait = value;
+    else if (flag == "--period") a.period_s = parseSeconds("--period", value);
+    else if (flag == "--schedule") a.schedule = value;
+    else if (flag == "--duration") a.duration_s = parseSeconds("--duration", value);
+    else if (flag == "--check-log") a.check_log = value;
+    else badUsage("unknown option: " + flag);
+  }
+  if (a.mode != "realtime" && a.mode != "lockstep") badUsage("--mode must be realtime or lockstep, got '" + a.mode + "'");
+  return a;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hexapod;
+  const Arguments args = parseArguments(argc, argv);
+  Config config;
+  ControllerOptions options;
+  std::unique_ptr<motion::GaitLibrary> library;
+  try {
+    config = loadConfig(args.config_path);
+    options.lockstep = args.mode == "lockstep";
+    options.initial_gait = config.gait.initial_gait;
+    if (!args.gait.empty() && !parseGaitName(args.gait, options.initial_gait)) {
+      badUsage("--gait must be tripod, ripple, wave or stand, got '" + args.gait + "'");
+    }
+    options.initial_period_s = args.period_s;
+    if (!args.schedule.empty()) options.schedule = GaitSchedule::parse(args.schedule);
+    library = std::make_unique<motion::GaitLibrary>(
+        args.library_path.empty() ? motion::GaitLibrary::train(config)
+                                  : motion::GaitLibrary::load(args.library_path, config));
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "hexapod-controller: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hexapod-controller: %s\n", e.what());
+    return 2;
+  }
+
+  if (!args.check_log.empty()) return checkLog(args.check_log, config, *library, std::move(options));
+
+  lcm::LCM lcm(args.lcm_url);
+  if (!lcm.good()) {
+    std::fprintf(stderr, "hexapod-controller: cannot open LCM on '%s' (is there a multicast route? see README)\n",
+                 args.lcm_url.c_str());
+    return 1;
+  }
+  installStopHandlers();
+  std::printf("controller: %s at %.0f Hz on '%s', gait %s, library %s\n", args.mode.c_str(),
+              config.controller.rate_hz, args.lcm_url.empty() ? "(LCM default)" : args.lcm_url.c_str(),
+              gaitName(options.initial_gait), args.library_path.empty() ? "trained at start-up" : args.library_path.c_str());
+  std::fflush(stdout);
+  try {
+    class Sink : public MessageSink {
+     public:
+      explicit Sink(lcm::LCM& l) : lcm_(l) {}
+      void publish(const char* channel, const uint8_t* data, int size) override {
+        lcm_.publish(channel, data, static_cast<unsigned>(size));
+      }
+      lcm::LCM& lcm_;
+    } sink(lcm);
+    ControllerNode node(config, *library, sink, std::move(options));
+    if (args.mode == "lockstep") return runLockstep(lcm, node, config);
+    std::printf("controller: %s\n", requestRealtime(80).c_str());
+    std::fflush(stdout);
+    return runRealtime(lcm, node, config, args.duration_s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hexapod-controller: %s\n", e.what());
+    return 1;
+  }
+}

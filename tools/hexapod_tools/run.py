@@ -1,0 +1,388 @@
+"""`tools/hexapod run`: logger, then simulator, then controller, on one LCM URL.
+
+The run's directory holds the LCM log, a copy of the config used and every
+process's output. After the run, the log is checked for every message sent on
+every channel (no seq gaps, and as many messages as each process says it sent).
+"""
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from . import netns, paths
+
+describe = "Start the logger, the simulator and the controller on one LCM URL; log and check the run."
+
+TOUR_SCHEDULE = "0:tripod,8:ripple,16:wave,24:tripod"
+TOUR_DURATION_S = 30.0
+DEFAULT_DURATION_S = 10.0
+MARK_CHANNEL = "HEXAPOD_RUN_MARK"
+LOG_NAME = "hexapod.lcmlog"
+CHANNELS_BY_PROCESS = {
+    "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
+    "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
+}
+
+
+def add_arguments(parser):
+    parser.add_argument("--gait", choices=["tripod", "ripple", "wave", "stand"],
+                        help="walk one gait (default: a tour of all three with transitions)")
+    parser.add_argument("--schedule", help='gait changes in simulated time, e.g. "0:tripod,10:ripple,20:wave"')
+    parser.add_argument("--period", type=float, default=0.0, help="gait period in seconds (default: the config's)")
+    parser.add_argument("--duration", type=float,
+                        help=f"seconds to run (default {DEFAULT_DURATION_S:g}; the tour: {TOUR_DURATION_S:g})")
+    parser.add_argument("--mode", choices=["realtime", "lockstep"], default="realtime",
+                        help="realtime (default: the real system) or lockstep (deterministic, fast)")
+    parser.add_argument("--lcm-url", help="LCM URL for all processes (default: a network private to the run)")
+    parser.add_argument("--config", type=Path, default=paths.default_config(), help="config file")
+    parser.add_argument("--gait-library", type=Path, help="trained gait library (default: train at start-up)")
+    parser.add_argument("--out", type=Path, help="run directory (default: runs/<date>-<time>)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    # Set when the run re-executes itself inside the namespace it made.
+    parser.add_argument("--netns", help=argparse.SUPPRESS)
+
+
+def say(msg):
+    print(f"run: {msg}", flush=True)
+
+
+class RunFailed(Exception):
+    pass
+
+
+def plan(args):
+    """Resolves the defaults: the tour when neither --gait nor --schedule is given."""
+    if args.schedule and args.gait:
+        raise RunFailed("give --gait or --schedule, not both")
+    schedule = args.schedule
+    if not schedule and not args.gait:
+        schedule = TOUR_SCHEDULE
+    duration = args.duration
+    if duration is None:
+        duration = TOUR_DURATION_S if schedule == TOUR_SCHEDULE else DEFAULT_DURATION_S
+    if duration <= 0:
+        raise RunFailed("--duration must be > 0")
+    return schedule, duration
+
+
+def main(args) -> int:
+    if args.netns is None and args.lcm_url is None:
+        if netns.can_make_namespace():
+            return run_in_private_namespace()
+        if not netns.has_multicast_route():
+            say(netns.NO_ROUTE_HELP)
+            return 1
+        args.lcm_url = netns.host_private_url()
+    if args.lcm_url is None:
+        args.lcm_url = f"udpm://{netns.DEFAULT_GROUP}:7667?ttl=0"
+    try:
+        return Run(args).execute()
+    except RunFailed as err:
+        say(f"error: {err}")
+        return 1
+
+
+def run_in_private_namespace() -> int:
+    """Re-runs this command inside a network namespace made for it."""
+    name = netns.unique_name("hexapod-run")
+    try:
+        netns.create(name)
+    except RuntimeError as err:
+        say(f"could not make a private network namespace: {err}")
+        return 1
+    try:
+        cmd = ["ip", "netns", "exec", name, sys.executable, "-m", "hexapod_tools", "run",
+               *sys.argv[2:], "--netns", name]
+        child = subprocess.Popen(cmd)
+        while True:
+            try:
+                return child.wait()
+            except KeyboardInterrupt:
+                child.send_signal(signal.SIGINT)
+    finally:
+        netns.delete(name)
+
+
+class Process:
+    def __init__(self, name, cmd, out_dir):
+        self.name = name
+        self.cmd = [str(c) for c in cmd]
+        self.log_path = out_dir / f"{name}.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(self.cmd, stdout=self.log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def poll(self):
+        return self.proc.poll()
+
+    def stop(self, sig=signal.SIGTERM, timeout=10.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+        return self.proc.returncode
+
+    def describe_exit(self):
+        code = self.proc.returncode
+        if code is None:
+            return "still running"
+        if code < 0:
+            return f"killed by {signal.Signals(-code).name}"
+        return f"exit code {code}"
+
+    def sent_counts(self):
+        """The 'sent CHANNEL=N ...' line a process prints when it ends cleanly."""
+        text = self.log_path.read_text(errors="replace")
+        counts = {}
+        for line in text.splitlines():
+            if re.match(rf"^{self.name}: sent ", line):
+                counts.update({k: int(v) for k, v in re.findall(r"(HEXAPOD_[A-Z_]+)=(\d+)", line)})
+        return counts
+
+    def tail(self, lines=5):
+        text = self.log_path.read_text(errors="replace").strip().splitlines()
+        return "\n".join("    " + line for line in text[-lines:])
+
+
+class Progress:
+    """Follows HEXAPOD_STATE to print where the robot is, every couple of seconds."""
+
+    def __init__(self, url, quiet):
+        import lcm
+        paths.use_generated_types()
+        import hexapod
+        self.lcm = lcm.LCM(url)
+        self.robot_state_t = hexapod.robot_state_t
+        self.latest = None
+        self.quiet = quiet
+        self.lcm.subscribe("HEXAPOD_STATE", self.on_state)
+        self.stop_flag = False
+        self.thread = threading.Thread(target=self.loop, daemon=True)
+        self.thread.start()
+
+    def on_state(self, channel, data):
+        try:
+            self.latest = self.robot_state_t.decode(data)
+        except ValueError:
+            pass
+
+    def loop(self):
+        while not self.stop_flag:
+            self.lcm.handle_timeout(100)
+
+    def line(self, duration):
+        s = self.latest
+        if s is None:
+            return "waiting for the first HEXAPOD_STATE"
+        return (f"t = {s.t:6.2f} / {duration:g} s   x = {s.body_pos[0]:+.3f} m   "
+                f"height = {s.body_pos[2]:.3f} m   feet down = {sum(bool(c) for c in s.contact)}")
+
+    def publish_mark(self, text):
+        self.lcm.publish(MARK_CHANNEL, text.encode())
+
+    def close(self):
+        self.stop_flag = True
+        self.thread.join(timeout=1.0)
+
+
+def log_contains(path: Path, needle: bytes) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return needle in f.read()
+    except FileNotFoundError:
+        return False
+
+
+class Run:
+    def __init__(self, args):
+        self.args = args
+        self.schedule, self.duration = plan(args)
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        self.out = args.out or (paths.ROOT / "runs" / f"{stamp}-{args.mode}")
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.log_path = self.out / LOG_NAME
+        if self.log_path.exists():
+            self.log_path.unlink()
+        self.processes = {}
+        self.mark_id = f"{os.getpid()}-{time.time_ns()}"
+
+    def execute(self) -> int:
+        args = self.args
+        if not args.config.exists():
+            raise RunFailed(f"config file not found: {args.config}")
+        shutil.copyfile(args.config, self.out / "config.yaml")
+        simulator = paths.executable("hexapod-simulator")
+        controller = paths.executable("hexapod-controller")
+        url = args.lcm_url
+        where = f"network namespace {args.netns}" if args.netns else "this host"
+        what = f"schedule {self.schedule}" if self.schedule else f"gait {args.gait}"
+        say(f"{args.mode}, {self.duration:g} s, {what}, LCM {url} ({where})")
+        say(f"run directory {self.out}")
+
+        progress = Progress(url, args.quiet)
+        failed = []
+        try:
+            self.start_logger(url, progress)
+            common = ["--mode", args.mode, "--lcm-url", url, "--config", self.out / "config.yaml"]
+            self.processes["simulator"] = Process(
+                "simulator", [simulator, *common, "--duration", self.duration], self.out)
+            ctl = [controller, *common]
+            ctl += ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
+            if args.period:
+                ctl += ["--period", args.period]
+            if args.gait_library:
+                ctl += ["--gait-library", args.gait_library]
+            if args.mode == "realtime":
+                ctl += ["--duration", self.duration]
+            self.processes["controller"] = Process("controller", ctl, self.out)
+            failed = self.supervise(progress)
+        except KeyboardInterrupt:
+            say("interrupted: stopping every process")
+            failed = ["interrupted"]
+        finally:
+            self.stop_all(progress, failed)
+            progress.close()
+        return self.check_and_summarise(failed)
+
+    def start_logger(self, url, progress):
+        logger = Process("logger", ["lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
+        self.processes["logger"] = logger
+        deadline = time.monotonic() + 15.0
+        mark = f"start {self.mark_id}"
+        while not log_contains(self.log_path, mark.encode()):
+            if logger.poll() is not None:
+                raise RunFailed(f"lcm-logger ended at start ({logger.describe_exit()}):\n{logger.tail()}")
+            if time.monotonic() > deadline:
+                raise RunFailed("lcm-logger did not record a probe message within 15 s")
+            progress.publish_mark(mark)
+            time.sleep(0.05)
+        say("logger ready")
+
+    def supervise(self, progress):
+        sim, ctl = self.processes["simulator"], self.processes["controller"]
+        started = time.monotonic()
+        last_print = 0.0
+        # Real time runs at 1x; lock-step far faster, so its limit is generous.
+        limit = self.duration * (1.5 if self.args.mode == "realtime" else 10.0) + 30.0
+        while True:
+            now = time.monotonic()
+            if not self.args.quiet and now - last_print >= 2.0:
+                say(progress.line(self.duration))
+                last_print = now
+            sim_code, ctl_code = sim.poll(), ctl.poll()
+            if ctl_code not in (None, 0):
+                return [f"controller failed ({ctl.describe_exit()})"]
+            if sim_code not in (None, 0):
+                return [f"simulator failed ({sim.describe_exit()})"]
+            # Lock-step ends with the simulator; the controller is then told to stop.
+            if sim_code == 0 and (self.args.mode == "lockstep" or ctl_code == 0):
+                return []
+            if ctl_code == 0 and self.args.mode == "lockstep":
+                return ["the controller stopped before the simulator"]
+            if now - started > limit:
+                return [f"the run did not finish within {limit:.0f} s"]
+            time.sleep(0.05)
+
+    def stop_all(self, progress, failed):
+        sim = self.processes.get("simulator")
+        ctl = self.processes.get("controller")
+        for proc in (ctl, sim):
+            if proc is None:
+                continue
+            code = proc.stop(signal.SIGTERM)
+            if code not in (0, None) and not any(proc.name in f for f in failed):
+                failed.append(f"{proc.name} failed ({proc.describe_exit()})")
+        logger = self.processes.get("logger")
+        if logger is None:
+            return
+        # Everything before the end mark is on disk once the mark is.
+        mark = f"end {self.mark_id}"
+        deadline = time.monotonic() + 10.0
+        while logger.poll() is None and not log_contains(self.log_path, mark.encode()):
+            if time.monotonic() > deadline:
+                failed.append("lcm-logger did not record the end mark")
+                break
+            progress.publish_mark(mark)
+            time.sleep(0.1)
+        logger.stop(signal.SIGINT)
+
+    def check_and_summarise(self, failed) -> int:
+        from . import logread, metrics
+        for name, proc in self.processes.items():
+            if name != "logger" and proc.proc.returncode not in (0, None):
+                say(f"{name}: {proc.describe_exit()}; its last lines:\n{proc.tail()}")
+        if not self.log_path.exists():
+            say("error: no log was written")
+            say(f"log: {self.log_path}")
+            return 1
+        data = logread.read_log(self.log_path, progress=False)
+        losses = []
+        if data.partial:
+            losses.append(f"the log is partial: {data.error}")
+        for channel, gaps in logread.seq_gaps(data).items():
+            for after, nxt in gaps:
+                losses.append(f"{channel}: seq {after} is followed by {nxt} ({nxt - after - 1} missing)")
+        counts = logread.channel_counts(data)
+        for name, channels in CHANNELS_BY_PROCESS.items():
+            proc = self.processes.get(name)
+            sent = proc.sent_counts() if proc else {}
+            for channel in channels:
+                logged = counts.get(channel, {})
+                if logged and logged.get("first", 0) != 0:
+                    losses.append(f"{channel}: the log starts at seq {logged['first']}, not 0")
+                if channel in sent:
+                    if sent[channel] != logged.get("count", 0):
+                        losses.append(f"{channel}: {name} sent {sent[channel]}, the log holds {logged.get('count', 0)}")
+                elif proc is not None and proc.proc.returncode == 0:
+                    losses.append(f"{channel}: {name} did not report how many it sent")
+        summary = self.summary(data, metrics, counts, losses, failed)
+        (self.out / "run.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+        self.print_summary(summary)
+        print(f"log: {self.log_path}")
+        return 1 if failed or losses else 0
+
+    def summary(self, data, metrics, counts, losses, failed):
+        import yaml
+        config = yaml.safe_load((self.out / "config.yaml").read_text())
+        m = metrics.gait_metrics(data, config)
+        return {
+            "mode": self.args.mode,
+            "duration_s": self.duration,
+            "schedule": self.schedule,
+            "gait": self.args.gait,
+            "lcm_url": self.args.lcm_url,
+            "metrics": m,
+            "messages": counts,
+            "losses": losses,
+            "failures": failed,
+        }
+
+    def print_summary(self, s):
+        m = s["metrics"]
+        say("summary:")
+        print(f"  distance      {m.get('distance_m', float('nan')):.3f} m")
+        print(f"  mean speed    {m.get('forward_speed_m_s', float('nan')):.3f} m/s")
+        gaits = ", ".join(seg.get("gait", "?") for seg in m.get("segments", [])) or "none"
+        print(f"  gaits         {gaits}")
+        total = sum(c.get("count", 0) for c in s["messages"].values())
+        print(f"  messages      {total} logged on {len(s['messages'])} channels")
+        if s["losses"]:
+            print(f"  losses        {len(s['losses'])}:")
+            for loss in s["losses"]:
+                print(f"    {loss}")
+        else:
+            print("  losses        none: every message sent is in the log")
+        for failure in s["failures"]:
+            print(f"  FAILED        {failure}")
