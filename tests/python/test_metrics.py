@@ -1,0 +1,169 @@
+"""Gait metrics on synthetic logs whose answers are known (tolerances as in docs/tools.md)."""
+import math
+
+import numpy as np
+import pytest
+
+import synthetic
+from hexapod_tools import logread, metrics
+
+
+def measure(tmp_path, params=None, **kwargs):
+    path = tmp_path / "hexapod.lcmlog"
+    truth = synthetic.write_log(path, params)
+    data = logread.read_log(path, progress=False)
+    return data, metrics.gait_metrics(data, logread.load_config(path), **kwargs), truth
+
+
+@pytest.fixture(scope="module")
+def ripple(tmp_path_factory):
+    return measure(tmp_path_factory.mktemp("ripple"))
+
+
+def lag_error(a, b):
+    return np.max(np.abs(metrics.circ_diff_deg(a, b)))
+
+
+def test_expected_lags_follow_table_4_1():
+    assert metrics.expected_lags_deg("tripod") == pytest.approx([0, 180, 0, 180, 0, 180])
+    assert metrics.expected_lags_deg("ripple") == pytest.approx([0, 90, 180, 180, 270, 0])
+    assert metrics.expected_lags_deg("wave") == pytest.approx([0, 60, 120, 180, 240, 300])
+    assert metrics.expected_lags_deg(1) == metrics.expected_lags_deg("ripple")
+    assert metrics.expected_lags_deg("stand") is None
+    with pytest.raises(ValueError):
+        metrics.expected_lags_deg("gallop")
+
+
+def test_duty_factor_of_each_leg_is_0_75(ripple):
+    _, m, truth = ripple
+    assert truth.duty == 0.75
+    assert m["duty_factor"]["per_leg"] == pytest.approx([0.75] * 6, abs=0.01)
+    assert m["duty_factor"]["method"] == ["cycles"] * 6
+    assert m["duty_factor"]["expected"] == 0.75
+
+
+def test_phase_lags_from_touchdowns_and_from_cpg_phases_match_the_known_lags(ripple):
+    _, m, truth = ripple
+    lags = m["phase_lag_deg"]
+    assert lag_error(lags["touchdown"], truth.lags_deg) < 1.0
+    assert lag_error(lags["cpg"], truth.lags_deg) < 1.0
+    assert lags["expected"] == pytest.approx(truth.lags_deg)
+    assert lags["touchdown_max_error"] < 1.0 and lags["cpg_max_error"] < 1.0
+    assert lags["cycles"] == 9
+
+
+def test_the_two_lag_definitions_agree_when_the_lags_are_not_symmetric(tmp_path):
+    # Wave lags (60, 120, ...) tell "later" from "earlier": a sign error in either would show.
+    p = synthetic.Params(schedule=[(0.0, "wave")], duration_s=12.0)
+    _, m, truth = measure(tmp_path, p)
+    assert truth.lags_deg == [0, 60, 120, 180, 240, 300]
+    assert lag_error(m["phase_lag_deg"]["touchdown"], truth.lags_deg) < 1.0
+    assert lag_error(m["phase_lag_deg"]["cpg"], truth.lags_deg) < 1.0
+    assert m["duty_factor"]["per_leg"] == pytest.approx([5 / 6] * 6, abs=0.01)
+
+
+def test_forward_speed_lateral_drift_and_heading_drift(ripple):
+    _, m, truth = ripple
+    assert m["forward_speed_m_s"] == pytest.approx(truth.speed_m_s, rel=1e-3)
+    assert m["lateral_drift_m"] == pytest.approx(truth.lateral_drift_m, abs=1e-6)
+    assert m["distance_m"] == pytest.approx(truth.distance_m, rel=1e-6)
+    assert m["heading_drift_deg"] == pytest.approx(truth.heading_drift_deg, abs=1e-3)
+    assert m["heading_drift_deg_per_m"] == pytest.approx(truth.heading_drift_deg / truth.distance_m, rel=1e-3)
+
+
+def test_body_height_roll_and_pitch_mean_and_extremes(ripple):
+    _, m, truth = ripple
+    h = m["body_height_m"]
+    assert h["mean"] == pytest.approx(truth.height_mean_m, abs=1e-4)
+    assert h["min"] == pytest.approx(truth.height_min_m, abs=1e-9)
+    assert h["max"] == pytest.approx(truth.height_max_m, abs=1e-9)
+    assert h["min_fraction_of_stand"] == pytest.approx(truth.height_min_m / 0.24, abs=1e-6)
+    assert m["roll_deg"]["max"] == pytest.approx(truth.roll_max_deg, abs=1e-6)
+    assert m["roll_deg"]["min"] == pytest.approx(truth.roll_min_deg, abs=1e-6)
+    assert m["roll_deg"]["mean"] == pytest.approx(0.0, abs=0.01)
+    assert m["pitch_deg"]["max"] == pytest.approx(truth.pitch_max_deg, abs=1e-6)
+    assert m["pitch_deg"]["min"] == pytest.approx(truth.pitch_min_deg, abs=1e-6)
+    assert m["pitch_deg"]["mean"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_foot_slip_speed_during_stance(ripple):
+    _, m, truth = ripple
+    assert m["foot_slip_m_s"]["mean"] == pytest.approx(truth.slip_m_s, rel=1e-6)
+    assert m["foot_slip_m_s"]["max"] == pytest.approx(truth.slip_m_s, rel=1e-6)
+
+
+def test_mechanical_cost_of_transport(ripple):
+    _, m, truth = ripple
+    assert m["mass_kg"] == 8.0
+    assert m["mean_mech_power_w"] == pytest.approx(truth.mean_power_w, rel=1e-9)
+    assert m["cost_of_transport"] == pytest.approx(truth.cost_of_transport, rel=1e-3)
+
+
+def test_design_speed_is_stride_over_stance_time(ripple):
+    _, m, _ = ripple
+    assert m["design_speed_m_s"] == pytest.approx(2 * 0.05 / (0.75 * 1.0), rel=1e-6)
+
+
+def test_a_window_restricts_every_metric(tmp_path):
+    _, m, truth = measure(tmp_path, None, t_start=2.0, t_end=6.0)
+    assert m["duration_s"] == pytest.approx(4.0)
+    assert m["distance_m"] == pytest.approx(math.hypot(0.4, 0.016), rel=1e-6)
+    assert m["heading_drift_deg"] == pytest.approx(1.2, abs=1e-6)
+    assert m["duty_factor"]["cycles"] == [3] * 6 or m["duty_factor"]["cycles"] == [4] * 6
+
+
+def test_a_run_with_transitions_is_reported_per_gait_segment(tmp_path):
+    p = synthetic.Params(schedule=[(0.0, "tripod"), (6.0, "wave")], duration_s=13.2)
+    _, m, _ = measure(tmp_path, p)
+    assert m["gaits"] == ["tripod", "wave"] and m["gait"] is None
+    first, second = m["segments"]
+    assert first["t_start_s"] == 0.0 and first["t_end_s"] == pytest.approx(6.0)
+    assert second["t_start_s"] == pytest.approx(6.0) and second["t_end_s"] == pytest.approx(13.2)
+    assert first["duty_factor"]["per_leg"] == pytest.approx([0.5] * 6, abs=0.01)
+    assert second["duty_factor"]["per_leg"] == pytest.approx([5 / 6] * 6, abs=0.01)
+    assert lag_error(first["phase_lag_deg"]["touchdown"], [0, 180, 0, 180, 0, 180]) < 1.0
+    assert lag_error(second["phase_lag_deg"]["touchdown"], [0, 60, 120, 180, 240, 300]) < 1.0
+    assert second["phase_lag_deg"]["expected"] == pytest.approx([0, 60, 120, 180, 240, 300])
+
+
+def test_segments_use_the_states_clock_when_the_controller_clock_is_offset(tmp_path):
+    p = synthetic.Params(schedule=[(0.0, "tripod"), (4.0, "ripple")], duration_s=8.0,
+                         controller_clock_offset_s=123.4)
+    data, m, _ = measure(tmp_path, p)
+    assert [s["gait"] for s in m["segments"]] == ["tripod", "ripple"]
+    assert m["segments"][1]["t_start_s"] == pytest.approx(4.0, abs=0.01)
+    assert lag_error(m["segments"][1]["phase_lag_deg"]["cpg"], [0, 90, 180, 180, 270, 0]) < 1.0
+
+
+def test_settle_skips_the_start_of_each_segment(tmp_path):
+    p = synthetic.Params(schedule=[(0.0, "tripod"), (4.0, "ripple")], duration_s=8.0)
+    _, m, _ = measure(tmp_path, p, settle_s=1.5)
+    assert m["segments"][1]["t_start_s"] == pytest.approx(5.5)
+    assert m["segments"][1]["segment_start_s"] == pytest.approx(4.0)
+
+
+def test_contact_chatter_is_not_counted_as_a_step(tmp_path):
+    p = synthetic.Params(chatter_leg=2)
+    data, m, truth = measure(tmp_path, p)
+    assert m["duty_factor"]["per_leg"][2] == pytest.approx(0.75, abs=0.01)
+    assert lag_error(m["phase_lag_deg"]["touchdown"], truth.lags_deg) < 1.0
+    assert m["duty_factor"]["cycles"] == [9] * 6
+    # Without the debounce each blip is a touchdown: twice the cycles, and leg 3 seems 45 deg early.
+    raw = metrics.gait_metrics(data, logread.load_config(tmp_path / "hexapod.lcmlog"), debounce_s=0.0)
+    assert raw["duty_factor"]["cycles"][2] == 19
+    assert lag_error(raw["phase_lag_deg"]["touchdown"][2], 180.0) > 30.0
+
+
+def test_no_states_gives_an_error_entry_not_an_exception(tmp_path):
+    path = tmp_path / "empty.lcmlog"
+    path.write_bytes(b"")
+    data = logread.read_log(path, progress=False)
+    m = metrics.gait_metrics(data, logread.load_config(path))
+    assert m["samples"] == 0 and "no states" in m["error"]
+
+
+def test_quaternion_to_roll_pitch_yaw_round_trip():
+    rng = np.random.default_rng(1)
+    for roll, pitch, yaw in rng.uniform([-1, -1.2, -3], [1, 1.2, 3], size=(50, 3)):
+        r, p, y = metrics.quat_to_rpy([synthetic.quat_from_rpy(roll, pitch, yaw)])
+        assert (r[0], p[0], y[0]) == pytest.approx((roll, pitch, yaw), abs=1e-9)
