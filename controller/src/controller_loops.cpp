@@ -46,6 +46,12 @@ void drain(lcm::LCM& lcm) {
 
 }  // namespace
 
+LcmSink::LcmSink(lcm::LCM& lcm) : lcm_(lcm) {}
+
+void LcmSink::publish(const char* channel, const uint8_t* data, int size) {
+  lcm_publish(lcm_.getUnderlyingLCM(), channel, data, static_cast<unsigned>(size));
+}
+
 void installStopHandlers() {
   struct sigaction action {};
   action.sa_handler = onSignal;

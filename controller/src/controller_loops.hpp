@@ -12,6 +12,17 @@ class LCM;
 
 namespace hexapod {
 
+// Publishes through LCM's C API: lcm::LCM::publish takes the channel as a
+// std::string, which allocates for names longer than the small-string buffer.
+class LcmSink : public MessageSink {
+ public:
+  explicit LcmSink(lcm::LCM& lcm);
+  void publish(const char* channel, const uint8_t* data, int size) override;
+
+ private:
+  lcm::LCM& lcm_;
+};
+
 // Stop flag set by SIGINT and SIGTERM.
 void installStopHandlers();
 bool stopRequested();

@@ -124,14 +124,7 @@ int main(int argc, char** argv) {
               gaitName(options.initial_gait), args.library_path.empty() ? "trained at start-up" : args.library_path.c_str());
   std::fflush(stdout);
   try {
-    class Sink : public MessageSink {
-     public:
-      explicit Sink(lcm::LCM& l) : lcm_(l) {}
-      void publish(const char* channel, const uint8_t* data, int size) override {
-        lcm_.publish(channel, data, static_cast<unsigned>(size));
-      }
-      lcm::LCM& lcm_;
-    } sink(lcm);
+    LcmSink sink(lcm);
     ControllerNode node(config, *library, sink, std::move(options));
     if (args.mode == "lockstep") return runLockstep(lcm, node, config);
     std::printf("controller: %s\n", requestRealtime(80).c_str());

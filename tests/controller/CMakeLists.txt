@@ -1,0 +1,3 @@
+add_executable(test_controller test_controller_node.cpp allocation_counter.cpp)
+target_link_libraries(test_controller PRIVATE hexapod_controller_node GTest::gtest_main)
+gtest_discover_tests(test_controller PROPERTIES LABELS unit)

@@ -1,0 +1,211 @@
+// The controller process's core, without a network: lock-step ticks on the
+// state's time, validation of what arrives, and no allocation per tick.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "allocation_counter.hpp"
+#include "controller_node.hpp"
+#include "hexapod/motion/gait_library.hpp"
+
+namespace hexapod {
+namespace {
+
+// Keeps the last message of each channel in fixed storage: recording must not
+// allocate, or it would hide the node's own allocations.
+class RecordingSink : public MessageSink {
+ public:
+  void publish(const char* channel, const uint8_t* data, int size) override {
+    if (std::strcmp(channel, channels::kJointTargets) == 0) {
+      ++targets;
+      last_targets.decode(data, 0, size);
+    } else if (std::strcmp(channel, channels::kCpg) == 0) {
+      ++cpg;
+      last_cpg.decode(data, 0, size);
+    } else if (std::strcmp(channel, channels::kControllerStats) == 0) {
+      ++stats;
+      last_stats.decode(data, 0, size);
+    }
+  }
+  int targets = 0, cpg = 0, stats = 0;
+  joint_targets_t last_targets{};
+  cpg_state_t last_cpg{};
+  loop_stats_t last_stats{};
+};
+
+template <typename Msg>
+std::vector<uint8_t> bytesOf(const Msg& msg) {
+  std::vector<uint8_t> bytes(static_cast<std::size_t>(msg.getEncodedSize()));
+  msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  return bytes;
+}
+
+class ControllerNodeTest : public ::testing::Test {
+ protected:
+  ControllerNodeTest()
+      : config(loadConfig(defaultConfigPath())), library(motion::GaitLibrary::train(config)) {}
+
+  std::unique_ptr<ControllerNode> makeNode(bool lockstep) {
+    ControllerOptions options;
+    options.lockstep = lockstep;
+    options.initial_gait = Gait::Tripod;
+    return std::make_unique<ControllerNode>(config, library, sink, options);
+  }
+  std::vector<uint8_t> state(int64_t seq, double t) {
+    robot_state_t s{};
+    s.seq = seq;
+    s.t = t;
+    s.body_quat[0] = 1;
+    return bytesOf(s);
+  }
+  std::vector<uint8_t> command(const std::string& gait, double period, double transition) {
+    gait_command_t c{};
+    c.gait = gait;
+    c.period = period;
+    c.transition_s = transition;
+    return bytesOf(c);
+  }
+  double dt() const { return 1.0 / config.controller.rate_hz; }
+
+  Config config;
+  motion::GaitLibrary library;
+  RecordingSink sink;
+};
+
+TEST_F(ControllerNodeTest, LockstepTicksOncePerNewStateAtTheStatesTime) {
+  auto node = makeNode(true);
+  for (int k = 0; k < 5; ++k) {
+    const auto bytes = state(k, k * dt());
+    node->onState(bytes.data(), static_cast<uint32_t>(bytes.size()));
+    EXPECT_EQ(sink.targets, k + 1);
+    EXPECT_EQ(sink.last_targets.t, k * dt());
+    EXPECT_EQ(sink.last_targets.seq, k);
+  }
+  EXPECT_EQ(node->ticks(), 5);
+}
+
+TEST_F(ControllerNodeTest, ARepeatedStateResendsTheSameTargetsWithoutTicking) {
+  auto node = makeNode(true);
+  const auto first = state(0, 0.0), again = state(1, 0.0);
+  node->onState(first.data(), static_cast<uint32_t>(first.size()));
+  const joint_targets_t sent = sink.last_targets;
+  node->onState(again.data(), static_cast<uint32_t>(again.size()));
+  EXPECT_EQ(node->ticks(), 1);
+  EXPECT_EQ(sink.targets, 2);
+  EXPECT_EQ(sink.last_targets.seq, sent.seq + 1);
+  EXPECT_EQ(std::memcmp(sink.last_targets.q, sent.q, sizeof sent.q), 0);
+}
+
+TEST_F(ControllerNodeTest, StatesGoingBackwardsOrNotFiniteAreRejected) {
+  auto node = makeNode(true);
+  const auto a = state(5, 1.0), older_seq = state(4, 1.5), older_t = state(6, 0.5);
+  node->onState(a.data(), static_cast<uint32_t>(a.size()));
+  node->onState(older_seq.data(), static_cast<uint32_t>(older_seq.size()));
+  node->onState(older_t.data(), static_cast<uint32_t>(older_t.size()));
+  robot_state_t bad{};
+  bad.seq = 7;
+  bad.t = 2.0;
+  bad.q[3] = std::numeric_limits<double>::quiet_NaN();
+  const auto nan = bytesOf(bad);
+  node->onState(nan.data(), static_cast<uint32_t>(nan.size()));
+  EXPECT_EQ(node->rejectedMessages(), 3);
+  EXPECT_EQ(node->ticks(), 1);
+}
+
+TEST_F(ControllerNodeTest, AMessageOfTheWrongTypeIsCountedAndIgnored) {
+  auto node = makeNode(true);
+  const auto wrong = bytesOf(joint_targets_t{});
+  node->onState(wrong.data(), static_cast<uint32_t>(wrong.size()));
+  node->onGaitCommand(wrong.data(), static_cast<uint32_t>(wrong.size()), 0.0);
+  EXPECT_EQ(node->wrongTypeMessages(), 2);
+  EXPECT_EQ(node->ticks(), 0);
+}
+
+TEST_F(ControllerNodeTest, BadGaitCommandsAreRefusedAndTheGaitStays) {
+  auto node = makeNode(false);
+  for (const auto& bad : {command("gallop", 0, 0), command("wave", -1, 0), command("wave", 0.01, 0),
+                          command("wave", std::nan(""), 0), command("wave", 0, -2)}) {
+    node->onGaitCommand(bad.data(), static_cast<uint32_t>(bad.size()), 10.0 * node->rejectedMessages());
+  }
+  EXPECT_EQ(node->rejectedMessages(), 5);
+  for (int k = 0; k < 10; ++k) node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Tripod));
+}
+
+TEST_F(ControllerNodeTest, AValidGaitCommandChangesTheGaitAndTheRateLimitHolds) {
+  auto node = makeNode(false);
+  const auto wave = command("wave", 0, 1.0), ripple = command("ripple", 0, 1.0);
+  node->onGaitCommand(wave.data(), static_cast<uint32_t>(wave.size()), 100.0);
+  node->onGaitCommand(ripple.data(), static_cast<uint32_t>(ripple.size()),
+                      100.0 + config.controller.gait_command_min_interval_s / 2);
+  EXPECT_EQ(node->rejectedMessages(), 1);
+  for (int k = 0; k < 200; ++k) node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Wave));
+  EXPECT_EQ(sink.last_targets.gait, static_cast<int8_t>(Gait::Wave));
+}
+
+TEST_F(ControllerNodeTest, TheScheduleSwitchesGaitAtItsControllerTime) {
+  ControllerOptions options;
+  options.lockstep = true;
+  options.schedule = GaitSchedule::parse("0:tripod,0.5:ripple");
+  ControllerNode node(config, library, sink, options);
+  for (int k = 0; k < 100; ++k) {
+    const auto bytes = state(k, k * dt());
+    node.onState(bytes.data(), static_cast<uint32_t>(bytes.size()));
+    const int8_t expected = k * dt() < 0.5 - 1e-9 ? 0 : 1;
+    ASSERT_EQ(sink.last_cpg.gait, expected) << "tick " << k;
+  }
+}
+
+TEST_F(ControllerNodeTest, StatsCarryTheCounters) {
+  auto node = makeNode(true);
+  const auto wrong = bytesOf(joint_targets_t{});
+  node->onState(wrong.data(), static_cast<uint32_t>(wrong.size()));
+  node->publishStats(TimingSummary{}, 10'000'000);
+  EXPECT_EQ(sink.last_stats.wrong_type_messages, 1);
+  EXPECT_EQ(sink.last_stats.watchdog, loop_stats_t::WATCHDOG_WAITING);
+  EXPECT_EQ(sink.last_stats.period_ns, 10'000'000);
+}
+
+// The control loop: decode and check the state, run the controller step,
+// encode and publish targets and CPG state. None of it may allocate.
+TEST_F(ControllerNodeTest, TheControlLoopAllocatesNothing) {
+  auto lockstep = makeNode(true);
+  auto realtime = makeNode(false);
+  std::vector<std::vector<uint8_t>> states;
+  for (int k = 0; k < 2000; ++k) states.push_back(state(k, k * dt()));
+  const auto cmd = command("wave", 0, 1.0);
+  test::armAllocationCounter();
+  for (int k = 0; k < 1000; ++k) lockstep->onState(states[k].data(), static_cast<uint32_t>(states[k].size()));
+  // A gait name fits std::string's small buffer, so decoding a command does not allocate.
+  lockstep->onGaitCommand(cmd.data(), static_cast<uint32_t>(cmd.size()), 1.0);
+  for (int k = 1000; k < 2000; ++k) lockstep->onState(states[k].data(), static_cast<uint32_t>(states[k].size()));
+  for (int k = 0; k < 2000; ++k) realtime->tick();
+  const long allocations = test::disarmAllocationCounter();
+  EXPECT_EQ(allocations, 0) << (test::countsMalloc() ? "malloc and new" : "new only") << " counted";
+  EXPECT_EQ(lockstep->ticks(), 2000);
+}
+
+TEST(AllocationCounter, SeesAnAllocation) {
+  test::armAllocationCounter();
+  auto* p = new std::vector<double>(100);
+  const long allocations = test::disarmAllocationCounter();
+  delete p;
+  EXPECT_GE(allocations, 2);
+}
+
+TEST(GaitSchedule, ParsesAndRefusesWithTheEntryNamed) {
+  const GaitSchedule s = GaitSchedule::parse("0:tripod,10:ripple,20.5:wave");
+  ASSERT_EQ(s.entries().size(), 3u);
+  EXPECT_EQ(s.entries()[2].gait, Gait::Wave);
+  EXPECT_DOUBLE_EQ(s.entries()[2].t_s, 20.5);
+  for (const char* bad : {"", "0:tripod,5", "0:trot", "5:tripod,3:wave", "x:tripod", "-1:wave"}) {
+    EXPECT_THROW(GaitSchedule::parse(bad), std::invalid_argument) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace hexapod

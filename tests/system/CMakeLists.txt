@@ -1,0 +1,20 @@
+# Whole-system tests: real processes (logger, simulator, controller) talking
+# over LCM in a network namespace each test makes for itself, driven through
+# `tools/hexapod run`. They run under ctest with the project's Python.
+set(HEXAPOD_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python of the tools' virtual environment")
+
+function(hexapod_system_test name file selector labels)
+  add_test(NAME system.${name}
+    COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/${file}::${selector})
+  set_tests_properties(system.${name} PROPERTIES
+    LABELS "${labels}"
+    ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs"
+    TIMEOUT 300)
+endfunction()
+
+hexapod_system_test(lockstep_tripod_10s test_run.py test_lockstep_tripod_walks_forward_with_a_complete_log integration)
+hexapod_system_test(realtime_100hz test_run.py test_realtime_overruns_stay_under_one_percent[100] "integration;realtime")
+hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime")
+hexapod_system_test(gait_command_from_python test_run.py test_a_gait_command_from_python_changes_the_gait integration)
+hexapod_system_test(controller_sigkill test_run.py test_a_killed_controller_fails_the_run_and_keeps_the_log integration)

@@ -1,0 +1,51 @@
+"""Helpers for the whole-system tests: paths, a config with edits, a run."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+from hexapod_tools import paths  # noqa: E402
+
+paths.use_generated_types()
+
+OUT = Path(os.environ.get("HEXAPOD_TEST_OUT", ROOT / "build" / "test-runs"))
+
+
+def config_with(tmp_dir: Path, edits: dict) -> Path:
+    """The shipped config with `edits` ({"controller.rate_hz": 1000}) applied."""
+    config = yaml.safe_load(paths.default_config().read_text())
+    for dotted, value in edits.items():
+        node = config
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            node = node[key]
+        assert leaf in node, f"no field {dotted} in the config"
+        node[leaf] = value
+    path = tmp_dir / "config.yaml"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    return path
+
+
+def run_command(out_dir: Path, *args) -> list:
+    return [sys.executable, "-m", "hexapod_tools", "run", "--out", str(out_dir), *map(str, args)]
+
+
+def run(out_dir: Path, *args, timeout=240) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
+    return subprocess.run(run_command(out_dir, *args), capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def load_log(out_dir: Path):
+    from hexapod_tools import logread
+    return logread.read_log(out_dir / "hexapod.lcmlog", progress=False)
+
+
+def run_summary(out_dir: Path) -> dict:
+    import json
+    return json.loads((out_dir / "run.json").read_text())

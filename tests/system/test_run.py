@@ -1,0 +1,125 @@
+"""`tools/hexapod run` end to end: logger, simulator and controller as real
+processes over LCM, each test in a network namespace of its own."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from system_support import OUT, ROOT, config_with, load_log, run, run_command, run_summary
+
+from hexapod_tools import netns
+
+
+def assert_complete(out_dir):
+    summary = run_summary(out_dir)
+    assert summary["losses"] == [], summary["losses"]
+    for channel in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"):
+        assert summary["messages"][channel]["count"] > 0, channel
+    return summary
+
+
+def test_lockstep_tripod_walks_forward_with_a_complete_log():
+    out = OUT / "lockstep_tripod_10s"
+    result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 10, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.strip().splitlines()[-1] == f"log: {out / 'hexapod.lcmlog'}"
+    assert_complete(out)
+    data = load_log(out)
+    t, x = data.state.t, data.state.body_pos[:, 0]
+    assert t[-1] == pytest.approx(10.0, abs=0.02)
+    # Forward by a clear margin: more than a quarter of the design speed over the last 6 s.
+    late = t > 4.0
+    speed = np.polyfit(t[late], x[late], 1)[0]
+    assert speed > 0.05, f"forward speed {speed:.3f} m/s"
+    assert len(data.targets.t) >= 1000  # one target per 10 ms tick
+
+
+@pytest.mark.parametrize("rate_hz", [100, 1000])
+def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
+    out = OUT / f"realtime_{rate_hz}hz"
+    config = config_with(tmp_path, {"controller.rate_hz": float(rate_hz)})
+    result = run(out, "--mode", "realtime", "--gait", "tripod", "--duration", 10, "--config", config, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert_complete(out)
+    stats = load_log(out).controller_stats
+    cycles, overruns = int(np.sum(stats.cycles)), int(np.sum(stats.overruns))
+    assert cycles >= 0.95 * 10 * rate_hz
+    print(f"{rate_hz} Hz: {cycles} cycles, {overruns} overruns, {int(np.sum(stats.missed_cycles))} missed, "
+          f"wake latency p99 (worst window) {int(np.max(stats.wake_latency_p99_ns))} ns")
+    assert overruns < 0.01 * cycles
+
+
+@pytest.fixture
+def namespace():
+    if not netns.can_make_namespace():
+        pytest.skip("needs root to make a network namespace")
+    name = netns.unique_name("hexapod-test")
+    netns.create(name)
+    yield name
+    netns.delete(name)
+
+
+def start_run_in(namespace, out, *args):
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
+    cmd = ["ip", "netns", "exec", namespace, *run_command(out, *args)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+
+
+PUBLISH_COMMAND = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import lcm, hexapod
+msg = hexapod.gait_command_t()
+msg.utime = int(time.time() * 1e6)
+msg.gait = "wave"
+msg.period = 0.0
+msg.transition_s = 1.0
+lcm.LCM(sys.argv[2]).publish("HEXAPOD_GAIT_COMMAND", msg.encode())
+"""
+
+
+def test_a_gait_command_from_python_changes_the_gait(namespace):
+    from hexapod_tools import paths
+    out = OUT / "gait_command"
+    url = "udpm://239.255.76.67:7667?ttl=0"
+    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 8,
+                        "--lcm-url", url, "--quiet")
+    time.sleep(4.0)
+    types = str(paths.build_dir() / "lcmtypes" / "python")
+    subprocess.run(["ip", "netns", "exec", namespace, sys.executable, "-c", PUBLISH_COMMAND, types, url],
+                   check=True, timeout=20)
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, output
+    data = load_log(out)
+    assert len(data.commands.t_log) == 1, "the command is in the log"
+    gait = data.targets.gait
+    changed = np.flatnonzero(gait == 2)  # WAVE
+    assert changed.size > 0, "the targets never switched to wave"
+    assert np.all(gait[: changed[0]] == 0), "tripod until the command"
+    assert data.targets.t_log[changed[0]] >= data.commands.t_log[0], "no change before the command"
+    assert "gait command: wave" in (out / "controller.log").read_text()
+
+
+def test_a_killed_controller_fails_the_run_and_keeps_the_log(namespace):
+    out = OUT / "controller_sigkill"
+    url = "udpm://239.255.76.67:7667?ttl=0"
+    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 10,
+                        "--lcm-url", url, "--quiet")
+    time.sleep(4.0)
+    pids = subprocess.run(["pgrep", "-f", f"hexapod-controller .*{out}/config.yaml"],
+                          capture_output=True, text=True).stdout.split()
+    assert pids, "the controller is running"
+    for pid in pids:
+        os.kill(int(pid), signal.SIGKILL)
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "controller failed (killed by SIGKILL)" in output
+    assert output.strip().splitlines()[-1] == f"log: {out / 'hexapod.lcmlog'}"
+    data = load_log(out)
+    assert not data.partial
+    assert data.state.t[-1] > 3.0, "the log up to the kill is kept"
+    assert data.targets.t[-1] > 3.0
