@@ -95,12 +95,12 @@ def test_a_gait_command_from_python_changes_the_gait(namespace):
     output, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, output
     data = load_log(out)
-    assert len(data.commands.t_log) == 1, "the command is in the log"
+    assert len(data.commands.log_utime) == 1, "the command is in the log"
     gait = data.targets.gait
     changed = np.flatnonzero(gait == 2)  # WAVE
     assert changed.size > 0, "the targets never switched to wave"
     assert np.all(gait[: changed[0]] == 0), "tripod until the command"
-    assert data.targets.t_log[changed[0]] >= data.commands.t_log[0], "no change before the command"
+    assert data.targets.log_utime[changed[0]] >= data.commands.log_utime[0], "no change before the command"
     assert "gait command: wave" in (out / "controller.log").read_text()
 
 

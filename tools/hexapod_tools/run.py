@@ -340,7 +340,7 @@ class Run:
             sent = proc.sent_counts() if proc else {}
             for channel in channels:
                 logged = counts.get(channel, {})
-                if logged and logged.get("first", 0) != 0:
+                if logged.get("count", 0) and logged.get("first") != 0:
                     losses.append(f"{channel}: the log starts at seq {logged['first']}, not 0")
                 if channel in sent:
                     if sent[channel] != logged.get("count", 0):
