@@ -120,17 +120,36 @@ class Process:
         self.proc = subprocess.Popen(self.cmd, stdout=self.log, stderr=subprocess.STDOUT,
                                      start_new_session=True)
 
+        self.peak_rss_kb = None
+        self.rss_samples = []  # (seconds since start, resident kB)
+        self.started = time.monotonic()
+
     def poll(self):
-        return self.proc.poll()
+        """Reaps the process with wait4, which also gives its peak resident memory."""
+        if self.proc.returncode is None:
+            pid, status, usage = os.wait4(self.proc.pid, os.WNOHANG)
+            if pid == self.proc.pid:
+                self.proc.returncode = os.waitstatus_to_exitcode(status)
+                self.peak_rss_kb = usage.ru_maxrss
+        return self.proc.returncode
+
+    def sample_rss(self):
+        try:
+            for line in open(f"/proc/{self.proc.pid}/status"):
+                if line.startswith("VmRSS:"):
+                    self.rss_samples.append((round(time.monotonic() - self.started, 2), int(line.split()[1])))
+        except OSError:
+            pass
 
     def stop(self, sig=signal.SIGTERM, timeout=10.0):
-        if self.proc.poll() is None:
+        if self.poll() is None:
             self.proc.send_signal(sig)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+            deadline = time.monotonic() + timeout
+            while self.poll() is None:
+                if time.monotonic() > deadline:
+                    self.proc.kill()
+                    deadline = time.monotonic() + timeout
+                time.sleep(0.01)
         self.log.close()
         return self.proc.returncode
 
@@ -278,8 +297,11 @@ class Run:
         limit = self.duration * (1.5 if self.args.mode == "realtime" else 10.0) + 30.0
         while True:
             now = time.monotonic()
-            if not self.args.quiet and now - last_print >= 2.0:
-                say(progress.line(self.duration))
+            if now - last_print >= 2.0:
+                if not self.args.quiet:
+                    say(progress.line(self.duration))
+                sim.sample_rss()
+                ctl.sample_rss()
                 last_print = now
             sim_code, ctl_code = sim.poll(), ctl.poll()
             if ctl_code not in (None, 0):
@@ -367,6 +389,10 @@ class Run:
             "messages": counts,
             "losses": losses,
             "failures": failed,
+            "processes": {
+                name: {"exit": p.describe_exit(), "peak_rss_kb": p.peak_rss_kb, "rss_samples_kb": p.rss_samples}
+                for name, p in self.processes.items()
+            },
         }
 
     def print_summary(self, s):
@@ -378,6 +404,10 @@ class Run:
         print(f"  gaits         {gaits}")
         total = sum(c.get("count", 0) for c in s["messages"].values())
         print(f"  messages      {total} logged on {len(s['messages'])} channels")
+        rss = ", ".join(f"{n} {p['peak_rss_kb'] / 1024:.1f} MB" for n, p in s["processes"].items()
+                        if p["peak_rss_kb"] and n != "logger")
+        if rss:
+            print(f"  peak memory   {rss}")
         if s["losses"]:
             print(f"  losses        {len(s['losses'])}:")
             for loss in s["losses"]:
