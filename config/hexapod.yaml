@@ -55,7 +55,7 @@ gait:                        # section 4.2, Table 4.1
   stance_profile: constant_speed   # constant_speed | ellipse
   period_s: 1.0
   coupling_k: 2.0
-  transition_s: 2.0
+  transition_s: 1.0          # one cycle: new lags within 2 cycles (docs/motion.md)
   duty_factor: {tripod: 0.5, ripple: 0.75, wave: 0.8333333333333334}
   initial_gait: tripod
 

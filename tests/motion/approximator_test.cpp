@@ -1,0 +1,166 @@
+// ELANFIS (section 3.2) and the LWR baseline, on the gaits' forcing terms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "hexapod/motion/elanfis.hpp"
+#include "hexapod/motion/lwr.hpp"
+#include "test_support.hpp"
+
+namespace hexapod::motion::test {
+namespace {
+
+double rangeOf(const FunctionApproximator& f) {
+  const Eigen::VectorXd phases = Eigen::VectorXd::LinSpaced(20000, 0.0, kTwoPi);
+  const Eigen::VectorXd values = f.predict(phases);
+  return values.maxCoeff() - values.minCoeff();
+}
+
+// Reproduction RMS of the integrated DMP with the given forcing term.
+double reproductionRms(const Config& config, Gait gait, int joint, std::unique_ptr<FunctionApproximator> f) {
+  const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
+  const RhythmicDmp dmp({config.dmp.alpha_z, config.dmp.beta_z}, data.tau, data.goal, std::move(f));
+  auto demo = [&](double p) { return demonstratedJointAngle(config, gait, joint, p); };
+  const double p0 = 0.37, eps = 1e-6;
+  const DmpState start{demo(p0), data.tau * (demo(p0 + eps) - demo(p0 - eps)) / (2 * eps)};
+  return measureReproduction(dmp, demo, data.tau, 1.0 / config.controller.rate_hz, p0, start, 6, 2).rms_rad;
+}
+
+TEST(Elanfis, LearnedForcingTermIsContinuousAcrossThePhaseWrap) {
+  for (Gait gait : kWalkingGaits) {
+    for (int joint : {kHip, kKnee}) {
+      const FunctionApproximator& f = defaultLibrary().dmps(gait).joint(joint).forcingTerm();
+      const double jump = std::abs(f.predictRealTime(kTwoPi - 1e-9) - f.predictRealTime(1e-9));
+      EXPECT_LT(jump, 1e-6 * rangeOf(f)) << gaitName(gait) << " " << jointName(joint);
+      EXPECT_NEAR(f.predictRealTime(kTwoPi), f.predictRealTime(0.0), 1e-9 * rangeOf(f));
+    }
+  }
+}
+
+TEST(Elanfis, BellMembershipsAreAlsoContinuousAcrossTheWrapAndFitTheDemonstration) {
+  Config config = defaultConfig();
+  config.elanfis.membership = "bell";
+  config.elanfis.width_min = 0.15;  // rad of phase
+  config.elanfis.width_max = 0.3;
+  const ForcingTrainingData data = forcingTrainingData(config, Gait::Tripod, kHip);
+  const Elanfis f = Elanfis::fit(config.elanfis, 7, data.phase, data.target, data.validation_phase,
+                                 data.validation_target);
+  EXPECT_EQ(f.premise().membership, Membership::Bell);
+  EXPECT_LT(std::abs(f.predictRealTime(kTwoPi - 1e-9) - f.predictRealTime(1e-9)), 1e-6 * rangeOf(f));
+  const double rms = reproductionRms(config, Gait::Tripod, kHip, f.clone());
+  std::cout << "[ bell 30 rules tripod hip reproduction RMS " << rms / kDeg << " deg ]\n";
+  EXPECT_LT(rms, 0.2 * kDeg);
+}
+
+TEST(Elanfis, RealTimePredictionEqualsBatchPrediction) {
+  const FunctionApproximator& f = defaultLibrary().dmps(Gait::Wave).joint(kKnee).forcingTerm();
+  const Eigen::VectorXd phases = Eigen::VectorXd::LinSpaced(97, -1.0, 8.0);
+  const Eigen::VectorXd batch = f.predict(phases);
+  for (Eigen::Index k = 0; k < phases.size(); ++k) EXPECT_NEAR(f.predictRealTime(phases[k]), batch[k], 1e-12);
+}
+
+TEST(Elanfis, PremiseDrawIsSeededAndStaysInItsDocumentedRanges) {
+  ElanfisParams params = defaultConfig().elanfis;
+  params.membership = "bell";
+  const ElanfisPremise a = drawElanfisPremise(params, 11), b = drawElanfisPremise(params, 11);
+  const ElanfisPremise c = drawElanfisPremise(params, 12);
+  EXPECT_TRUE((a.center_rad == b.center_rad).all() && (a.width == b.width).all());
+  EXPECT_FALSE((a.center_rad == c.center_rad).all());
+  const double spacing = kTwoPi / params.rules;
+  for (int i = 0; i < a.rules(); ++i) {
+    EXPECT_LE(std::abs(wrappedDifference(a.center_rad[i], spacing * i)), params.center_jitter * spacing + 1e-12);
+    EXPECT_GE(a.width[i], params.width_min);
+    EXPECT_LE(a.width[i], params.width_max);
+    EXPECT_GE(a.exponent[i], params.bell_exponent_min);
+    EXPECT_LE(a.exponent[i], params.bell_exponent_max);
+  }
+}
+
+TEST(Elanfis, BestOfSeveralDrawsIsNoWorseThanTheFirstDraw) {
+  const Config& config = defaultConfig();
+  const ForcingTrainingData data = forcingTrainingData(config, Gait::Wave, kKnee);
+  ElanfisParams one = config.elanfis;
+  one.draws = 1;
+  ElanfisParams many = config.elanfis;
+  many.draws = 8;
+  ElanfisFitReport r1, r8;
+  Elanfis::fit(one, 5, data.phase, data.target, data.validation_phase, data.validation_target, &r1);
+  Elanfis::fit(many, 5, data.phase, data.target, data.validation_phase, data.validation_target, &r8);
+  EXPECT_LE(r8.validation_rms, r1.validation_rms);
+}
+
+TEST(Elanfis, SaveAndLoadRoundTripGivesTheSamePredictions) {
+  const FunctionApproximator& f = defaultLibrary().dmps(Gait::Ripple).joint(kHip).forcingTerm();
+  std::stringstream text;
+  f.write(text);
+  const auto back = readFunctionApproximator(text, "model.txt");
+  EXPECT_EQ(back->typeName(), "elanfis");
+  EXPECT_EQ(back->basisCount(), f.basisCount());
+  for (double p = 0; p < kTwoPi; p += 0.1) EXPECT_EQ(back->predictRealTime(p), f.predictRealTime(p));
+}
+
+std::string readError(const std::string& text) {
+  std::stringstream in(text);
+  try {
+    readFunctionApproximator(in, "bad-model.txt");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Elanfis, MalformedModelFilesGiveErrorsNamingTheFileLineAndField) {
+  std::stringstream good;
+  defaultLibrary().dmps(Gait::Tripod).joint(kHip).forcingTerm().write(good);
+  const std::string text = good.str();
+
+  EXPECT_NE(readError("elanfis 2\n").find("format version 2"), std::string::npos);
+  EXPECT_NE(readError("forest 1\n").find("unknown model type 'forest'"), std::string::npos);
+  EXPECT_NE(readError("elanfis 1\nmembership triangle\n").find("line 2: membership"), std::string::npos);
+  const std::string truncated = text.substr(0, text.size() / 2);
+  EXPECT_NE(readError(truncated).find("bad-model.txt: line"), std::string::npos);
+  std::string bad_number = text;
+  bad_number.replace(bad_number.find("\nrule ") + 6, 1, "x");
+  EXPECT_NE(readError(bad_number).find("rule centre"), std::string::npos);
+  EXPECT_NE(readError("elanfis 1\nmembership von_mises\nrules 1\nrule 0 1 1 0 0\n").find("needs 6 value(s)"),
+            std::string::npos);
+}
+
+TEST(Lwr, SaveAndLoadRoundTripAndWrapContinuity) {
+  const ForcingTrainingData data = forcingTrainingData(defaultConfig(), Gait::Tripod, kKnee);
+  const LocallyWeightedRegression f = LocallyWeightedRegression::fit(30, data.phase, data.target);
+  std::stringstream text;
+  f.write(text);
+  const auto back = readFunctionApproximator(text, "lwr.txt");
+  EXPECT_EQ(back->typeName(), "lwr");
+  for (double p = 0; p < kTwoPi; p += 0.1) EXPECT_EQ(back->predictRealTime(p), f.predictRealTime(p));
+  EXPECT_LT(std::abs(f.predictRealTime(kTwoPi - 1e-9) - f.predictRealTime(1e-9)), 1e-6 * rangeOf(f));
+}
+
+// The comparison at equal basis counts, on the integrated DMP. The
+// figures are printed; docs/motion-benchmarks.md has the table.
+TEST(ElanfisVersusLwr, ElanfisIsAtLeastAsAccurateAtEqualBasisCounts) {
+  const Config& config = defaultConfig();
+  for (int bases : {10, 30, 50}) {
+    for (Gait gait : kWalkingGaits) {
+      for (int joint : {kHip, kKnee}) {
+        const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
+        ElanfisParams params = config.elanfis;
+        params.rules = bases;
+        const Elanfis elanfis = Elanfis::fit(params, elanfisSeed(config, gait, joint), data.phase, data.target,
+                                             data.validation_phase, data.validation_target);
+        const LocallyWeightedRegression lwr = LocallyWeightedRegression::fit(bases, data.phase, data.target);
+        const double e = reproductionRms(config, gait, joint, elanfis.clone());
+        const double l = reproductionRms(config, gait, joint, lwr.clone());
+        std::cout << "[ " << bases << " bases " << gaitName(gait) << " " << jointName(joint) << ": ELANFIS "
+                  << e / kDeg << " deg, LWR " << l / kDeg << " deg ]\n";
+        EXPECT_LE(e, l) << bases << " bases, " << gaitName(gait) << " " << jointName(joint);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hexapod::motion::test

@@ -1,0 +1,253 @@
+// The controller step: CPG + 12 DMPs, gait transitions, modulation, limits.
+#include "hexapod/motion/locomotion_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "hexapod/kinematics.hpp"
+#include "test_support.hpp"
+
+namespace hexapod::motion::test {
+namespace {
+
+Config configWithInitialGait(Gait gait) {
+  Config c = defaultConfig();
+  c.gait.initial_gait = gait;
+  return c;
+}
+
+struct Recorder {
+  std::vector<JointTargets> targets;
+  std::vector<CpgOutput> cpg;
+};
+
+Recorder runFor(LocomotionController& controller, double seconds) {
+  Recorder r;
+  const long ticks = std::lround(seconds / controller.dt());
+  JointTargets out;
+  CpgOutput cpg;
+  for (long k = 0; k < ticks; ++k) {
+    controller.step(out, cpg);
+    r.targets.push_back(out);
+    r.cpg.push_back(cpg);
+  }
+  return r;
+}
+
+// Largest change of any joint target from one tick to the next; `previous`
+// is the target before the first of `r`.
+double maxStep(const Recorder& r, const JointTargets* previous = nullptr) {
+  double worst = 0;
+  for (std::size_t k = 0; k < r.targets.size(); ++k) {
+    const JointTargets* before = k == 0 ? previous : &r.targets[k - 1];
+    if (!before) continue;
+    for (int j = 0; j < kNumJoints; ++j) worst = std::max(worst, std::abs(r.targets[k].q[j] - before->q[j]));
+  }
+  return worst;
+}
+
+// Stepping frequency of one joint target: upward crossings of its mean.
+double steppingFrequencyHz(const Recorder& r, int joint, double dt) {
+  double mean = 0;
+  for (const auto& t : r.targets) mean += t.q[joint];
+  mean /= r.targets.size();
+  std::vector<double> crossings;
+  for (std::size_t k = 1; k < r.targets.size(); ++k) {
+    const double a = r.targets[k - 1].q[joint] - mean, b = r.targets[k].q[joint] - mean;
+    if (a < 0 && b >= 0) crossings.push_back((k - 1 + a / (a - b)) * dt);
+  }
+  if (crossings.size() < 2) return 0;
+  return (crossings.size() - 1) / (crossings.back() - crossings.front());
+}
+
+std::array<double, 2> standingAngles() {
+  const LegAngles s = standingPose(defaultConfig().robot);
+  return {s.hip, s.knee};
+}
+
+TEST(LocomotionController, ResetStartsAtTheStandingPoseOnTheInitialGaitsLags) {
+  LocomotionController controller(defaultConfig(), defaultLibrary());
+  JointTargets out;
+  CpgOutput cpg;
+  controller.step(out, cpg);
+  const auto stand = standingAngles();
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_NEAR(out.q[j], stand[j % 2], 1e-3) << j;
+  EXPECT_LT(maxLagError(cpg.phase, gaitPhaseOffsets(defaultConfig().gait.initial_gait)), 1e-9);
+  EXPECT_EQ(cpg.gait, defaultConfig().gait.initial_gait);
+  EXPECT_NEAR(controller.time(), controller.dt(), 1e-15);
+}
+
+TEST(LocomotionController, StartUpFromTheStandingPoseIsSmoothAndConvergesToTheDemonstration) {
+  const Config& config = defaultConfig();
+  for (Gait gait : kWalkingGaits) {
+    LocomotionController controller(configWithInitialGait(gait), defaultLibrary());
+    const Recorder start = runFor(controller, config.gait.transition_s + 2 * config.gait.period_s);
+    const Recorder steady = runFor(controller, 3 * config.gait.period_s);
+    // Bound: the start-up ramp never steps further per tick than walking itself does.
+    JointTargets stand;
+    for (int j = 0; j < kNumJoints; ++j) stand.q[j] = standingAngles()[j % 2];
+    EXPECT_LE(maxStep(start, &stand), maxStep(steady) * 1.0001) << gaitName(gait);
+    // Steady state: each leg follows its demonstration at its CPG phase.
+    double sum_sq = 0;
+    long n = 0;
+    for (std::size_t k = 0; k < steady.targets.size(); ++k) {
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        for (int joint : {kHip, kKnee}) {
+          const double e = steady.targets[k].q[2 * leg + joint] -
+                           demonstratedJointAngle(config, gait, joint, steady.cpg[k].phase[leg]);
+          sum_sq += e * e;
+          ++n;
+        }
+      }
+    }
+    EXPECT_LT(std::sqrt(sum_sq / n), 0.2 * kDeg) << gaitName(gait);
+  }
+}
+
+TEST(LocomotionController, GaitTransitionsReachTheNewLagsWithinTwoCyclesWithBoundedSteps) {
+  const Config& config = defaultConfig();
+  // Bound on the largest per-tick target step during a transition: 1.25 times
+  // the larger of the two gaits' own steady-state largest step (measured: at
+  // most 1.10 at the defaults). Moving alpha speeds a leg's phase up by
+  // d alpha/dt, analytically up to 1.5 * (2 pi / 3) / transition_s rad/s with the
+  // smoothstep, but the fastest-moving legs are not then at their steepest.
+  constexpr double kStepBoundFactor = 1.25;
+  for (Gait from : kWalkingGaits) {
+    for (Gait to : kWalkingGaits) {
+      if (from == to) continue;
+      LocomotionController controller(configWithInitialGait(from), defaultLibrary());
+      runFor(controller, config.gait.transition_s + 2.0);
+      const Recorder before = runFor(controller, 2.0);
+      ASSERT_TRUE(controller.requestGait(to, 0.0, 0.0));
+      const Recorder during = runFor(controller, 2 * config.gait.period_s);
+      const double lag_at_two_cycles = maxLagError(during.cpg.back().phase, gaitPhaseOffsets(to));
+      const Recorder after = runFor(controller, 3.0);
+      double worst_after = 0;
+      for (const CpgOutput& c : after.cpg) worst_after = std::max(worst_after, maxLagError(c.phase, gaitPhaseOffsets(to)));
+      const double step_bound = kStepBoundFactor * std::max(maxStep(before), maxStep(after));
+      const double step_during = maxStep(during, &before.targets.back());
+      std::cout << "[ " << gaitName(from) << " -> " << gaitName(to) << ": lag error after 2 cycles "
+                << lag_at_two_cycles / kDeg << " deg; largest step " << step_during / kDeg << " deg/tick (walking "
+                << maxStep(before) / kDeg << " -> " << maxStep(after) / kDeg << ") ]\n";
+      EXPECT_LT(lag_at_two_cycles, 1.0 * kDeg) << gaitName(from) << " -> " << gaitName(to);
+      EXPECT_LT(worst_after, 1.0 * kDeg);
+      EXPECT_LE(step_during, step_bound) << gaitName(from) << " -> " << gaitName(to);
+      EXPECT_EQ(during.cpg.back().gait, to);
+      EXPECT_NEAR(after.cpg.back().duty_factor, config.gait.duty_factor[static_cast<int>(to)], 1e-12);
+    }
+  }
+}
+
+TEST(LocomotionController, StandRampsIntoTheStandingPoseAndWalksAgain) {
+  const Config& config = defaultConfig();
+  LocomotionController controller(configWithInitialGait(Gait::Wave), defaultLibrary());
+  const Recorder walking = runFor(controller, config.gait.transition_s + 2.0);
+  ASSERT_TRUE(controller.requestGait(Gait::Stand, 0.0, 0.0));
+  const Recorder ramp = runFor(controller, config.gait.transition_s + 0.5);
+  const auto stand = standingAngles();
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_NEAR(ramp.targets.back().q[j], stand[j % 2], 1e-4) << j;
+  EXPECT_LE(maxStep(ramp, &walking.targets.back()), maxStep(walking) * 1.0001);
+  EXPECT_EQ(ramp.cpg.back().gait, Gait::Stand);
+  ASSERT_TRUE(controller.requestGait(Gait::Tripod, 0.0, 0.0));
+  const Recorder again = runFor(controller, config.gait.transition_s + 2.0);
+  EXPECT_LT(maxLagError(again.cpg.back().phase, gaitPhaseOffsets(Gait::Tripod)), 1.0 * kDeg);
+  EXPECT_GT(std::abs(again.targets.back().q[0] - stand[0]) + std::abs(again.targets[again.targets.size() - 30].q[0] - stand[0]), 1e-2);
+}
+
+TEST(LocomotionController, DoublingTauHalvesTheSteppingFrequency) {
+  const Config& config = defaultConfig();
+  LocomotionController controller(configWithInitialGait(Gait::Ripple), defaultLibrary());
+  runFor(controller, config.gait.transition_s + 2.0);
+  const double f1 = steppingFrequencyHz(runFor(controller, 10 * config.gait.period_s), hipIndex(0), controller.dt());
+  ASSERT_TRUE(controller.requestGait(Gait::Ripple, 2 * config.gait.period_s, 0.0));
+  runFor(controller, config.gait.transition_s + 2.0);
+  const double f2 = steppingFrequencyHz(runFor(controller, 20 * config.gait.period_s), hipIndex(0), controller.dt());
+  std::cout << "[ stepping frequency " << f1 << " Hz at tau, " << f2 << " Hz at 2 tau ]\n";
+  EXPECT_NEAR(f1, 1.0 / config.gait.period_s, 0.01 / config.gait.period_s);
+  EXPECT_NEAR(f2 / f1, 0.5, 0.005);
+  EXPECT_NEAR(controller.periodS(), 2 * config.gait.period_s, 1e-12);
+}
+
+TEST(LocomotionController, StrideScaleScalesTheJointOscillation) {
+  const Config& config = defaultConfig();
+  LocomotionController controller(configWithInitialGait(Gait::Tripod), defaultLibrary());
+  runFor(controller, config.gait.transition_s + 2.0);
+  auto span = [](const Recorder& r, int j) {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& t : r.targets) lo = std::min(lo, t.q[j]), hi = std::max(hi, t.q[j]);
+    return hi - lo;
+  };
+  const Recorder full = runFor(controller, 2.0);
+  controller.setStrideScale(0.5);
+  runFor(controller, config.gait.transition_s + 2.0);
+  const Recorder half = runFor(controller, 2.0);
+  for (int j : {0, 1}) EXPECT_NEAR(span(half, j) / span(full, j), 0.5, 0.01) << j;
+}
+
+TEST(LocomotionController, BadRequestsAreRefusedAndChangeNothing) {
+  LocomotionController a(defaultConfig(), defaultLibrary()), b(defaultConfig(), defaultLibrary());
+  runFor(a, 1.0);
+  runFor(b, 1.0);
+  const double nan = std::nan("");
+  EXPECT_FALSE(a.requestGait(Gait::Wave, -1.0, 0.0));
+  EXPECT_FALSE(a.requestGait(Gait::Wave, a.minPeriodS() * 0.99, 0.0));
+  EXPECT_FALSE(a.requestGait(Gait::Wave, LocomotionController::kMaxPeriodS * 1.01, 0.0));
+  EXPECT_FALSE(a.requestGait(Gait::Wave, nan, 0.0));
+  EXPECT_FALSE(a.requestGait(Gait::Wave, 1.0, -1.0));
+  EXPECT_FALSE(a.requestGait(static_cast<Gait>(7), 1.0, 0.0));
+  const Recorder ra = runFor(a, 2.0), rb = runFor(b, 2.0);
+  for (std::size_t k = 0; k < ra.targets.size(); ++k) {
+    ASSERT_EQ(ra.targets[k].q, rb.targets[k].q) << k;
+    ASSERT_EQ(ra.cpg[k].phase, rb.cpg[k].phase) << k;
+  }
+  EXPECT_TRUE(a.requestGait(Gait::Wave, a.minPeriodS(), 0.0));
+  EXPECT_TRUE(a.requestGait(Gait::Wave, LocomotionController::kMaxPeriodS, 0.0));
+}
+
+TEST(LocomotionController, TargetsStayInsideTheJointLimitsThroughEverything) {
+  const Config& config = defaultConfig();
+  LocomotionController controller(config, defaultLibrary());
+  std::vector<Recorder> parts;
+  parts.push_back(runFor(controller, 3.0));
+  controller.setStrideScale(LocomotionController::kMaxStrideScale);
+  for (Gait g : {Gait::Wave, Gait::Stand, Gait::Ripple, Gait::Tripod, Gait::Wave}) {
+    controller.requestGait(g, g == Gait::Ripple ? controller.minPeriodS() : 0.0, 0.3);
+    parts.push_back(runFor(controller, 0.4));  // a new request before the last one finished
+  }
+  parts.push_back(runFor(controller, 3.0));
+  for (const Recorder& r : parts) {
+    for (const JointTargets& t : r.targets) {
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        EXPECT_GE(t.q[hipIndex(leg)], config.robot.hip_min_rad);
+        EXPECT_LE(t.q[hipIndex(leg)], config.robot.hip_max_rad);
+        EXPECT_GE(t.q[kneeIndex(leg)], config.robot.knee_min_rad);
+        EXPECT_LE(t.q[kneeIndex(leg)], config.robot.knee_max_rad);
+        EXPECT_TRUE(std::isfinite(t.qd[hipIndex(leg)]) && std::isfinite(t.qd[kneeIndex(leg)]));
+      }
+    }
+  }
+}
+
+TEST(LocomotionController, ConvergesFromRandomPhasesAndIsDeterministic) {
+  const Config& config = defaultConfig();
+  LocomotionController controller(configWithInitialGait(Gait::Wave), defaultLibrary());
+  std::mt19937 generator(99);
+  std::uniform_real_distribution<double> uniform(0.0, kTwoPi);
+  std::array<double, kNumLegs> start{};
+  for (double& p : start) p = uniform(generator);
+  controller.resetPhases(start);
+  const Recorder first = runFor(controller, 10.0);
+  EXPECT_LT(maxLagError(first.cpg.back().phase, gaitPhaseOffsets(Gait::Wave)), 1.0 * kDeg);
+  controller.reset();
+  controller.resetPhases(start);
+  const Recorder second = runFor(controller, 10.0);
+  for (std::size_t k = 0; k < first.targets.size(); ++k) ASSERT_EQ(first.targets[k].q, second.targets[k].q);
+  (void)config;
+}
+
+}  // namespace
+}  // namespace hexapod::motion::test

@@ -1,0 +1,108 @@
+// Micro-benchmarks of the motion core; docs/motion-benchmarks.md has the
+// tables and the command.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "hexapod/motion/elanfis.hpp"
+#include "hexapod/motion/locomotion_controller.hpp"
+#include "hexapod/motion/lwr.hpp"
+
+namespace hexapod::motion {
+namespace {
+
+const Config& baseConfig() {
+  static const Config config = loadConfig(defaultConfigPath());
+  return config;
+}
+
+Config withRules(int rules) {
+  Config c = baseConfig();
+  c.elanfis.rules = rules;
+  return c;
+}
+
+// One controller step (CPG + 12 DMPs) in steady walking, per rule count.
+void BM_ControllerStep(benchmark::State& state) {
+  const Config config = withRules(static_cast<int>(state.range(0)));
+  const GaitLibrary library = GaitLibrary::train(config);
+  LocomotionController controller(config, library);
+  JointTargets out;
+  CpgOutput cpg;
+  for (int k = 0; k < 500; ++k) controller.step(out, cpg);  // past the start-up ramp
+  for (auto _ : state) {
+    controller.step(out, cpg);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ControllerStep)->Arg(10)->Arg(30)->Arg(50);
+
+// The same during a gait transition (two gaits' forcing terms blended).
+void BM_ControllerStepDuringTransition(benchmark::State& state) {
+  const Config config = withRules(static_cast<int>(state.range(0)));
+  const GaitLibrary library = GaitLibrary::train(config);
+  LocomotionController controller(config, library);
+  JointTargets out;
+  CpgOutput cpg;
+  for (int k = 0; k < 500; ++k) controller.step(out, cpg);
+  long ticks = 0;
+  for (auto _ : state) {
+    if (ticks++ % 100 == 0) {
+      state.PauseTiming();
+      controller.requestGait(ticks % 200 == 1 ? Gait::Wave : Gait::Tripod, 0.0, 10.0);
+      state.ResumeTiming();
+    }
+    controller.step(out, cpg);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ControllerStepDuringTransition)->Arg(30);
+
+void BM_TrainGaitLibrary(benchmark::State& state) {
+  const Config config = withRules(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(GaitLibrary::train(config));
+}
+BENCHMARK(BM_TrainGaitLibrary)->Arg(30)->Unit(benchmark::kMillisecond);
+
+double reproductionRmsDeg(const Config& config, Gait gait, int joint, std::unique_ptr<FunctionApproximator> f) {
+  const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
+  const RhythmicDmp dmp({config.dmp.alpha_z, config.dmp.beta_z}, data.tau, data.goal, std::move(f));
+  auto demo = [&](double p) { return demonstratedJointAngle(config, gait, joint, p); };
+  const double p0 = 0.37, eps = 1e-6;
+  const DmpState start{demo(p0), data.tau * (demo(p0 + eps) - demo(p0 - eps)) / (2 * eps)};
+  return measureReproduction(dmp, demo, data.tau, 1.0 / config.controller.rate_hz, p0, start, 6, 2).rms_rad * 180.0 /
+         kPi;
+}
+
+// Training time of one gait (hip and knee forcing terms) and the worse of the
+// two joints' integrated reproduction RMS, at equal basis counts.
+// Args: gait, basis count, approximator (0 ELANFIS, 1 LWR).
+void BM_TrainForcingTerms(benchmark::State& state) {
+  const Gait gait = static_cast<Gait>(state.range(0));
+  const int bases = static_cast<int>(state.range(1));
+  const bool lwr = state.range(2) == 1;
+  const Config config = withRules(bases);
+  const ForcingTrainingData hip = forcingTrainingData(config, gait, kHip);
+  const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee);
+  auto fitOne = [&](const ForcingTrainingData& d, int joint) -> std::unique_ptr<FunctionApproximator> {
+    if (lwr) return LocallyWeightedRegression::fit(bases, d.phase, d.target).clone();
+    return Elanfis::fit(config.elanfis, elanfisSeed(config, gait, joint), d.phase, d.target, d.validation_phase,
+                        d.validation_target)
+        .clone();
+  };
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fitOne(hip, kHip));
+    benchmark::DoNotOptimize(fitOne(knee, kKnee));
+  }
+  state.counters["hip_rms_deg"] = reproductionRmsDeg(config, gait, kHip, fitOne(hip, kHip));
+  state.counters["knee_rms_deg"] = reproductionRmsDeg(config, gait, kKnee, fitOne(knee, kKnee));
+  state.SetLabel(std::string(gaitName(gait)) + (lwr ? " LWR" : " ELANFIS"));
+}
+BENCHMARK(BM_TrainForcingTerms)
+    ->ArgsProduct({{0, 1, 2}, {10, 30, 50}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace hexapod::motion
+
+BENCHMARK_MAIN();
