@@ -2,9 +2,13 @@
 # hexapod_sim is the library (model, ground force, world, LCM node); the
 # executable's main only wires it together. docs/simulator.md explains it.
 add_library(hexapod_sim
-  src/ground_force.cpp)
+  src/ground_force.cpp
+  src/interpolation.cpp
+  src/sim_model.cpp
+  src/sim_world.cpp
+  src/simulation.cpp)
 target_include_directories(hexapod_sim PUBLIC include)
 target_link_libraries(hexapod_sim
-  PUBLIC hexapod_common hexapod_lcmtypes PkgConfig::ODE
+  PUBLIC hexapod_common hexapod_lcmtypes PkgConfig::ODE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixdense_shared)

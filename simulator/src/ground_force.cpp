@@ -327,6 +327,17 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     }
   }
   if (ok && t < h * (1 - 1e-12)) ok = false;
+  {
+    long ns = 0, nf = 0, nj = 0, nsetup = 0;
+    CVodeGetNumLinSolvSetups(sv.mem, &nsetup);
+    stats_.lu_setups += nsetup;
+    CVodeGetNumSteps(sv.mem, &ns);
+    CVodeGetNumRhsEvals(sv.mem, &nf);
+    CVodeGetNumJacEvals(sv.mem, &nj);
+    stats_.internal_steps += ns;
+    stats_.rhs_evals += nf;
+    stats_.jac_evals += nj;
+  }
 
   if (ok) {
     const double* Q = sv.impulse.data();

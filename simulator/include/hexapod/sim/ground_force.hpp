@@ -57,6 +57,10 @@ struct GroundStats {
   int64_t late_touchdowns = 0;  // found below ground at a step's start, unanchored
   int64_t slips = 0;          // Coulomb re-anchorings
   int64_t cvode_failures = 0; // integration errors (the force then falls back to explicit)
+  int64_t internal_steps = 0; // CVODE's own steps, summed
+  int64_t rhs_evals = 0;      // right-hand side evaluations, summed
+  int64_t jac_evals = 0;      // Jacobian evaluations
+  int64_t lu_setups = 0;      // dense LU factorisations
 };
 
 // The problem handed to integrate(): n feet, their states, their mobility.

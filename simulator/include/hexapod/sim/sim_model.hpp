@@ -1,0 +1,38 @@
+// The simulator's model: every parameter that does not change during a run,
+// derived once from the Config (MuJoCo's mjModel, ../shared/STYLE.md). The
+// state lives elsewhere (SimWorld, Simulation); step functions take both.
+#pragma once
+
+#include <array>
+
+#include "hexapod/config.hpp"
+
+namespace hexapod::sim {
+
+enum class GroundModel { Cvode, Explicit, OdeSoftContact };
+
+struct SimModel {
+  Config config;                  // the parameters as read, for reference
+  double physics_dt_s = 0;        // s
+  double control_period_s = 0;    // s, 1 / controller.rate_hz
+  int steps_per_control = 0;      // round(control period / physics step)
+  double gravity_m_per_s2 = 0;
+  GroundModel ground_model = GroundModel::Cvode;
+
+  // Hip positions in the body frame, per leg (0 fore-left .. 5 hind-right).
+  std::array<std::array<double, 3>, kNumLegs> hip_body_m{};
+  std::array<double, kNumJoints> stand_q{};   // rad, the standing pose
+  std::array<double, kNumJoints> q_min{}, q_max{};  // rad, joint limits
+  std::array<double, kNumJoints> kp{}, kd{};  // PD gains per joint
+  double torque_limit_n_m = 0;
+  double total_mass_kg = 0;
+  double body_start_z_m = 0;      // body centre height at start: feet on the ground + initial drop
+
+  // Throws ConfigError when the control period is not a whole number of
+  // physics steps, or the standing pose is out of reach.
+  static SimModel fromConfig(const Config& config);
+
+  bool isLeft(int leg) const { return leg < 3; }
+};
+
+}  // namespace hexapod::sim

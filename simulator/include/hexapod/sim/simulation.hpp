@@ -1,0 +1,80 @@
+// One simulated robot: the ODE world, the ground force and the joint command,
+// stepped at the physics rate. No LCM and no clock here: the node decides when
+// targets are taken and how time is paced, so this class is deterministic and
+// testable on its own.
+#pragma once
+
+#include <hexapod/robot_state_t.hpp>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "hexapod/sim/ground_force.hpp"
+#include "hexapod/sim/interpolation.hpp"
+#include "hexapod/sim/sim_model.hpp"
+#include "hexapod/sim/sim_world.hpp"
+
+namespace hexapod::sim {
+
+// Where a step's time goes (for the benchmark and issue 8's profile).
+struct StepTiming {
+  int64_t steps = 0;
+  int64_t ode_ns = 0;       // dWorldStep / dWorldQuickStep
+  int64_t ground_ns = 0;    // mobility + CVODE ground force
+  int64_t control_ns = 0;   // interpolation + PD
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const SimModel& model, WorldOptions options = {});
+
+  // Sim time, s: steps * physics_dt (exact multiples, no accumulated sum).
+  double time() const { return static_cast<double>(steps_) * model_.physics_dt_s; }
+  int64_t steps() const { return steps_; }
+
+  // Starts a new segment per joint from the current command to (q, qd) over
+  // one control period (the timing contract: target t = T_k is reached at
+  // T_k + period).
+  void setTargets(const std::array<double, kNumJoints>& q, const std::array<double, kNumJoints>& qd);
+  // Watchdog actions: hold the current command; ramp to the standing pose.
+  void holdCommand();
+  void rampToStand(double duration_s);
+
+  void step();                 // one physics step
+  void advance(int steps);     // several
+
+  void commanded(std::array<double, kNumJoints>& q, std::array<double, kNumJoints>& qd) const;
+  // Fills everything but utime and seq.
+  void snapshot(robot_state_t& out) const;
+
+  const SimModel& model() const { return model_; }
+  SimWorld& world() { return *world_; }
+  const SimWorld& world() const { return *world_; }
+  const GroundStats& groundStats() const { return ground_->stats(); }
+  const StepTiming& timing() const { return timing_; }
+  const std::array<FootContact, kMaxFeet>& contacts() const { return contacts_; }
+  // Ground force on each foot over the last step (impulse-averaged), world, N.
+  const std::array<double, 3 * kMaxFeet>& footForces() const { return grf_; }
+  bool footLoaded(int leg) const { return loaded_[leg]; }
+
+ private:
+  void segmentsTo(Interpolation kind, double duration, const std::array<double, kNumJoints>& q,
+                  const std::array<double, kNumJoints>& qd);
+  void groundStep(double h);
+
+  const SimModel& model_;
+  std::unique_ptr<SimWorld> world_;
+  std::unique_ptr<GroundForceIntegrator> ground_;
+  std::array<FootContact, kMaxFeet> contacts_{};
+  std::array<CubicSegment, kNumJoints> segments_{};
+  std::array<double, kNumJoints> tau_{};
+  std::array<double, 3 * kMaxFeet> grf_{};
+  std::array<bool, kNumLegs> loaded_{};
+  GroundProblem problem_;
+  GroundResult result_;
+  int64_t steps_ = 0;
+  StepTiming timing_;
+};
+
+}  // namespace hexapod::sim

@@ -1,0 +1,46 @@
+#include "hexapod/sim/sim_model.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "hexapod/kinematics.hpp"
+
+namespace hexapod::sim {
+
+SimModel SimModel::fromConfig(const Config& c) {
+  SimModel m;
+  m.config = c;
+  m.physics_dt_s = c.simulator.physics_dt_s;
+  m.control_period_s = 1.0 / c.controller.rate_hz;
+  const double ratio = m.control_period_s / m.physics_dt_s;
+  m.steps_per_control = static_cast<int>(std::lround(ratio));
+  if (m.steps_per_control < 1 || std::abs(ratio - m.steps_per_control) > 1e-6) {
+    throw ConfigError(c.source + ": field 'simulator.physics_dt_s': expected a whole fraction of the control period 1/controller.rate_hz = " +
+                      std::to_string(m.control_period_s) + " s");
+  }
+  m.gravity_m_per_s2 = c.simulator.gravity_m_per_s2;
+  m.ground_model = c.ground.model == "explicit"           ? GroundModel::Explicit
+                   : c.ground.model == "ode_soft_contact" ? GroundModel::OdeSoftContact
+                                                          : GroundModel::Cvode;
+  const RobotParams& r = c.robot;
+  const LegAngles stand = standingPose(r);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    m.hip_body_m[leg] = {r.hip_x_m[leg % 3], leg < 3 ? r.hip_y_m : -r.hip_y_m, r.hip_z_m};
+    m.stand_q[hipIndex(leg)] = stand.hip;
+    m.stand_q[kneeIndex(leg)] = stand.knee;
+    m.q_min[hipIndex(leg)] = r.hip_min_rad;
+    m.q_max[hipIndex(leg)] = r.hip_max_rad;
+    m.q_min[kneeIndex(leg)] = r.knee_min_rad;
+    m.q_max[kneeIndex(leg)] = r.knee_max_rad;
+    m.kp[hipIndex(leg)] = c.joint_control.hip_kp_n_m_per_rad;
+    m.kd[hipIndex(leg)] = c.joint_control.hip_kd_n_m_s_per_rad;
+    m.kp[kneeIndex(leg)] = c.joint_control.knee_kp_n_m_per_rad;
+    m.kd[kneeIndex(leg)] = c.joint_control.knee_kd_n_m_s_per_rad;
+  }
+  m.torque_limit_n_m = c.joint_control.torque_limit_n_m;
+  m.total_mass_kg = r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg);
+  m.body_start_z_m = r.stand_height_m - r.hip_z_m + c.simulator.initial_drop_m;
+  return m;
+}
+
+}  // namespace hexapod::sim

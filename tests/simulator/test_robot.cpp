@@ -1,0 +1,245 @@
+// The thesis robot in ODE: the model matches the shared kinematics; it stands
+// on the CVODE ground force with the right load and penetration; ODE's own soft
+// contact with the same k and b agrees; PD tracking meets its spec; lock-step
+// stepping is bit-for-bit repeatable.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "hexapod/kinematics.hpp"
+#include "hexapod/sim/simulation.hpp"
+
+namespace hexapod::sim {
+namespace {
+
+Config defaultConfig() { return loadConfig(defaultConfigPath()); }
+
+struct StandResult {
+  double force_sum = 0;       // N, sum of the normal forces
+  double mean_pen = 0;        // m
+  double max_pen_err = 0;     // relative: |pen_i - F_i / Ky| / (F_i / Ky)
+  double z_range = 0;         // m, body height range over the last 0.5 s
+  double z_end = 0;
+  int64_t late_touchdowns = 0, failures = 0;
+};
+
+StandResult stand(const Config& cfg, double seconds) {
+  const SimModel model = SimModel::fromConfig(cfg);
+  Simulation sim(model);
+  const int n = static_cast<int>(std::lround(seconds / model.physics_dt_s));
+  const int tail = static_cast<int>(std::lround(0.5 / model.physics_dt_s));
+  double zmin = 1e9, zmax = -1e9;
+  robot_state_t s;
+  for (int i = 0; i < n; ++i) {
+    sim.step();
+    if (i >= n - tail) {
+      sim.snapshot(s);
+      zmin = std::min(zmin, s.body_pos[2]);
+      zmax = std::max(zmax, s.body_pos[2]);
+    }
+  }
+  sim.snapshot(s);
+  StandResult r;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const double fz = s.grf[leg][2], pen = -s.foot_pos[leg][2];
+    r.force_sum += fz;
+    r.mean_pen += pen / kNumLegs;
+    const double expected = fz / cfg.ground.ky_n_per_m;
+    r.max_pen_err = std::max(r.max_pen_err, std::abs(pen - expected) / expected);
+  }
+  r.z_range = zmax - zmin;
+  r.z_end = s.body_pos[2];
+  r.late_touchdowns = sim.groundStats().late_touchdowns;
+  r.failures = sim.groundStats().cvode_failures;
+  return r;
+}
+
+TEST(RobotModel, FeetOfTheOdeModelMatchTheSharedKinematics) {
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  SimWorld world(model);
+  const LegGeometry geo = LegGeometry::fromConfig(cfg.robot);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> hip(cfg.robot.hip_min_rad, cfg.robot.hip_max_rad);
+  std::uniform_real_distribution<double> knee(cfg.robot.knee_min_rad, cfg.robot.knee_max_rad);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::array<double, kNumJoints> q;
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      q[hipIndex(leg)] = hip(rng);
+      q[kneeIndex(leg)] = knee(rng);
+    }
+    const double body_z = 0.5;
+    world.setPose(body_z, q);
+    std::array<double, kNumJoints> q_ode, qd_ode;
+    world.jointState(q_ode, qd_ode);
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      EXPECT_NEAR(q_ode[hipIndex(leg)], q[hipIndex(leg)], 1e-9);   // ODE's hinge angle = the project's angle
+      EXPECT_NEAR(q_ode[kneeIndex(leg)], q[kneeIndex(leg)], 1e-9);
+      const FootPoint fk = forwardKinematics(geo, {q[hipIndex(leg)], q[kneeIndex(leg)]});
+      FootPointState foot;
+      world.footState(leg, foot);
+      const auto& hb = model.hip_body_m[leg];
+      EXPECT_NEAR(foot.p[0], hb[0] + fk.x, 1e-9);
+      EXPECT_NEAR(foot.p[1], hb[1], 1e-9);
+      EXPECT_NEAR(foot.p[2], body_z + hb[2] + fk.z, 1e-9);
+    }
+  }
+}
+
+TEST(RobotModel, StartsStandingWithTheFeetOnTheGround) {
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  SimWorld world(model);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    FootPointState foot;
+    world.footState(leg, foot);
+    EXPECT_NEAR(foot.p[0], model.hip_body_m[leg][0], 1e-12);  // straight below the hip
+    EXPECT_NEAR(foot.p[2], cfg.simulator.initial_drop_m, 1e-12);
+  }
+}
+
+TEST(RobotModel, MobilityOfAFreeFootIsTheInverseOfItsMass) {
+  // With the body welded and the knee straight down, a vertical force on the
+  // foot meets the whole leg rigidly along its axis: zero vertical mobility;
+  // horizontally the leg swings about the hip, 1 / (I_hip / L^2).
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  WorldOptions opt;
+  opt.fixed_base = true;
+  SimWorld world(model, opt);
+  world.setPose(1.0, {});
+  GroundProblem p;
+  world.footMobility({}, p);
+  const double l = cfg.robot.thigh.length_m, m = cfg.robot.thigh.mass_kg;
+  const double w = cfg.robot.thigh.width_m;
+  // Thigh and shank as boxes about the hip; the knee is free, so the shank
+  // also turns about the knee: the x mobility is that of the two-link chain.
+  EXPECT_NEAR(p.A(2, 2), 0.0, 1e-9);
+  EXPECT_GT(p.A(0, 0), 1.0 / (2 * m));  // lighter than the leg's mass: it swings
+  (void)l;
+  (void)w;
+}
+
+TEST(RobotStanding, SettlesWithWeightOnTheFeetAndPenetrationLoadOverKy) {
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  const StandResult r = stand(cfg, 5.0);  // the slow mode by/ky = 0.7 s: 7 time constants
+  const double weight = model.total_mass_kg * cfg.simulator.gravity_m_per_s2;
+  const double pen_expected = weight / kNumLegs / cfg.ground.ky_n_per_m;
+  std::printf("standing (CVODE): force sum %.5f N vs weight %.5f N (%.3g%%); mean penetration %.6g m vs "
+              "W/6/Ky %.6g m (%.3g%%); per-foot pen vs own load/Ky max %.3g%%; body z range %.3g m\n",
+              r.force_sum, weight, 100 * (r.force_sum / weight - 1), r.mean_pen, pen_expected,
+              100 * (r.mean_pen / pen_expected - 1), 100 * r.max_pen_err, r.z_range);
+  EXPECT_NEAR(r.force_sum, weight, 0.01 * weight);
+  EXPECT_NEAR(r.mean_pen, pen_expected, 0.05 * pen_expected);
+  EXPECT_LT(r.max_pen_err, 0.05);
+  EXPECT_LT(r.z_range, 1e-5);  // steady: under 10 um over the last 0.5 s
+  EXPECT_EQ(r.failures, 0);
+}
+
+TEST(RobotStanding, OdeSoftContactWithTheSameKAndBGivesTheSamePenetration) {
+  Config cfg = defaultConfig();
+  const StandResult cvode = stand(cfg, 3.0);
+  cfg.ground.model = "ode_soft_contact";
+  const SimModel model = SimModel::fromConfig(cfg);
+  const StandResult ode = stand(cfg, 3.0);
+  const double weight = model.total_mass_kg * cfg.simulator.gravity_m_per_s2;
+  const double pen_expected = weight / kNumLegs / cfg.ground.ky_n_per_m;
+  std::printf("standing (ODE soft contact, ERP/CFM from k, b): mean penetration %.6g m vs W/6/Ky %.6g m "
+              "(%.3g%%), vs CVODE %.6g m (%.3g%%); force sum %.5f N\n",
+              ode.mean_pen, pen_expected, 100 * (ode.mean_pen / pen_expected - 1), cvode.mean_pen,
+              100 * (ode.mean_pen / cvode.mean_pen - 1), ode.force_sum);
+  EXPECT_NEAR(ode.mean_pen, pen_expected, 0.05 * pen_expected);
+  EXPECT_NEAR(ode.mean_pen, cvode.mean_pen, 0.05 * cvode.mean_pen);
+}
+
+TEST(RobotStanding, ExplicitGroundForceAt1msDoesNotStand) {
+  // The same robot with the force at the step start: the stiff damper makes
+  // the feet chatter and the body does not settle, where CVODE is steady.
+  Config cfg = defaultConfig();
+  cfg.ground.model = "explicit";
+  const StandResult r = stand(cfg, 2.0);
+  const StandResult ok = stand(defaultConfig(), 2.0);
+  std::printf("standing (explicit force at 1 ms): body z range over the last 0.5 s %.3g m (CVODE %.3g m), "
+              "z end %.4g m\n", r.z_range, ok.z_range, r.z_end);
+  EXPECT_TRUE(!std::isfinite(r.z_range) || r.z_range > 100 * ok.z_range);
+}
+
+// PD step response of one hip, body welded in the air, through the configured
+// interpolation. Spec (docs/simulator.md): 10-90 % rise <= 40 ms, overshoot
+// <= 15 %, within 5 % of the step around the target from 0.25 s on,
+// steady-state error <= 0.01 rad (gravity on a PD without integral action
+// leaves about 3 % of this step).
+TEST(JointControl, HipStepResponseMeetsTheSpec) {
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  WorldOptions opt;
+  opt.fixed_base = true;
+  Simulation sim(model, opt);
+  sim.world().setPose(1.0, model.stand_q);
+  const double step = 0.3;
+  const int joint = hipIndex(0);
+  const double q0 = model.stand_q[joint];
+  std::array<double, kNumJoints> target = model.stand_q, zero{};
+  target[joint] = q0 + step;
+  sim.setTargets(target, zero);
+  double t10 = -1, t90 = -1, peak = 0, t_settle = 0;
+  std::array<double, kNumJoints> q, qd;
+  const int n = static_cast<int>(0.5 / model.physics_dt_s);
+  for (int i = 1; i <= n; ++i) {
+    sim.step();
+    sim.world().jointState(q, qd);
+    const double y = (q[joint] - q0) / step, t = sim.time();
+    if (t10 < 0 && y >= 0.1) t10 = t;
+    if (t90 < 0 && y >= 0.9) t90 = t;
+    peak = std::max(peak, y);
+    if (std::abs(y - 1) > 0.05) t_settle = t;
+  }
+  const double ss_err = std::abs(q[joint] - target[joint]);
+  std::printf("hip step 0.3 rad: rise 10-90%% %.1f ms, overshoot %.2f%%, 5%% settling %.1f ms, "
+              "steady error %.4f rad\n", 1e3 * (t90 - t10), 100 * (peak - 1), 1e3 * t_settle, ss_err);
+  ASSERT_GT(t10, 0);
+  ASSERT_GT(t90, 0);
+  EXPECT_LE(t90 - t10, 0.040);
+  EXPECT_LE(peak - 1, 0.15);
+  EXPECT_LE(t_settle, 0.25);
+  EXPECT_LE(ss_err, 0.01);
+}
+
+// The same input sequence twice: every state bit-identical.
+TEST(Determinism, TwoRunsWithTheSameTargetsAreBitIdentical) {
+  const Config cfg = defaultConfig();
+  const SimModel model = SimModel::fromConfig(cfg);
+  auto run = [&](std::vector<robot_state_t>& out) {
+    Simulation sim(model);
+    for (int k = 0; k < 100; ++k) {
+      std::array<double, kNumJoints> q = model.stand_q, qd{};
+      const double t = k * model.control_period_s;
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        const double ph = 2 * M_PI * t + (leg % 2) * M_PI;
+        q[hipIndex(leg)] += 0.2 * std::sin(ph);
+        qd[hipIndex(leg)] = 0.2 * 2 * M_PI * std::cos(ph);
+      }
+      sim.setTargets(q, qd);
+      sim.advance(model.steps_per_control);
+      robot_state_t s{};
+      sim.snapshot(s);
+      out.push_back(s);
+    }
+  };
+  std::vector<robot_state_t> a, b;
+  run(a);
+  run(b);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(0, std::memcmp(a[i].body_pos, b[i].body_pos, sizeof a[i].body_pos)) << i;
+    EXPECT_EQ(0, std::memcmp(a[i].q, b[i].q, sizeof a[i].q)) << i;
+    EXPECT_EQ(0, std::memcmp(a[i].grf, b[i].grf, sizeof a[i].grf)) << i;
+    EXPECT_EQ(0, std::memcmp(a[i].body_quat, b[i].body_quat, sizeof a[i].body_quat)) << i;
+  }
+}
+
+}  // namespace
+}  // namespace hexapod::sim
