@@ -132,8 +132,8 @@ def test_seq_gaps_and_message_counts_name_the_missing_messages(tmp_path):
     gaps = logread.seq_gaps(data)
     assert gaps["HEXAPOD_STATE"] == [(99, 102), (149, 151)]
     assert gaps["HEXAPOD_JOINT_TARGETS"] == [] and gaps["HEXAPOD_CPG"] == []
-    counts = logread.message_counts(data)
-    assert counts["HEXAPOD_STATE"] == {"count": 198, "first_seq": 0, "last_seq": 200, "missing": 3,
+    counts = logread.channel_counts(data)
+    assert counts["HEXAPOD_STATE"] == {"count": 198, "first": 0, "last": 200, "missing": 3,
                                        "gaps": [[99, 102], [149, 151]]}
     assert counts["HEXAPOD_GAIT_COMMAND"] == {"count": 1}
     assert counts["SOMETHING_ELSE"] == {"count": 3, "unknown": True}

@@ -4,7 +4,7 @@
     data.state.t, data.state.body_pos          # (N,), (N, 3)
     data.targets.q, data.cpg.phase             # (M, 12), (K, 6)
     data.partial, data.error                   # True, "truncated after event ..."
-    seq_gaps(data), message_counts(data)
+    seq_gaps(data), channel_counts(data)
 
 The event framing (sync word, event number, timestamp, channel and data
 lengths, big-endian) is parsed here rather than by `lcm.EventLog`: lcm 1.3.1's
@@ -315,23 +315,27 @@ def seq_gaps(data: LogData) -> dict:
     return gaps
 
 
-def message_counts(data: LogData) -> dict:
-    """Per channel: count, first_seq, last_seq, missing (messages absent between first and last),
-    gaps. Channels without seq (gait commands) have only count. Unknown channels are listed too."""
+def channel_counts(data: LogData) -> dict:
+    """Per channel: count, first and last seq, missing (messages absent between first and last)
+    and gaps. Channels without seq (gait commands) have only count. Unknown channels are listed
+    with "unknown": True."""
     gaps = seq_gaps(data)
     out = {}
     for name, ch in data.channels.items():
         row = {"count": ch.count}
         if name in gaps:
             seq = ch.seq
-            row["first_seq"] = int(seq[0]) if len(seq) else None
-            row["last_seq"] = int(seq[-1]) if len(seq) else None
+            row["first"] = int(seq[0]) if len(seq) else None
+            row["last"] = int(seq[-1]) if len(seq) else None
             row["missing"] = int(sum(max(0, b - a - 1) for a, b in gaps[name]))
             row["gaps"] = [list(g) for g in gaps[name]]
         out[name] = row
     for name, n in sorted(data.unknown_channels.items()):
         out[name] = {"count": n, "unknown": True}
     return out
+
+
+message_counts = channel_counts
 
 
 def channel_filter(regex):

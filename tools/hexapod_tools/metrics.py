@@ -202,7 +202,7 @@ def gait_segments(data, t_start=None, t_end=None):
     t1 = float(st.t[-1]) if t_end is None else min(float(t_end), float(st.t[-1]))
     source = data.targets if len(data.targets) else data.cpg
     if len(source) == 0:
-        return [{"gait": None, "t_start_s": t0, "t_end_s": t1}] if t1 > t0 else []
+        return [{"gait": "unknown", "t_start_s": t0, "t_end_s": t1}] if t1 > t0 else []
     times = channel_time(data, source)
     gaits = np.asarray(source.gait, dtype=int)
     order = np.argsort(times, kind="stable")
@@ -226,12 +226,17 @@ def _stats_deg(x_rad):
     return {"mean": _f(d.mean()), "min": _f(d.min()), "max": _f(d.max()), "max_abs": _f(np.abs(d).max())}
 
 
-def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S) -> dict:
-    """The metrics over states with t0 <= t <= t1. `cfg` is config_values(config); `gait` (a name)
+def _in_window(t, t0, t1, closed_end):
+    return (t >= t0 - 1e-9) & ((t <= t1 + 1e-9) if closed_end else (t < t1 - 1e-9))
+
+
+def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_end=True) -> dict:
+    """The metrics over states with t0 <= t <= t1 (t < t1 if not closed_end: a segment that
+    another follows ends where the next begins). `cfg` is config_values(config); `gait` (a name)
     sets the expected values (duty factor, lags, design speed)."""
     st = data.state
     t_all = np.asarray(st.t, dtype=float)
-    mask = (t_all >= t0 - 1e-9) & (t_all <= t1 + 1e-9)
+    mask = _in_window(t_all, t0, t1, closed_end)
     t = t_all[mask]
     n = int(t.size)
     out = {"gait": gait, "t_start_s": _f(t0), "t_end_s": _f(t1), "samples": n}
@@ -271,7 +276,7 @@ def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S) -> dict:
     cpg_period = None
     if len(cpg):
         ct = channel_time(data, cpg)
-        cm = (ct >= t0 - 1e-9) & (ct <= t1 + 1e-9)
+        cm = _in_window(ct, t0, t1, closed_end)
         if cm.any():
             lags = cpg_lags_deg(np.asarray(cpg.phase)[cm])
             cpg_mean = [circ_mean_deg(lags[:, leg]) for leg in range(6)]
@@ -352,13 +357,16 @@ def gait_metrics(data, config: dict, t_start=None, t_end=None, *, settle_s=0.0,
     segments = gait_segments(data, t0, t1)
     gaits = {s["gait"] for s in segments}
     overall_gait = gaits.pop() if len(gaits) == 1 else None
+    overall_gait = None if overall_gait == "unknown" else overall_gait
     out = window_metrics(data, cfg, t0, t1, overall_gait, debounce_s)
     out["gaits"] = [s["gait"] for s in segments]
     out["mass_kg"] = cfg["mass_kg"]
     out["segments"] = []
-    for s in segments:
+    for k, s in enumerate(segments):
         a = min(s["t_start_s"] + settle_s, s["t_end_s"])
-        m = window_metrics(data, cfg, a, s["t_end_s"], s["gait"], debounce_s)
+        gait = None if s["gait"] == "unknown" else s["gait"]
+        m = window_metrics(data, cfg, a, s["t_end_s"], gait, debounce_s, closed_end=k == len(segments) - 1)
+        m["gait"] = s["gait"]
         m["segment_start_s"] = s["t_start_s"]
         out["segments"].append(m)
     return out

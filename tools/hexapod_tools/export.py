@@ -1,0 +1,151 @@
+"""`tools/hexapod export LOG --format csv|npz`: one table per channel, units in the column names.
+
+Columns are the message fields flattened: `body_pos_x_m`, `body_quat_w`,
+`q_3_rad`, `foot_pos_2_z_m`, `grf_0_z_N`, `tau_5_N_m`, `body_vel_x_m_per_s`,
+`contact_4`, plus `log_utime_us` (the logger's timestamp of the event). Axes of
+length 3 are named x, y, z, the quaternion w, x, y, z, others by index (legs
+0..5, joints 0..11). Units come from lcmtypes/*.lcm; dimensionless fields
+have none. CSV writes one file per channel (CHANNEL.csv) in a directory, with
+floats written to round-trip exactly; NPZ writes one structured array per
+channel, keyed by channel name.
+"""
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from . import logread, schema
+from .cli import command_main
+from .progress import Progress, add_argument as add_progress_argument, resolve
+
+describe = "Write a log's channels as tables (CSV files in a directory, or one NPZ), units in column names."
+
+
+def add_arguments(parser):
+    parser.add_argument("log", help="an LCM log, or a run directory holding hexapod.lcmlog")
+    parser.add_argument("--format", choices=("csv", "npz"), default="csv", help="csv (default) or npz")
+    parser.add_argument("--out", help="csv: directory (default: export/ next to the log); "
+                                      "npz: file (default: hexapod.npz next to the log)")
+    parser.add_argument("--channels", help="only channels whose whole name matches this regex")
+    add_progress_argument(parser)
+
+
+def _axis_names(field_name, size):
+    if field_name == "body_quat" and size == 4:
+        return ["w", "x", "y", "z"]
+    if size == 3:
+        return ["x", "y", "z"]
+    return [str(i) for i in range(size)]
+
+
+def column_names(field: schema.Field) -> list:
+    """Flattened column names of one field, in C order, with its unit appended."""
+    names = [field.name]
+    for size in field.dims:
+        names = [f"{n}_{a}" for n in names for a in _axis_names(field.name, size)]
+    suffix = schema.unit_suffix(field.unit)
+    if suffix and not field.name.endswith("_" + suffix):
+        names = [f"{n}_{suffix}" for n in names]
+    return names
+
+
+def channel_table(channel) -> dict:
+    """{column name: 1-D array} of a decoded channel, in field order, log_utime_us first."""
+    mtype = schema.message_types()[channel.type_name]
+    table = {"log_utime_us": np.asarray(channel.log_utime, dtype=np.int64)}
+    n = len(channel)
+    for f in mtype.fields:
+        values = channel.fields[f.name].reshape(n, -1) if f.dims else channel.fields[f.name].reshape(n, 1)
+        for k, name in enumerate(column_names(f)):
+            table[name] = values[:, k]
+    return table
+
+
+def _cell(v):
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, (bool, np.bool_)):
+        return "1" if v else "0"
+    if isinstance(v, (np.integer,)):
+        return str(int(v))
+    return str(v)
+
+
+def write_csv(data, out_dir, keep=lambda name: True, progress=False) -> list:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    channels = [ch for name, ch in data.channels.items() if keep(name)]
+    total = sum(len(ch) for ch in channels)
+    written, done = [], 0
+    with Progress(total, "export csv", enabled=resolve(progress), unit="rows") as bar:
+        for ch in channels:
+            table = channel_table(ch)
+            path = out_dir / f"{ch.name}.csv"
+            columns = list(table.values())
+            with open(path, "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(table.keys())
+                for i in range(len(ch)):
+                    w.writerow([_cell(col[i]) for col in columns])
+                    if i % 1000 == 0:
+                        bar.update(done + i)
+            done += len(ch)
+            bar.update(done)
+            written.append(path)
+    return written
+
+
+def _structured(table) -> np.ndarray:
+    cols = list(table.items())
+    dtype = []
+    for name, col in cols:
+        if col.dtype == object:
+            width = max([len(str(v)) for v in col] + [1])
+            dtype.append((name, f"U{width}"))
+        else:
+            dtype.append((name, col.dtype))
+    n = len(cols[0][1]) if cols else 0
+    arr = np.zeros(n, dtype=dtype)
+    for name, col in cols:
+        arr[name] = col.astype(str) if col.dtype == object else col
+    return arr
+
+
+def write_npz(data, out_file, keep=lambda name: True, progress=False) -> list:
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    channels = [ch for name, ch in data.channels.items() if keep(name)]
+    arrays = {}
+    with Progress(len(channels), "export npz", enabled=resolve(progress), unit="channels") as bar:
+        for i, ch in enumerate(channels):
+            arrays[ch.name] = _structured(channel_table(ch))
+            bar.update(i + 1)
+    np.savez(out_file, **arrays)
+    return [out_file]
+
+
+def export_log(log, out=None, fmt="csv", channels=None, progress=False, data=None) -> list:
+    """Writes the tables and returns the paths written. `channels` is a regex on channel names."""
+    log = logread.log_path(log)
+    if fmt not in ("csv", "npz"):
+        raise ValueError(f"format must be csv or npz, not {fmt!r}")
+    if data is None:
+        data = logread.read_log(log, progress=progress)
+    keep = logread.channel_filter(channels)
+    if fmt == "csv":
+        return write_csv(data, out or log.parent / "export", keep, progress)
+    return write_npz(data, out or log.parent / "hexapod.npz", keep, progress)
+
+
+def run(args) -> int:
+    log = logread.log_path(args.log)
+    data = logread.read_log(log, progress=args.progress)
+    if data.partial:
+        print(f"export: warning: the log is partial ({data.error}); exporting what was read")
+    written = export_log(log, args.out, args.format, args.channels, args.progress, data=data)
+    for path in written:
+        print(f"export: {path}")
+    return 0
+
+
+main = command_main("export", run)
