@@ -269,3 +269,28 @@ def test_animate_rejects_an_unknown_extension_with_a_message(run_dir, tmp_path):
     d, _ = run_dir
     result = tool("animate", d, "--out", tmp_path / "walk.avi")
     assert result.returncode == 1 and "must end in .gif or .mp4" in result.stderr
+
+
+def test_animate_writes_an_mp4_when_ffmpeg_is_installed(run_dir, tmp_path):
+    from matplotlib import animation as mpl_animation
+    if not mpl_animation.writers.is_available("ffmpeg"):
+        pytest.skip("ffmpeg is not installed")
+    out = tmp_path / "walk.mp4"
+    assert animate.animate(run_dir[0], out, start=1.0, end=1.2, every=10) == 3
+    assert out.read_bytes()[4:8] == b"ftyp"
+
+
+def test_tools_handle_a_log_of_garbage_without_a_traceback(tmp_path):
+    junk = tmp_path / "junk.lcmlog"
+    junk.write_bytes(bytes(range(256)) * 20)
+    rep = tool("report", junk, "--out", tmp_path / "rep")
+    assert rep.returncode == 0 and "partial" in rep.stdout
+    assert json.loads((tmp_path / "rep" / "summary.json").read_text())["metrics"]["samples"] == 0
+    exp = tool("export", junk, "--format", "npz", "--out", tmp_path / "j.npz")
+    assert exp.returncode == 0, exp.stderr
+    with np.load(tmp_path / "j.npz") as z:
+        assert len(z["HEXAPOD_STATE"]) == 0 and "body_pos_x_m" in z["HEXAPOD_STATE"].dtype.names
+    ani = tool("animate", junk, "--out", tmp_path / "j.gif")
+    assert ani.returncode == 1 and "no states to draw" in ani.stderr
+    for r in (rep, exp, ani):
+        assert "Traceback" not in r.stderr

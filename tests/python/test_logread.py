@@ -154,6 +154,6 @@ def test_progress_redraws_are_throttled():
     for i in range(1000):
         bar.update(i)
     bar.close()
-    assert stream.getvalue().count("\r") <= 3
-    assert stream.getvalue().rstrip().endswith("1000 B / 1000 B") is False  # done was 999 when closed
-    assert "99.9%" in stream.getvalue()
+    text = stream.getvalue()
+    assert text.count("\r") <= 3                   # the first draw, maybe one more, and the final one
+    assert text.endswith("99.9% [" + "#" * 30 + "] 999 B / 1000 B\n")

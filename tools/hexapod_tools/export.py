@@ -55,7 +55,7 @@ def channel_table(channel) -> dict:
     table = {"log_utime_us": np.asarray(channel.log_utime, dtype=np.int64)}
     n = len(channel)
     for f in mtype.fields:
-        values = channel.fields[f.name].reshape(n, -1) if f.dims else channel.fields[f.name].reshape(n, 1)
+        values = channel.fields[f.name].reshape(n, int(np.prod(f.dims)) if f.dims else 1)
         for k, name in enumerate(column_names(f)):
             table[name] = values[:, k]
     return table

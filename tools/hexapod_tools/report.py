@@ -182,7 +182,8 @@ def figure_joints(path, data, window, control_period):
                 ax.plot(tt[tmask], np.asarray(jt.q)[tmask, j], color="tab:red", lw=0.8, ls="--", label="target")
             ax.set_ylabel(f"{LEG_LABELS[leg]} {joint}\n(rad)", fontsize=8)
             ax.tick_params(labelsize=8)
-    axes[0, 0].legend(fontsize=8, loc="upper right")
+    if smask.any() or tmask.any():
+        axes[0, 0].legend(fontsize=8, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("simulation time (s)")
     fig.suptitle(f"joint angles: measured, and targets placed at the time they are due (t + {control_period:g} s)",
@@ -241,7 +242,8 @@ def figure_ground_force(path, data, window):
         ax.plot(t, grf[:, 2], color="k", lw=0.8, label="normal Fz")
         ax.plot(t, np.hypot(grf[:, 0], grf[:, 1]), color="tab:orange", lw=0.8, label="tangential |Fxy|")
         ax.set_ylabel(f"{LEG_LABELS[leg]}\n(N)", fontsize=8)
-    axes[0].legend(fontsize=8, loc="upper right")
+    if mask.any():
+        axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("simulation time (s)")
     fig.suptitle("ground reaction force on each foot", fontsize=10)
     fig.tight_layout()
