@@ -6,9 +6,15 @@ add_library(hexapod_sim
   src/interpolation.cpp
   src/sim_model.cpp
   src/sim_world.cpp
-  src/simulation.cpp)
+  src/simulation.cpp
+  src/target_validation.cpp
+  src/sim_node.cpp
+  src/cli.cpp)
 target_include_directories(hexapod_sim PUBLIC include)
 target_link_libraries(hexapod_sim
   PUBLIC hexapod_common hexapod_lcmtypes PkgConfig::ODE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixdense_shared)
+
+add_executable(hexapod-simulator app/main.cpp)
+target_link_libraries(hexapod-simulator PRIVATE hexapod_sim)

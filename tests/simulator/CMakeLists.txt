@@ -10,3 +10,8 @@ add_executable(test_simulator_robot
   test_robot.cpp)
 target_link_libraries(test_simulator_robot PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_robot PROPERTIES LABELS integration)
+
+add_executable(test_simulator_lcm
+  test_node_lcm.cpp)
+target_link_libraries(test_simulator_lcm PRIVATE hexapod_sim GTest::gtest_main)
+gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)

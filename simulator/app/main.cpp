@@ -1,0 +1,57 @@
+// hexapod-simulator: read the config, wire the node, run the loop.
+#include <csignal>
+#include <cstdio>
+
+#include "hexapod/sim/cli.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hexapod;
+  sim::CliOptions opt;
+  std::string error;
+  switch (sim::parseCommandLine(argc, argv, opt, error)) {
+    case sim::CliResult::Help: std::fputs(sim::usage(), stdout); return 0;
+    case sim::CliResult::Error: std::fprintf(stderr, "hexapod-simulator: %s\n%s", error.c_str(), sim::usage()); return 2;
+    case sim::CliResult::Run: break;
+  }
+  sim::SimModel model;
+  try {
+    model = sim::SimModel::fromConfig(loadConfig(opt.config_path));
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "hexapod-simulator: %s\n", e.what());
+    return 2;
+  }
+  lcm::LCM lcm(opt.lcm_url);
+  if (!lcm.good()) {
+    std::fprintf(stderr, "hexapod-simulator: cannot open LCM at '%s'\n", opt.lcm_url.c_str());
+    return 1;
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  sim::SimulatorNode node(model, lcm);
+  const bool lockstep = opt.mode == sim::Mode::Lockstep;
+  std::printf("hexapod-simulator: mode %s, lcm '%s', physics %.0f Hz, control %.0f Hz, ground %s, duration %s\n",
+              lockstep ? "lockstep" : "realtime", opt.lcm_url.c_str(), 1.0 / model.physics_dt_s,
+              1.0 / model.control_period_s, model.config.ground.model.c_str(),
+              opt.duration_s > 0 ? (std::to_string(opt.duration_s) + " s").c_str() : "until signalled");
+  std::fflush(stdout);
+  if (!lockstep) std::printf("hexapod-simulator: %s\n", requestRealtime(10).c_str());
+  const int64_t t0 = monotonicNs();
+  if (lockstep) {
+    node.runLockstep(opt.duration_s, g_stop);
+  } else {
+    node.runRealtime(opt.duration_s, g_stop);
+  }
+  const double wall = (monotonicNs() - t0) * 1e-9;
+  const auto& c = node.counters();
+  std::printf("hexapod-simulator: simulated %.3f s in %.3f s wall (%.1fx), %lld targets accepted, %lld rejected, "
+              "%lld wrong type, %lld states published\n",
+              node.simulation().time(), wall, wall > 0 ? node.simulation().time() / wall : 0.0,
+              static_cast<long long>(c.messages_received), static_cast<long long>(c.rejected_messages),
+              static_cast<long long>(c.wrong_type_messages), static_cast<long long>(c.states_published));
+  return 0;
+}

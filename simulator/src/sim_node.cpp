@@ -1,0 +1,164 @@
+#include "hexapod/sim/sim_node.hpp"
+
+namespace hexapod::sim {
+
+namespace {
+constexpr int64_t kNsPerS = 1000000000;
+constexpr int64_t kRepublishNs = 100000000;  // lock-step: 0.1 s
+}  // namespace
+
+SimulatorNode::SimulatorNode(const SimModel& model, lcm::LCM& lcm, WorldOptions options)
+    : model_(model),
+      lcm_(lcm),
+      sim_(model, options),
+      watchdog_(model.config.simulator.target_timeout_s, model.config.simulator.hold_before_ramp_s) {
+  subscription_ = lcm_.subscribe(kTargetsChannel, &SimulatorNode::onTargets, this);
+}
+
+SimulatorNode::~SimulatorNode() {
+  if (subscription_) lcm_.unsubscribe(subscription_);
+}
+
+void SimulatorNode::onTargets(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  joint_targets_t msg;
+  if (msg.decode(rbuf->data, 0, rbuf->data_size) < 0) {  // fingerprint or length mismatch
+    ++counters_.wrong_type_messages;
+    return;
+  }
+  TargetVerdict v = validateTargets(msg, model_, history_, watchdog_.inputLost());
+  if (v == TargetVerdict::Accept && mode_ == Mode::Lockstep) {
+    v = pending_ ? TargetVerdict::Stale : checkLockstepTime(msg, sim_.time());
+  }
+  if (v != TargetVerdict::Accept) {
+    ++counters_.rejected_messages;
+    return;
+  }
+  ++counters_.messages_received;
+  history_.any = true;
+  history_.last_seq = msg.seq;
+  history_.last_t = msg.t;
+  std::array<double, kNumJoints> q, qd;
+  for (int j = 0; j < kNumJoints; ++j) {
+    q[j] = msg.q[j];
+    qd[j] = msg.qd[j];
+  }
+  if (mode_ == Mode::Lockstep) {
+    pending_ = true;
+    pending_q_ = q;
+    pending_qd_ = qd;
+  } else {
+    sim_.setTargets(q, qd);
+    watchdog_.targetAccepted(realtime_now_s_);
+  }
+}
+
+void SimulatorNode::publishState() {
+  sim_.snapshot(state_msg_);
+  state_msg_.utime = wallClockUs();
+  state_msg_.seq = state_seq_++;
+  lcm_.publish(kStateChannel, &state_msg_);
+  ++counters_.states_published;
+}
+
+void SimulatorNode::publishStats(int64_t period_ns, const TimingSummary& t) {
+  stats_msg_.utime = wallClockUs();
+  stats_msg_.seq = stats_seq_++;
+  stats_msg_.period_ns = period_ns;
+  stats_msg_.cycles = t.cycles;
+  stats_msg_.overruns = t.overruns;
+  stats_msg_.missed_cycles = t.missed_cycles;
+  stats_msg_.wake_latency_p50_ns = t.wake_latency_p50_ns;
+  stats_msg_.wake_latency_p99_ns = t.wake_latency_p99_ns;
+  stats_msg_.wake_latency_max_ns = t.wake_latency_max_ns;
+  stats_msg_.compute_p50_ns = t.compute_p50_ns;
+  stats_msg_.compute_p99_ns = t.compute_p99_ns;
+  stats_msg_.compute_max_ns = t.compute_max_ns;
+  stats_msg_.rejected_messages = counters_.rejected_messages;
+  stats_msg_.wrong_type_messages = counters_.wrong_type_messages;
+  stats_msg_.messages_received = counters_.messages_received;
+  stats_msg_.t = sim_.time();
+  stats_msg_.watchdog = static_cast<int8_t>(watchdog_.state());
+  lcm_.publish(kStatsChannel, &stats_msg_);
+  ++counters_.stats_published;
+}
+
+void SimulatorNode::applyWatchdog(double now_s) {
+  bool entered = false;
+  const WatchdogState s = watchdog_.update(now_s, entered);
+  if (!entered) return;
+  if (s == WatchdogState::Holding) sim_.holdCommand();
+  if (s == WatchdogState::Standing) sim_.rampToStand(model_.config.simulator.ramp_to_stand_s);
+}
+
+void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop) {
+  mode_ = Mode::Lockstep;
+  const int64_t period_ns = std::llround(model_.control_period_s * 1e9);
+  TimingWindow window(20000);
+  publishState();
+  int64_t last_pub = monotonicNs();
+  int64_t stats_due = last_pub + kNsPerS;
+  while (!stop.load() && (duration_s <= 0 || sim_.time() < duration_s - 1e-9)) {
+    if (!pending_) {
+      const int64_t left_ms = (kRepublishNs - (monotonicNs() - last_pub)) / 1000000;
+      lcm_.handleTimeout(static_cast<int>(std::max<int64_t>(left_ms, 0)));
+    }
+    if (pending_) {
+      pending_ = false;
+      const int64_t t0 = monotonicNs();
+      sim_.setTargets(pending_q_, pending_qd_);
+      watchdog_.targetAccepted(sim_.time());
+      sim_.advance(model_.steps_per_control);
+      // Simulated time: a target arrives every period, so the watchdog stays
+      // Ok; a silent controller stalls the simulation instead (the protocol).
+      applyWatchdog(sim_.time());
+      ++counters_.control_periods;
+      publishState();
+      last_pub = monotonicNs();
+      window.record(0, last_pub - t0, false, 0);
+    } else if (monotonicNs() - last_pub >= kRepublishNs) {
+      publishState();  // same t, new seq: wakes a controller that started late
+      ++counters_.states_republished;
+      last_pub = monotonicNs();
+    }
+    if (monotonicNs() >= stats_due) {
+      publishStats(period_ns, window.takeSummary());
+      stats_due += kNsPerS;
+    }
+  }
+  publishStats(period_ns, window.takeSummary());
+}
+
+void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop) {
+  mode_ = Mode::Realtime;
+  const int64_t period_ns = std::llround(model_.physics_dt_s * 1e9);
+  const int64_t per_s = std::max<int64_t>(1, kNsPerS / period_ns);
+  TimingWindow window(static_cast<std::size_t>(2 * per_s + 16));
+  PeriodicClock clock(period_ns);
+  const int64_t start = monotonicNs();
+  int64_t stats_due = start + kNsPerS;
+  publishState();
+  clock.start();
+  int64_t periods = 0;
+  while (!stop.load() && (duration_s <= 0 || sim_.time() < duration_s - 1e-9)) {
+    const int64_t missed = clock.waitNext();
+    realtime_now_s_ = (monotonicNs() - start) * 1e-9;
+    while (lcm_.handleTimeout(0) > 0) {
+    }
+    applyWatchdog(realtime_now_s_);
+    sim_.step();
+    if (sim_.steps() % model_.steps_per_control == 0) {
+      ++periods;
+      ++counters_.control_periods;
+      if (periods % model_.config.simulator.state_publish_every == 0) publishState();
+    }
+    const bool overrun = clock.finishCycle();
+    window.record(clock.lastWakeLatencyNs(), clock.lastComputeNs(), overrun, missed);
+    if (monotonicNs() >= stats_due) {
+      publishStats(period_ns, window.takeSummary());
+      stats_due += kNsPerS;
+    }
+  }
+  publishStats(period_ns, window.takeSummary());
+}
+
+}  // namespace hexapod::sim

@@ -1,0 +1,206 @@
+// The simulator node over LCM in one process (memq://, no network): the
+// lock-step protocol with a fake controller, its determinism, message
+// validation on a live run, the re-publish for a late controller, and the
+// real-time watchdog.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "hexapod/sim/sim_node.hpp"
+
+namespace hexapod::sim {
+namespace {
+
+// Answers every state with a target for the state's time (the lock-step
+// contract), a gentle open-loop swing of the hips.
+class FakeController {
+ public:
+  FakeController(lcm::LCM& lcm, const SimModel& model, double stop_answering_at = 1e9)
+      : lcm_(lcm), model_(model), stop_at_(stop_answering_at) {
+    sub_ = lcm_.subscribe(kStateChannel, &FakeController::onState, this);
+    stats_sub_ = lcm_.subscribe(kStatsChannel, &FakeController::onStats, this);
+  }
+  ~FakeController() {
+    lcm_.unsubscribe(sub_);
+    lcm_.unsubscribe(stats_sub_);
+  }
+  std::vector<robot_state_t> states;
+  std::vector<loop_stats_t> stats;
+  // Extra (bad) messages to send before the good one, per state index.
+  std::function<void(int, const robot_state_t&)> inject;
+
+  joint_targets_t targetFor(double t) {
+    joint_targets_t m{};
+    m.utime = wallClockUs();
+    m.seq = seq_++;
+    m.t = t;
+    for (int j = 0; j < kNumJoints; ++j) m.q[j] = model_.stand_q[j];
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      const double ph = 2 * M_PI * (t + model_.control_period_s) + (leg % 2) * M_PI;
+      m.q[hipIndex(leg)] += 0.15 * std::sin(ph);
+      m.qd[hipIndex(leg)] = 0.15 * 2 * M_PI * std::cos(ph);
+    }
+    m.gait = joint_targets_t::TRIPOD;
+    return m;
+  }
+
+ private:
+  void onState(const lcm::ReceiveBuffer*, const std::string&, const robot_state_t* s) {
+    states.push_back(*s);
+    if (s->t >= stop_at_) return;
+    if (inject) inject(static_cast<int>(states.size()) - 1, *s);
+    joint_targets_t m = targetFor(s->t);
+    lcm_.publish(kTargetsChannel, &m);
+  }
+  void onStats(const lcm::ReceiveBuffer*, const std::string&, const loop_stats_t* s) { stats.push_back(*s); }
+
+  lcm::LCM& lcm_;
+  const SimModel& model_;
+  double stop_at_;
+  int64_t seq_ = 0;
+  lcm::Subscription* sub_ = nullptr;
+  lcm::Subscription* stats_sub_ = nullptr;
+};
+
+SimModel defaultModel() { return SimModel::fromConfig(loadConfig(defaultConfigPath())); }
+
+bool sameState(const robot_state_t& a, const robot_state_t& b) {
+  return a.t == b.t && !std::memcmp(a.body_pos, b.body_pos, sizeof a.body_pos) &&
+         !std::memcmp(a.body_quat, b.body_quat, sizeof a.body_quat) && !std::memcmp(a.q, b.q, sizeof a.q) &&
+         !std::memcmp(a.qd, b.qd, sizeof a.qd) && !std::memcmp(a.tau, b.tau, sizeof a.tau) &&
+         !std::memcmp(a.grf, b.grf, sizeof a.grf) && !std::memcmp(a.foot_pos, b.foot_pos, sizeof a.foot_pos);
+}
+
+std::vector<robot_state_t> lockstepRun(const SimModel& model, double duration,
+                                       std::function<void(int, const robot_state_t&)> inject = {},
+                                       NodeCounters* counters = nullptr) {
+  lcm::LCM lcm("memq://");
+  EXPECT_TRUE(lcm.good());
+  SimulatorNode node(model, lcm);
+  FakeController ctrl(lcm, model);
+  ctrl.inject = std::move(inject);
+  std::atomic<bool> stop{false};
+  node.runLockstep(duration, stop);
+  if (counters) *counters = node.counters();
+  while (lcm.handleTimeout(0) > 0) {  // deliver the last state and stats
+  }
+  return ctrl.states;
+}
+
+TEST(LockstepLcm, AdvancesOneControlPeriodPerTargetWithConsecutiveSeq) {
+  const SimModel model = defaultModel();
+  NodeCounters c;
+  const auto states = lockstepRun(model, 0.5, {}, &c);
+  const int periods = static_cast<int>(std::lround(0.5 / model.control_period_s));
+  ASSERT_EQ(static_cast<int>(states.size()), periods + 1);  // t = 0, then one per period
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    EXPECT_EQ(states[i].seq, static_cast<int64_t>(i));
+    EXPECT_NEAR(states[i].t, i * model.control_period_s, 1e-12);
+  }
+  EXPECT_EQ(c.messages_received, periods);
+  EXPECT_EQ(c.rejected_messages, 0);
+  EXPECT_EQ(c.states_republished, 0);
+  EXPECT_EQ(c.control_periods, periods);
+  // The robot moved its hips as commanded. All feet stay anchored, so the
+  // anti-phase swing (0.15 rad) is mostly resisted by the ground springs.
+  double swing = 0;
+  for (const auto& s : states) swing = std::max(swing, std::abs(s.q[0] - model.stand_q[0]));
+  EXPECT_GT(swing, 0.01);
+}
+
+TEST(LockstepLcm, TwoRunsWithTheSameInputsAreBitIdentical) {
+  const SimModel model = defaultModel();
+  const auto a = lockstepRun(model, 0.5);
+  const auto b = lockstepRun(model, 0.5);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(sameState(a[i], b[i])) << "state " << i;
+}
+
+TEST(LockstepLcm, InvalidAndWrongTypeMessagesAreCountedAndNeverApplied) {
+  const SimModel model = defaultModel();
+  const auto clean = lockstepRun(model, 0.3);
+  lcm::LCM* lcm_ptr = nullptr;
+  NodeCounters c;
+  int injected = 0, wrong_type = 0, injected_during_run = 0, wrong_type_during_run = 0;
+  std::vector<robot_state_t> dirty;
+  {
+    lcm::LCM lcm("memq://");
+    lcm_ptr = &lcm;
+    SimulatorNode node(model, lcm);
+    FakeController ctrl(lcm, model);
+    ctrl.inject = [&](int i, const robot_state_t& s) {
+      joint_targets_t m = ctrl.targetFor(s.t);
+      switch (i % 6) {
+        case 0: m.q[3] = std::nan(""); break;                   // NaN
+        case 1: m.qd[5] = INFINITY; break;                      // Inf
+        case 2: m.q[1] = model.q_max[1] + 0.5; break;           // outside the knee limit
+        case 3: m.t = s.t - model.control_period_s; break;      // stale (and t backwards)
+        case 4: m.seq = -5; break;                              // seq backwards
+        case 5: {                                               // wrong type on the channel
+          robot_state_t wrong = s;
+          lcm_ptr->publish(kTargetsChannel, &wrong);
+          ++wrong_type;
+          return;
+        }
+      }
+      lcm_ptr->publish(kTargetsChannel, &m);
+      ++injected;
+    };
+    std::atomic<bool> stop{false};
+    node.runLockstep(0.3, stop);
+    c = node.counters();
+    injected_during_run = injected;
+    wrong_type_during_run = wrong_type;
+    while (lcm.handleTimeout(0) > 0) {
+    }
+    dirty = ctrl.states;
+  }
+  EXPECT_GE(injected_during_run, 20);
+  EXPECT_EQ(c.rejected_messages, injected_during_run);
+  EXPECT_EQ(c.wrong_type_messages, wrong_type_during_run);
+  ASSERT_EQ(dirty.size(), clean.size());
+  for (std::size_t i = 0; i < clean.size(); ++i) EXPECT_TRUE(sameState(dirty[i], clean[i])) << "state " << i;
+}
+
+TEST(LockstepLcm, RepublishesTheStateWhileNoTargetArrives) {
+  const SimModel model = defaultModel();
+  lcm::LCM lcm("memq://");
+  SimulatorNode node(model, lcm);
+  std::atomic<bool> stop{false};
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(350));
+    stop.store(true);
+  });
+  node.runLockstep(1.0, stop);
+  stopper.join();
+  EXPECT_EQ(node.simulation().time(), 0.0);  // no target: no progress
+  EXPECT_GE(node.counters().states_republished, 2);
+  EXPECT_LE(node.counters().states_republished, 4);
+  EXPECT_EQ(node.watchdogState(), WatchdogState::Waiting);
+}
+
+TEST(RealtimeLcm, WatchdogHoldsThenRampsToStandWhenTargetsStop) {
+  const SimModel model = defaultModel();
+  lcm::LCM lcm("memq://");
+  SimulatorNode node(model, lcm);
+  FakeController ctrl(lcm, model, /*stop_answering_at=*/0.2);
+  std::atomic<bool> stop{false};
+  const double hold = model.config.simulator.target_timeout_s + model.config.simulator.hold_before_ramp_s;
+  const double duration = 0.2 + hold + 0.15;
+  node.runRealtime(duration, stop);
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  EXPECT_GT(node.counters().messages_received, 10);
+  EXPECT_EQ(node.watchdogState(), WatchdogState::Standing);
+  ASSERT_FALSE(ctrl.stats.empty());
+  EXPECT_EQ(ctrl.stats.back().watchdog, loop_stats_t::WATCHDOG_STANDING);
+  EXPECT_EQ(ctrl.stats.back().messages_received, node.counters().messages_received);
+  // The body stayed up (issue 9: never below 50 % of the standing height).
+  for (const auto& s : ctrl.states) EXPECT_GT(s.body_pos[2], 0.5 * model.config.robot.stand_height_m);
+}
+
+}  // namespace
+}  // namespace hexapod::sim
