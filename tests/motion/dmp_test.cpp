@@ -31,6 +31,7 @@ class LookupForcing final : public FunctionApproximator {
     const long n = table_.size();
     return table_[std::lround(wrapPhase(phase) / kTwoPi * n) % n];
   }
+  double predictOnCircle(double c, double s) const override { return predictRealTime(std::atan2(s, c)); }
   void write(std::ostream&) const override {}
 
  private:

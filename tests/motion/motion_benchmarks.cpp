@@ -58,6 +58,19 @@ void BM_ControllerStepDuringTransition(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerStepDuringTransition)->Arg(30);
 
+// One forcing-term evaluation (the inner loop of the step: 12 per tick).
+void BM_ElanfisPredictRealTime(benchmark::State& state) {
+  const Config config = withRules(static_cast<int>(state.range(0)));
+  const GaitLibrary library = GaitLibrary::train(config);
+  const FunctionApproximator& f = library.dmps(Gait::Tripod).joint(kHip).forcingTerm();
+  double phase = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.predictRealTime(phase));
+    phase += 0.0628;
+  }
+}
+BENCHMARK(BM_ElanfisPredictRealTime)->Arg(10)->Arg(30)->Arg(50);
+
 void BM_TrainGaitLibrary(benchmark::State& state) {
   const Config config = withRules(static_cast<int>(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(GaitLibrary::train(config));

@@ -49,12 +49,20 @@ double maxLagError(const LegArray& phase, const LegArray& alpha) {
 
 void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
              LegArray& phase_rate) {
-  LegArray pseudo{};
-  for (int i = 0; i < kNumLegs; ++i) pseudo[i] = state.phase[i] + alpha[i];  // Eq 4.9
+  // sin(phi'_i - phi'_j) = s_i c_j - c_i s_j: six sin/cos pairs instead of 30 sines.
+  LegArray s{}, c{};
   for (int i = 0; i < kNumLegs; ++i) {
-    double pull = 0;
-    for (int j = 0; j < kNumLegs; ++j) pull += params.coupling[i][j] * std::sin(pseudo[i] - pseudo[j]);
-    phase_rate[i] = 1.0 / tau - params.coupling_k * pull;  // Eq 4.10
+    const double pseudo = state.phase[i] + alpha[i];  // Eq 4.9
+    s[i] = std::sin(pseudo);
+    c[i] = std::cos(pseudo);
+  }
+  for (int i = 0; i < kNumLegs; ++i) {
+    double sum_c = 0, sum_s = 0;
+    for (int j = 0; j < kNumLegs; ++j) {
+      sum_c += params.coupling[i][j] * c[j];
+      sum_s += params.coupling[i][j] * s[j];
+    }
+    phase_rate[i] = 1.0 / tau - params.coupling_k * (s[i] * sum_c - c[i] * sum_s);  // Eq 4.10
   }
   for (int i = 0; i < kNumLegs; ++i) state.phase[i] = wrapPhase(state.phase[i] + dt * phase_rate[i]);
 }

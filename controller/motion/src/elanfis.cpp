@@ -54,6 +54,8 @@ Elanfis::Elanfis(ElanfisPremise premise, Eigen::ArrayXd p, Eigen::ArrayXd q, Eig
   if ((premise_.width <= 0).any()) throw std::invalid_argument("Elanfis: widths must be positive");
   center_cos_ = premise_.center_rad.cos();
   center_sin_ = premise_.center_rad.sin();
+  scaled_cos_ = premise_.width * center_cos_;
+  scaled_sin_ = premise_.width * center_sin_;
   scratch_.resize(n);
 }
 
@@ -160,9 +162,26 @@ Eigen::VectorXd Elanfis::predict(const Eigen::Ref<const Eigen::VectorXd>& phases
 }
 
 double Elanfis::predictRealTime(double phase) const {
-  const double x1 = std::cos(phase), x2 = std::sin(phase);
-  firingStrengths(x1, x2, scratch_);  // same size every call: no allocation
-  return (scratch_ * (p_ * x1 + q_ * x2 + r_)).sum() / scratch_.sum();  // Eq 3.8
+  return predictOnCircle(std::cos(phase), std::sin(phase));
+}
+
+double Elanfis::predictOnCircle(double x1, double x2) const {
+  if (premise_.membership == Membership::Bell) {
+    firingStrengths(x1, x2, scratch_);  // same size every call: no allocation
+    return (scratch_ * (p_ * x1 + q_ * x2 + r_)).sum() / scratch_.sum();  // Eq 3.8
+  }
+  // von Mises, one pass: w_i = exp(h_i cos c_i x1 + h_i sin c_i x2 - h_i) (Eq 3.9).
+  const int n = basisCount();
+  const double* a = scaled_cos_.data();
+  const double* b = scaled_sin_.data();
+  const double* h = premise_.width.data();
+  double weighted = 0, total = 0;
+  for (int i = 0; i < n; ++i) {
+    const double w = std::exp(a[i] * x1 + b[i] * x2 - h[i]);
+    weighted += w * (p_[i] * x1 + q_[i] * x2 + r_[i]);
+    total += w;
+  }
+  return weighted / total;  // Eq 3.8, normalised strengths
 }
 
 void Elanfis::write(std::ostream& out) const {

@@ -129,12 +129,13 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   const double tau = 1.0 / current_.frequency;
   const double amplitude = stride_scale_ * current_.gait_amplitude;
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    const double phase = cpg_.phase[leg];  // one oscillator per leg, shared by hip and knee (3.3)
+    // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
+    const double cos_phase = std::cos(cpg_.phase[leg]), sin_phase = std::sin(cpg_.phase[leg]);
     for (int joint : {kHip, kKnee}) {
       double forcing = 0;
       for (int g = 0; g < kNumWalkingGaits; ++g) {
         const double w = current_.forcing_weight[g];
-        if (w != 0.0) forcing += w * dmps_[2 * g + joint].forcing(phase);
+        if (w != 0.0) forcing += w * dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
       }
       stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing, dt_, dmp_[2 * leg + joint]);
     }

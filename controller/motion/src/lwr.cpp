@@ -49,7 +49,10 @@ Eigen::VectorXd LocallyWeightedRegression::predict(const Eigen::Ref<const Eigen:
 }
 
 double LocallyWeightedRegression::predictRealTime(double phase) const {
-  const double x1 = std::cos(phase), x2 = std::sin(phase);
+  return predictOnCircle(std::cos(phase), std::sin(phase));
+}
+
+double LocallyWeightedRegression::predictOnCircle(double x1, double x2) const {
   scratch_ = (widths_ * (center_cos_ * x1 + center_sin_ * x2 - 1.0)).exp();  // Eq 3.9
   return (scratch_ * weights_).sum() / scratch_.sum();
 }

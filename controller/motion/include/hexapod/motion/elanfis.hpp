@@ -67,6 +67,7 @@ class Elanfis final : public FunctionApproximator {
   int basisCount() const override { return premise_.rules(); }
   Eigen::VectorXd predict(const Eigen::Ref<const Eigen::VectorXd>& phases) const override;
   double predictRealTime(double phase) const override;
+  double predictOnCircle(double cos_phase, double sin_phase) const override;
   void write(std::ostream& out) const override;
   // After the "elanfis <version>" header has been consumed.
   static Elanfis read(std::istream& in, const std::string& context, int& line_number);
@@ -79,6 +80,7 @@ class Elanfis final : public FunctionApproximator {
 
   ElanfisPremise premise_;
   Eigen::ArrayXd center_cos_, center_sin_;  // derived from the centres
+  Eigen::ArrayXd scaled_cos_, scaled_sin_;  // h_i cos c_i, h_i sin c_i
   Eigen::ArrayXd p_, q_, r_;                 // consequents
   mutable Eigen::ArrayXd scratch_;           // firing strengths, sized once
 };

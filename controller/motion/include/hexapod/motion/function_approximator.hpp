@@ -27,6 +27,9 @@ class FunctionApproximator {
   // On the real-time path: allocates nothing. It writes into scratch owned by
   // the object, so one object must not be used from two threads at once.
   virtual double predictRealTime(double phase) const = 0;
+  // The same from (cos phase, sin phase), which is all a periodic approximator
+  // needs: the controller computes them once per leg for both joints.
+  virtual double predictOnCircle(double cos_phase, double sin_phase) const = 0;
 
   // Text form with a format version; read it back with readFunctionApproximator.
   virtual void write(std::ostream& out) const = 0;

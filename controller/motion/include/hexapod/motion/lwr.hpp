@@ -26,6 +26,7 @@ class LocallyWeightedRegression final : public FunctionApproximator {
   int basisCount() const override { return static_cast<int>(centers_.size()); }
   Eigen::VectorXd predict(const Eigen::Ref<const Eigen::VectorXd>& phases) const override;
   double predictRealTime(double phase) const override;
+  double predictOnCircle(double cos_phase, double sin_phase) const override;
   void write(std::ostream& out) const override;
   static LocallyWeightedRegression read(std::istream& in, const std::string& context, int& line_number);
 

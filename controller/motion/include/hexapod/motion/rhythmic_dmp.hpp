@@ -60,6 +60,9 @@ class RhythmicDmp {
   double goal() const { return goal_; }         // g: the centre the forcing term was learned about
   const FunctionApproximator& forcingTerm() const { return *forcing_; }
   double forcing(double phase) const { return forcing_->predictRealTime(phase); }
+  double forcingOnCircle(double cos_phase, double sin_phase) const {
+    return forcing_->predictOnCircle(cos_phase, sin_phase);
+  }
 
   // One tick with the modulation inputs; allocates nothing.
   void step(double phase, double tau, double amplitude, double goal, double dt, DmpState& state) const {
