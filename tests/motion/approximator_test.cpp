@@ -58,7 +58,12 @@ TEST(Elanfis, RealTimePredictionEqualsBatchPrediction) {
   const FunctionApproximator& f = defaultLibrary().dmps(Gait::Wave).joint(kKnee).forcingTerm();
   const Eigen::VectorXd phases = Eigen::VectorXd::LinSpaced(97, -1.0, 8.0);
   const Eigen::VectorXd batch = f.predict(phases);
-  for (Eigen::Index k = 0; k < phases.size(); ++k) EXPECT_NEAR(f.predictRealTime(phases[k]), batch[k], 1e-12);
+  // Same sums in a different order: equal to rounding, relative to the range.
+  const double tolerance = 1e-12 * rangeOf(f);
+  for (Eigen::Index k = 0; k < phases.size(); ++k) {
+    EXPECT_NEAR(f.predictRealTime(phases[k]), batch[k], tolerance);
+    EXPECT_NEAR(f.predictOnCircle(std::cos(phases[k]), std::sin(phases[k])), batch[k], tolerance);
+  }
 }
 
 TEST(Elanfis, PremiseDrawIsSeededAndStaysInItsDocumentedRanges) {
