@@ -190,7 +190,9 @@ struct GroundForceIntegrator::Solver {
     atol = N_VNew_Serial(n, ctx);
     N_VConst(0.0, y);
     N_VConst(0.0, ytmp);
-    N_VConst(p.cvode_atol_m, atol);  // m on positions, m/s on velocities
+    // m on positions; on velocities the same figure per millisecond (m/s).
+    double* at = N_VGetArrayPointer(atol);
+    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : 1e3 * p.cvode_atol_m;
     mem = CVodeCreate(CV_BDF, ctx);
     if (!mem) throw std::runtime_error("CVodeCreate failed");
     check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");

@@ -15,3 +15,8 @@ add_executable(test_simulator_lcm
   test_node_lcm.cpp)
 target_link_libraries(test_simulator_lcm PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)
+
+if(HEXAPOD_BUILD_BENCHMARKS)
+  add_executable(bench_simulator bench_simulator.cpp)
+  target_link_libraries(bench_simulator PRIVATE hexapod_sim benchmark::benchmark)
+endif()

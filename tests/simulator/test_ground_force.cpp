@@ -93,7 +93,7 @@ TEST(GroundForceDrop, ImpulseAveragedForceReproducesTheMomentumChange) {
   // m dv = (F_mean - m g) h: what ODE will see with the averaged force.
   const double dv = res.end_state[0].v[2] - prob.feet[0].v[2];
   // Gauss quadrature on CVODE's interpolant: consistent to the integration tolerance.
-  EXPECT_NEAR(kFootMass * dv, (res.mean_force[2] - kFootMass * kG) * h, 1e-4 * std::abs(kFootMass * dv));
+  EXPECT_NEAR(kFootMass * dv, (res.mean_force[2] - kFootMass * kG) * h, 5e-4 * std::abs(kFootMass * dv));
 }
 
 // The same drop with the force evaluated at the step's start (symplectic Euler).

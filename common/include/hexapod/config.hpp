@@ -64,7 +64,7 @@ struct GroundParams {
   // with ERP/CFM from ky, by; the cross-check).
   std::string model = "cvode";
   double cvode_rtol = 1e-6;     // CVODE relative tolerance
-  double cvode_atol_m = 1e-9;   // CVODE absolute tolerance on foot positions, m (velocities: / 1 s)
+  double cvode_atol_m = 1e-9;   // CVODE absolute tolerance on foot positions, m (velocities: the same per ms)
 };
 
 enum class Interpolation { ZeroVelocityCubic, Hermite };
