@@ -326,8 +326,12 @@ def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_e
 
     # Foot slip: horizontal foot speed between consecutive samples both in contact.
     feet = np.asarray(st.foot_pos, dtype=float)[mask]            # (n, 6, 3)
-    step = np.linalg.norm(np.diff(feet[:, :, :2], axis=0), axis=2) / np.diff(t)[:, None]
-    both = raw[1:] & raw[:-1]
+    # A lock-step simulator repeats its first state until the controller is up:
+    # repeated times carry no motion, so they are left out.
+    dts = np.diff(t)
+    moved = dts > 0
+    step = np.linalg.norm(np.diff(feet[:, :, :2], axis=0)[moved], axis=2) / dts[moved][:, None]
+    both = (raw[1:] & raw[:-1])[moved]
     slip = step[both]
     out["foot_slip_m_s"] = {"mean": _f(slip.mean()) if slip.size else None,
                             "max": _f(slip.max()) if slip.size else None,
