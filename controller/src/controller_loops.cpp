@@ -139,15 +139,21 @@ int runLockstep(lcm::LCM& lcm, ControllerNode& node, const Config& config) {
 }
 
 namespace {
-// Collects what a fresh node sends, for comparison with the log.
+// Collects the ticks a fresh node runs, for comparison with the log. A
+// re-sent target (same t) is not a tick: which states were repeated depends on
+// when the live controller came up, not on what it computed.
 class CaptureSink : public MessageSink {
  public:
   void publish(const char* channel, const uint8_t* data, int size) override {
     if (std::strcmp(channel, channels::kJointTargets) != 0) return;
     joint_targets_t msg;
-    if (msg.decode(data, 0, size) == size) produced.push_back(msg);
+    if (msg.decode(data, 0, size) != size) return;
+    if (!produced.empty() && msg.t == last_t) return;
+    last_t = msg.t;
+    produced.push_back(msg);
   }
   std::deque<joint_targets_t> produced;
+  double last_t = -1;
 };
 
 bool sameTargets(const joint_targets_t& a, const joint_targets_t& b) {
@@ -168,6 +174,7 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
   ControllerNode node(config, library, sink, std::move(options));
   int64_t compared = 0;
   int64_t events = 0;
+  double last_logged_t = -1;
   while (const lcm::LogEvent* event = log.readNextEvent()) {
     ++events;
     const char* channel = event->channel.c_str();
@@ -179,6 +186,8 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
     } else if (std::strcmp(channel, channels::kJointTargets) == 0) {
       joint_targets_t logged;
       if (logged.decode(event->data, 0, event->datalen) != event->datalen) continue;
+      if (compared > 0 && logged.t == last_logged_t) continue;  // a re-send, not a tick
+      last_logged_t = logged.t;
       // The logger may record a target before the state that caused it only
       // if the network reorders; lock-step over one host does not.
       if (sink.produced.empty()) {
