@@ -53,5 +53,8 @@ int main(int argc, char** argv) {
               node.simulation().time(), wall, wall > 0 ? node.simulation().time() / wall : 0.0,
               static_cast<long long>(c.messages_received), static_cast<long long>(c.rejected_messages),
               static_cast<long long>(c.wrong_type_messages), static_cast<long long>(c.states_published));
+  // For the end-of-run completeness check in tools/hexapod run.
+  std::printf("simulator: sent %s=%lld %s=%lld\n", sim::kStateChannel, static_cast<long long>(c.states_published),
+              sim::kStatsChannel, static_cast<long long>(c.stats_published));
   return 0;
 }
