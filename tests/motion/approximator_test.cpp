@@ -54,6 +54,25 @@ TEST(Elanfis, BellMembershipsAreAlsoContinuousAcrossTheWrapAndFitTheDemonstratio
   EXPECT_LT(rms, 0.2 * kDeg);
 }
 
+TEST(Elanfis, AGaitsHipAndKneeShareOnePremiseAndTheSharedEvaluationMatches) {
+  for (Gait gait : kWalkingGaits) {
+    const auto& hip = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(gait).hip.forcingTerm());
+    const auto& knee = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(gait).knee.forcingTerm());
+    ASSERT_TRUE(hip.sharesPremiseWith(knee)) << gaitName(gait);
+    const double tolerance = 1e-12 * std::max(rangeOf(hip), rangeOf(knee));
+    for (double p = -1.0; p < 8.0; p += 0.07) {
+      double h = 0, k = 0;
+      Elanfis::predictSharedPremise(hip, knee, std::cos(p), std::sin(p), h, k);
+      EXPECT_NEAR(h, hip.predictRealTime(p), tolerance);
+      EXPECT_NEAR(k, knee.predictRealTime(p), tolerance);
+    }
+  }
+  // Different gaits' premises are drawn apart.
+  const auto& tripod = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(Gait::Tripod).hip.forcingTerm());
+  const auto& wave = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(Gait::Wave).hip.forcingTerm());
+  EXPECT_FALSE(tripod.sharesPremiseWith(wave));
+}
+
 TEST(Elanfis, RealTimePredictionEqualsBatchPrediction) {
   const FunctionApproximator& f = defaultLibrary().dmps(Gait::Wave).joint(kKnee).forcingTerm();
   const Eigen::VectorXd phases = Eigen::VectorXd::LinSpaced(97, -1.0, 8.0);
@@ -154,7 +173,7 @@ TEST(ElanfisVersusLwr, ElanfisIsAtLeastAsAccurateAtEqualBasisCounts) {
         const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
         ElanfisParams params = config.elanfis;
         params.rules = bases;
-        const Elanfis elanfis = Elanfis::fit(params, elanfisSeed(config, gait, joint), data.phase, data.target,
+        const Elanfis elanfis = Elanfis::fit(params, elanfisSeed(config, gait), data.phase, data.target,
                                              data.validation_phase, data.validation_target);
         const LocallyWeightedRegression lwr = LocallyWeightedRegression::fit(bases, data.phase, data.target);
         const double e = reproductionRms(config, gait, joint, elanfis.clone());

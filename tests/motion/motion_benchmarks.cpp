@@ -99,7 +99,7 @@ void BM_TrainForcingTerms(benchmark::State& state) {
   const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee);
   auto fitOne = [&](const ForcingTrainingData& d, int joint) -> std::unique_ptr<FunctionApproximator> {
     if (lwr) return LocallyWeightedRegression::fit(bases, d.phase, d.target).clone();
-    return Elanfis::fit(config.elanfis, elanfisSeed(config, gait, joint), d.phase, d.target, d.validation_phase,
+    return Elanfis::fit(config.elanfis, elanfisSeed(config, gait), d.phase, d.target, d.validation_phase,
                         d.validation_target)
         .clone();
   };

@@ -101,8 +101,23 @@ Elanfis Elanfis::fit(const ElanfisParams& params, std::uint32_t seed,
                      const Eigen::Ref<const Eigen::VectorXd>& validation_phases,
                      const Eigen::Ref<const Eigen::VectorXd>& validation_targets,
                      ElanfisFitReport* report) {
-  if (phases.size() != targets.size() || phases.size() == 0 ||
-      validation_phases.size() != validation_targets.size()) {
+  std::vector<ElanfisFitReport> reports;
+  std::vector<Elanfis> models =
+      fitShared(params, seed, phases, targets, validation_phases, validation_targets, &reports);
+  if (report) *report = reports[0];
+  return std::move(models[0]);
+}
+
+std::vector<Elanfis> Elanfis::fitShared(const ElanfisParams& params, std::uint32_t seed,
+                                        const Eigen::Ref<const Eigen::VectorXd>& phases,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& targets,
+                                        const Eigen::Ref<const Eigen::VectorXd>& validation_phases,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& validation_targets,
+                                        std::vector<ElanfisFitReport>* reports) {
+  const Eigen::Index outputs = targets.cols();
+  if (phases.size() != targets.rows() || phases.size() == 0 || outputs == 0 ||
+      validation_phases.size() != validation_targets.rows() ||
+      (validation_phases.size() > 0 && validation_targets.cols() != outputs)) {
     throw std::invalid_argument("Elanfis::fit: phases and targets must be non-empty and equal in size");
   }
   const int rules = params.rules;
@@ -110,42 +125,83 @@ Elanfis Elanfis::fit(const ElanfisParams& params, std::uint32_t seed,
   const int draws = std::max(1, params.draws);
   const bool ridge = params.ridge > 0;
   const bool validate = validation_phases.size() > 0;
+  // Outputs are compared on a common scale: error relative to their spread.
+  Eigen::ArrayXd spread(outputs);
+  for (Eigen::Index o = 0; o < outputs; ++o) {
+    const Eigen::VectorXd centred = targets.col(o).array() - targets.col(o).mean();
+    spread[o] = std::max(1e-300, std::sqrt(centred.squaredNorm() / static_cast<double>(centred.size())));
+  }
 
-  std::unique_ptr<Elanfis> best;
-  ElanfisFitReport best_report;
+  std::vector<Elanfis> best;
+  std::vector<ElanfisFitReport> best_reports;
   double best_score = std::numeric_limits<double>::infinity();
   for (int d = 0; d < draws; ++d) {
     const ElanfisPremise premise = drawElanfisPremise(params, seed + static_cast<std::uint32_t>(d));
     const Eigen::ArrayXd zeros = Eigen::ArrayXd::Zero(rules);
-    Elanfis model(premise, zeros, zeros, zeros);
-    auto firing = [&model](double x1, double x2, Eigen::ArrayXd& w) { model.firingStrengths(x1, x2, w); };
-    const Eigen::MatrixXd phi = designMatrix(model, phases, firing);
+    const Elanfis shape(premise, zeros, zeros, zeros);
+    auto firing = [&shape](double x1, double x2, Eigen::ArrayXd& w) { shape.firingStrengths(x1, x2, w); };
+    const Eigen::MatrixXd phi = designMatrix(shape, phases, firing);
 
     Eigen::MatrixXd a(phi.rows() + (ridge ? unknowns : 0), unknowns);
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(a.rows());
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(a.rows(), outputs);
     a.topRows(phi.rows()) = phi;
-    b.head(phi.rows()) = targets;
+    b.topRows(phi.rows()) = targets;
     if (ridge) a.bottomRows(unknowns) = std::sqrt(params.ridge) * Eigen::MatrixXd::Identity(unknowns, unknowns);
-    // Rank-revealing: widely overlapping memberships make phi nearly rank deficient.
-    const Eigen::VectorXd theta = a.completeOrthogonalDecomposition().solve(b);
+    // Rank-revealing: widely overlapping memberships make phi nearly rank
+    // deficient. One factorisation serves every output (same premise).
+    const Eigen::MatrixXd theta = a.completeOrthogonalDecomposition().solve(b);
 
-    model.p_ = theta.segment(0, rules).array();
-    model.q_ = theta.segment(rules, rules).array();
-    model.r_ = theta.segment(2 * rules, rules).array();
-    ElanfisFitReport r;
-    r.chosen_draw = d;
-    r.train_rms = std::sqrt((phi * theta - targets).squaredNorm() / static_cast<double>(targets.size()));
-    r.validation_rms = validate ? std::sqrt((model.predict(validation_phases) - validation_targets).squaredNorm() /
-                                            static_cast<double>(validation_targets.size()))
-                                : r.train_rms;
-    if (r.validation_rms < best_score) {
-      best_score = r.validation_rms;
-      best_report = r;
-      best = std::make_unique<Elanfis>(model);
+    std::vector<Elanfis> models;
+    std::vector<ElanfisFitReport> draw_reports;
+    double score = 0;
+    for (Eigen::Index o = 0; o < outputs; ++o) {
+      models.emplace_back(premise, theta.col(o).segment(0, rules).array(), theta.col(o).segment(rules, rules).array(),
+                          theta.col(o).segment(2 * rules, rules).array());
+      ElanfisFitReport r;
+      r.chosen_draw = d;
+      r.train_rms =
+          std::sqrt((phi * theta.col(o) - targets.col(o)).squaredNorm() / static_cast<double>(targets.rows()));
+      r.validation_rms = validate ? std::sqrt((models.back().predict(validation_phases) - validation_targets.col(o))
+                                                  .squaredNorm() /
+                                              static_cast<double>(validation_targets.rows()))
+                                  : r.train_rms;
+      score += (r.validation_rms / spread[o]) * (r.validation_rms / spread[o]);
+      draw_reports.push_back(r);
+    }
+    if (score < best_score) {
+      best_score = score;
+      best = std::move(models);
+      best_reports = std::move(draw_reports);
     }
   }
-  if (report) *report = best_report;
-  return *best;
+  if (reports) *reports = best_reports;
+  return best;
+}
+
+bool Elanfis::sharesPremiseWith(const Elanfis& other) const {
+  return premise_.membership == other.premise_.membership && basisCount() == other.basisCount() &&
+         (premise_.center_rad == other.premise_.center_rad).all() && (premise_.width == other.premise_.width).all() &&
+         (premise_.exponent == other.premise_.exponent).all();
+}
+
+void Elanfis::predictSharedPremise(const Elanfis& first, const Elanfis& second, double x1, double x2,
+                                   double& out_first, double& out_second) {
+  if (first.premise_.membership == Membership::Bell) {
+    out_first = first.predictOnCircle(x1, x2);
+    out_second = second.predictOnCircle(x1, x2);
+    return;
+  }
+  const int n = first.basisCount();
+  double weighted_first = 0, weighted_second = 0, total = 0;
+  for (int i = 0; i < n; ++i) {
+    // One firing strength (Eq 3.9) for both rule bases.
+    const double w = std::exp(first.scaled_cos_[i] * x1 + first.scaled_sin_[i] * x2 - first.premise_.width[i]);
+    weighted_first += w * (first.p_[i] * x1 + first.q_[i] * x2 + first.r_[i]);
+    weighted_second += w * (second.p_[i] * x1 + second.q_[i] * x2 + second.r_[i]);
+    total += w;
+  }
+  out_first = weighted_first / total;
+  out_second = weighted_second / total;
 }
 
 std::unique_ptr<FunctionApproximator> Elanfis::clone() const { return std::make_unique<Elanfis>(*this); }

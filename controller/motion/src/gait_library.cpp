@@ -72,24 +72,30 @@ double demonstratedJointAngle(const Config& config, Gait gait, int joint, double
   return joint == kHip ? q.hip : q.knee;
 }
 
-std::uint32_t elanfisSeed(const Config& config, Gait gait, int joint) {
-  // Draws use seed, seed+1, ...: keep the gaits' and joints' ranges apart.
-  return config.elanfis.seed + 1000u * static_cast<std::uint32_t>(2 * static_cast<int>(gait) + joint);
+std::uint32_t elanfisSeed(const Config& config, Gait gait) {
+  // Draws use seed, seed+1, ...: keep the gaits' ranges apart.
+  return config.elanfis.seed + 1000u * static_cast<std::uint32_t>(gait);
 }
 
-RhythmicDmp trainJointDmp(const Config& config, Gait gait, int joint, ElanfisFitReport* report) {
-  const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
-  Elanfis model = Elanfis::fit(config.elanfis, elanfisSeed(config, gait, joint), data.phase, data.target,
-                               data.validation_phase, data.validation_target, report);
-  return RhythmicDmp({config.dmp.alpha_z, config.dmp.beta_z}, data.tau, data.goal,
-                     std::make_unique<Elanfis>(std::move(model)));
+GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports) {
+  const ForcingTrainingData hip = forcingTrainingData(config, gait, kHip);
+  const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee);
+  // Hip and knee run on the same phase samples, so they can share one premise.
+  Eigen::MatrixXd targets(hip.target.size(), 2), validation(hip.validation_target.size(), 2);
+  targets << hip.target, knee.target;
+  validation << hip.validation_target, knee.validation_target;
+  std::vector<Elanfis> models = Elanfis::fitShared(config.elanfis, elanfisSeed(config, gait), hip.phase, targets,
+                                                   hip.validation_phase, validation, reports);
+  const DmpGains gains{config.dmp.alpha_z, config.dmp.beta_z};
+  return {gait, config.gait.duty_factor[static_cast<int>(gait)],
+          RhythmicDmp(gains, hip.tau, hip.goal, std::make_unique<Elanfis>(std::move(models[0]))),
+          RhythmicDmp(gains, knee.tau, knee.goal, std::make_unique<Elanfis>(std::move(models[1])))};
 }
 
 GaitLibrary GaitLibrary::train(const Config& config) {
   std::vector<GaitDmps> gaits;
   for (Gait g : kWalkingGaits) {
-    gaits.push_back({g, config.gait.duty_factor[static_cast<int>(g)], trainJointDmp(config, g, kHip),
-                     trainJointDmp(config, g, kKnee)});
+    gaits.push_back(trainGaitDmps(config, g));
   }
   GaitLibrary library(std::move(gaits));
   library.config_ = config;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "hexapod/kinematics.hpp"
+#include "hexapod/motion/elanfis.hpp"
 
 namespace hexapod::motion {
 
@@ -35,6 +36,9 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
   max_ = {config.robot.hip_max_rad, config.robot.knee_max_rad};
   for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave}) {
     for (int joint : {kHip, kKnee}) dmps_.push_back(library.dmps(g).joint(joint));
+    const auto* hip = dynamic_cast<const Elanfis*>(&library.dmps(g).hip.forcingTerm());
+    const auto* knee = dynamic_cast<const Elanfis*>(&library.dmps(g).knee.forcingTerm());
+    shared_premise_[static_cast<int>(g)] = hip && knee && hip->sharesPremiseWith(*knee);
   }
   if (default_period_s_ < minPeriodS() || default_period_s_ > kMaxPeriodS) {
     throw std::invalid_argument(config.source + ": gait.period_s is outside the controller's range");
@@ -131,13 +135,23 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   for (int leg = 0; leg < kNumLegs; ++leg) {
     // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
     const double cos_phase = std::cos(cpg_.phase[leg]), sin_phase = std::sin(cpg_.phase[leg]);
-    for (int joint : {kHip, kKnee}) {
-      double forcing = 0;
-      for (int g = 0; g < kNumWalkingGaits; ++g) {
-        const double w = current_.forcing_weight[g];
-        if (w != 0.0) forcing += w * dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
+    std::array<double, 2> forcing{};
+    for (int g = 0; g < kNumWalkingGaits; ++g) {
+      const double w = current_.forcing_weight[g];
+      if (w == 0.0) continue;
+      std::array<double, 2> f{};
+      if (shared_premise_[g]) {
+        Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
+                                      static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
+                                      sin_phase, f[kHip], f[kKnee]);
+      } else {
+        for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
       }
-      stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing, dt_, dmp_[2 * leg + joint]);
+      forcing[kHip] += w * f[kHip];
+      forcing[kKnee] += w * f[kKnee];
+    }
+    for (int joint : {kHip, kKnee}) {
+      stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[joint], dt_, dmp_[2 * leg + joint]);
     }
   }
   stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_);

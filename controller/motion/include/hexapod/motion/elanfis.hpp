@@ -62,6 +62,24 @@ class Elanfis final : public FunctionApproximator {
                      const Eigen::Ref<const Eigen::VectorXd>& validation_targets,
                      ElanfisFitReport* report = nullptr);
 
+  // Several outputs on the same inputs (a leg's hip and knee, which share the
+  // leg's oscillator, section 3.3) with one premise: each draw is scored by
+  // the sum over outputs of (validation RMS / target spread)^2, and one
+  // factorisation solves every output's consequents. Column o of `targets` is
+  // output o; the result has one model per column.
+  static std::vector<Elanfis> fitShared(const ElanfisParams& params, std::uint32_t seed,
+                                        const Eigen::Ref<const Eigen::VectorXd>& phases,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& targets,
+                                        const Eigen::Ref<const Eigen::VectorXd>& validation_phases,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& validation_targets,
+                                        std::vector<ElanfisFitReport>* reports = nullptr);
+
+  bool sharesPremiseWith(const Elanfis& other) const;
+  // Both models' outputs from one evaluation of the shared firing strengths
+  // (the real-time path of the controller); requires sharesPremiseWith.
+  static void predictSharedPremise(const Elanfis& first, const Elanfis& second, double cos_phase,
+                                   double sin_phase, double& out_first, double& out_second);
+
   std::unique_ptr<FunctionApproximator> clone() const override;
   std::string typeName() const override { return "elanfis"; }
   int basisCount() const override { return premise_.rules(); }

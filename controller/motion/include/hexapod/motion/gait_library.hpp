@@ -33,10 +33,8 @@ ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joi
 // The demonstrated joint angle at any phase, by inverse kinematics.
 double demonstratedJointAngle(const Config& config, Gait gait, int joint, double phase);
 
-// Seed of the ELANFIS draws for one gait and joint.
-std::uint32_t elanfisSeed(const Config& config, Gait gait, int joint);
-
-RhythmicDmp trainJointDmp(const Config& config, Gait gait, int joint, ElanfisFitReport* report = nullptr);
+// Seed of the ELANFIS draws for one gait.
+std::uint32_t elanfisSeed(const Config& config, Gait gait);
 
 struct GaitDmps {
   Gait gait;
@@ -44,6 +42,11 @@ struct GaitDmps {
   RhythmicDmp hip, knee;
   const RhythmicDmp& joint(int j) const { return j == kHip ? hip : knee; }
 };
+
+// One gait's hip and knee DMPs. Their ELANFIS forcing terms share one premise
+// (Elanfis::fitShared): the two joints share the leg's oscillator (section
+// 3.3), and the controller then evaluates the firing strengths once per leg.
+GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports = nullptr);
 
 struct FitSummary {
   Gait gait;

@@ -91,6 +91,8 @@ class LocomotionController {
   Gait initial_gait_;
   std::array<double, kNumWalkingGaits> duty_factor_{};
   std::vector<RhythmicDmp> dmps_;  // index 2 * gait + joint
+  // The gait's hip and knee forcing terms are ELANFIS with one premise.
+  std::array<bool, kNumWalkingGaits> shared_premise_{};
 
   // State.
   CpgState cpg_;
