@@ -85,7 +85,7 @@ lcm.LCM(sys.argv[2]).publish("HEXAPOD_GAIT_COMMAND", msg.encode())
 def test_a_gait_command_from_python_changes_the_gait(namespace):
     from hexapod_tools import paths
     out = OUT / "gait_command"
-    url = "udpm://239.255.76.67:7667?ttl=0"
+    url = netns.PRIVATE_URL
     proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 8,
                         "--lcm-url", url, "--quiet")
     time.sleep(4.0)
@@ -106,7 +106,7 @@ def test_a_gait_command_from_python_changes_the_gait(namespace):
 
 def test_a_killed_controller_fails_the_run_and_keeps_the_log(namespace):
     out = OUT / "controller_sigkill"
-    url = "udpm://239.255.76.67:7667?ttl=0"
+    url = netns.PRIVATE_URL
     proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 10,
                         "--lcm-url", url, "--quiet")
     time.sleep(4.0)

@@ -10,6 +10,11 @@ import shutil
 import subprocess
 
 DEFAULT_GROUP = "239.255.76.67"
+# A receive buffer of 2 MB holds most of a second of a 1 kHz run's traffic, so
+# a subscriber (the logger above all) that is kept off the CPU for a moment
+# does not lose messages. The kernel caps it at net.core.rmem_max.
+RECV_BUF = "recv_buf_size=2097152"
+PRIVATE_URL = f"udpm://{DEFAULT_GROUP}:7667?ttl=0&{RECV_BUF}"
 
 
 def can_make_namespace() -> bool:
@@ -48,7 +53,7 @@ def has_multicast_route(group: str = DEFAULT_GROUP) -> bool:
 
 def host_private_url() -> str:
     """A URL on the host that no other run is likely to share: a random port, ttl=0."""
-    return f"udpm://{DEFAULT_GROUP}:{random.randrange(7700, 7999)}?ttl=0"
+    return f"udpm://{DEFAULT_GROUP}:{random.randrange(7700, 7999)}?ttl=0&{RECV_BUF}"
 
 
 NO_ROUTE_HELP = (

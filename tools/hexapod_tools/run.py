@@ -82,7 +82,7 @@ def main(args) -> int:
             return 1
         args.lcm_url = netns.host_private_url()
     if args.lcm_url is None:
-        args.lcm_url = f"udpm://{netns.DEFAULT_GROUP}:7667?ttl=0"
+        args.lcm_url = netns.PRIVATE_URL
     try:
         return Run(args).execute()
     except RunFailed as err:
