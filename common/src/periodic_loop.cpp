@@ -77,6 +77,27 @@ TimingSummary TimingWindow::takeSummary() {
   return s;
 }
 
+LatencyHistogram::LatencyHistogram(int64_t ceiling_ns)
+    : bins_(static_cast<std::size_t>(std::max<int64_t>(1, ceiling_ns / 1000))) {}
+
+void LatencyHistogram::record(int64_t ns) {
+  const int64_t bin = std::clamp<int64_t>(ns / 1000, 0, static_cast<int64_t>(bins_.size()) - 1);
+  ++bins_[static_cast<std::size_t>(bin)];
+  ++count_;
+  max_ns_ = std::max(max_ns_, ns);
+}
+
+int64_t LatencyHistogram::percentileNs(double p) const {
+  if (count_ == 0) return 0;
+  const int64_t rank = std::max<int64_t>(1, static_cast<int64_t>(p * static_cast<double>(count_) + 0.5));
+  int64_t seen = 0;
+  for (std::size_t i = 0; i < bins_.size(); ++i) {
+    seen += bins_[i];
+    if (seen >= rank) return static_cast<int64_t>(i + 1) * 1000;
+  }
+  return max_ns_;
+}
+
 PeriodicClock::PeriodicClock(int64_t period_ns) : period_ns_(period_ns) {}
 
 void PeriodicClock::start() { deadline_ns_ = monotonicNs() + period_ns_; }

@@ -79,6 +79,7 @@ int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, doubl
   PeriodicClock clock(period_ns);
   const int64_t max_ticks = duration_s > 0 ? static_cast<int64_t>(duration_s * config.controller.rate_hz + 0.5) : -1;
   int64_t total_overruns = 0, total_missed = 0, total_cycles = 0;
+  LatencyHistogram wake_latency, compute;
   clock.start();
   while (!stopRequested() && (max_ticks < 0 || node.ticks() < max_ticks)) {
     const int64_t missed = clock.waitNext();
@@ -86,6 +87,8 @@ int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, doubl
     node.tick();
     const bool overrun = clock.finishCycle();
     window.record(clock.lastWakeLatencyNs(), clock.lastComputeNs(), overrun, missed);
+    wake_latency.record(clock.lastWakeLatencyNs());
+    compute.record(clock.lastComputeNs());
     total_overruns += overrun ? 1 : 0;
     total_missed += missed;
     ++total_cycles;
@@ -95,6 +98,13 @@ int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, doubl
   std::printf("controller: %lld cycles, %lld overruns, %lld missed, %lld rejected messages\n",
               static_cast<long long>(total_cycles), static_cast<long long>(total_overruns),
               static_cast<long long>(total_missed), static_cast<long long>(node.rejectedMessages()));
+  std::printf("controller: wake latency p50 %lld us, p99 %lld us, max %lld us; compute p50 %lld us, p99 %lld us, max %lld us\n",
+              static_cast<long long>(wake_latency.percentileNs(0.5) / 1000),
+              static_cast<long long>(wake_latency.percentileNs(0.99) / 1000),
+              static_cast<long long>(wake_latency.maxNs() / 1000),
+              static_cast<long long>(compute.percentileNs(0.5) / 1000),
+              static_cast<long long>(compute.percentileNs(0.99) / 1000),
+              static_cast<long long>(compute.maxNs() / 1000));
   printSentCounts(node);
   return 0;
 }

@@ -43,3 +43,19 @@ TEST(PeriodicClock, ALateWakeSkipsTheMissedDeadlines) {
 
 }  // namespace
 }  // namespace hexapod
+
+namespace hexapod {
+namespace {
+TEST(LatencyHistogram, PercentilesAreBinEdgesAboveTheSamples) {
+  LatencyHistogram h(1'000'000);
+  for (int i = 1; i <= 1000; ++i) h.record(i * 900);  // 0.9 us .. 900 us
+  EXPECT_EQ(h.count(), 1000);
+  EXPECT_NEAR(h.percentileNs(0.5), 451'000, 1'000);
+  EXPECT_NEAR(h.percentileNs(0.99), 892'000, 1'000);
+  EXPECT_EQ(h.maxNs(), 900'000);
+  h.record(5'000'000);  // past the ceiling: counted in the last bin, max kept
+  EXPECT_EQ(h.maxNs(), 5'000'000);
+  EXPECT_EQ(h.percentileNs(1.0), 1'000'000);
+}
+}  // namespace
+}  // namespace hexapod

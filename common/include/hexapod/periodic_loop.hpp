@@ -40,6 +40,23 @@ class TimingWindow {
   int64_t overruns_ = 0, missed_ = 0, dropped_ = 0;
 };
 
+// A whole run's distribution in 1 us bins up to a ceiling (later samples land
+// in the last bin; the exact maximum is kept). Fixed memory, no allocation
+// after construction, so it can watch an hour-long loop.
+class LatencyHistogram {
+ public:
+  explicit LatencyHistogram(int64_t ceiling_ns = 20'000'000);
+  void record(int64_t ns);
+  int64_t percentileNs(double p) const;  // bin upper edge
+  int64_t maxNs() const { return max_ns_; }
+  int64_t count() const { return count_; }
+
+ private:
+  std::vector<int64_t> bins_;
+  int64_t count_ = 0;
+  int64_t max_ns_ = 0;
+};
+
 class PeriodicClock {
  public:
   explicit PeriodicClock(int64_t period_ns);
