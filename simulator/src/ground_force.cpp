@@ -3,8 +3,9 @@
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
+#include <sundials/sundials_linearsolver.h>
+
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
@@ -100,7 +101,6 @@ struct GroundForceIntegrator::Solver {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, ytmp = nullptr, atol = nullptr;
   std::array<double, 3 * kMaxFeet> impulse{};
-  SUNMatrix J = nullptr;
   SUNLinearSolver ls = nullptr;
   void* mem = nullptr;
   std::array<int, kMaxFeet> roots{};
@@ -146,35 +146,98 @@ struct GroundForceIntegrator::Solver {
     }
   }
 
-  static int jac(sunrealtype, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
-                 N_Vector) {
-    auto* w = static_cast<Work*>(user);
-    const double* Y = N_VGetArrayPointer(y);
-    const int n3 = 3 * w->k;
-    SUNMatZero(J);
-    for (int i = 0; i < w->k; ++i) {
-      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + n3 + 3 * i,
-                       w->f.data() + 3 * i, w->dfdp.data() + 9 * i, w->dfdv.data() + 9 * i);
+  // The Newton matrix of the BDF step, N = I - gamma J with the analytic
+  // Jacobian J = [[0, I], [A Kp, A Kv]] (Kp = blockdiag(dF_i/dp_i), Kv =
+  // blockdiag(dF_i/dv_i), 3 x 3 per foot), solved through its Schur complement:
+  //   N [x; y] = [b1; b2]  <=>  S y = b2 + gamma A Kp b1,  x = b1 + gamma y,
+  //   S = I - A (gamma Kv + gamma^2 Kp)   (3k x 3k, dense LU with partial pivoting).
+  // A 3k x 3k factorisation instead of 6k x 6k: 8x fewer flops, and no 6k x 6k
+  // matrix is formed, copied or scaled. A SUNDIALS "matrix-embedded" solver:
+  // CVODE hands over gamma and the state, the solver owns its matrix.
+  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3 * kMaxFeet, 3 * kMaxFeet>;
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxFeet, 1>;
+  Mat S;
+  Eigen::PartialPivLU<Mat> lu;
+  Vec rhs_y, kpb;
+  std::array<double, 9 * kMaxFeet> kp{}, kv{};  // the Jacobian's force blocks at the last setup
+  double gamma = 0;
+  bool factored = false;       // false: the mobility or the contacts changed, refactor at the next solve
+  int64_t factorisations = 0;  // LU factorisations of S, for the stats
+  Work* work = nullptr;
+
+  // CVODE calls no setup for a matrix-embedded solver: each solve reads the
+  // current gamma and state and refactors only when gamma or the force's
+  // Jacobian (clamp or Coulomb mode) changed since the last factorisation, so
+  // the Newton iteration always uses the exact Newton matrix.
+  int refactorIfNeeded() {
+    Work& w = *work;
+    const int n3 = 3 * k;
+    double g = 0;
+    N_Vector ycur = nullptr;
+    if (CVodeGetCurrentGamma(mem, &g) < 0 || CVodeGetCurrentState(mem, &ycur) < 0) return -1;
+    const double* Y = N_VGetArrayPointer(ycur);
+    std::array<double, 9 * kMaxFeet> np, nv;
+    double f[3];
+    for (int i = 0; i < k; ++i) {
+      forceAndJacobian(*w.params, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, &np[9 * i], &nv[9 * i]);
     }
-    for (int r = 0; r < n3; ++r) SM_ELEMENT_D(J, r, n3 + r) = 1.0;  // dp'/dv = I
-    // dv'/dp = A * blockdiag(dfdp), dv'/dv = A * blockdiag(dfdv).
-    for (int r = 0; r < n3; ++r) {
-      const double* row = w->A.data() + r * n3;
-      for (int j = 0; j < w->k; ++j) {
-        for (int c = 0; c < 3; ++c) {
-          double sp = 0, sv = 0;
-          for (int b = 0; b < 3; ++b) {
-            const double a = row[3 * j + b];
-            sp += a * w->dfdp[9 * j + 3 * b + c];
-            sv += a * w->dfdv[9 * j + 3 * b + c];
-          }
-          SM_ELEMENT_D(J, n3 + r, 3 * j + c) = sp;
-          SM_ELEMENT_D(J, n3 + r, n3 + 3 * j + c) = sv;
-        }
+    if (factored && g == gamma && std::equal(np.begin(), np.begin() + 9 * k, kp.begin()) &&
+        std::equal(nv.begin(), nv.begin() + 9 * k, kv.begin())) {
+      return 0;
+    }
+    gamma = g;
+    std::copy(np.begin(), np.begin() + 9 * k, kp.begin());
+    std::copy(nv.begin(), nv.begin() + 9 * k, kv.begin());
+    const double g2 = g * g;
+    // S = I - A D, D block-diagonal: D_j = gamma Kv_j + gamma^2 Kp_j.
+    S.setIdentity(n3, n3);
+    for (int j = 0; j < k; ++j) {
+      double D[9];
+      for (int e = 0; e < 9; ++e) D[e] = g * kv[9 * j + e] + g2 * kp[9 * j + e];
+      for (int r = 0; r < n3; ++r) {
+        const double* row = w.A.data() + r * n3 + 3 * j;
+        for (int c = 0; c < 3; ++c) S(r, 3 * j + c) -= row[0] * D[c] + row[1] * D[3 + c] + row[2] * D[6 + c];
       }
+    }
+    lu.compute(S);
+    factored = true;
+    ++factorisations;
+    return 0;
+  }
+
+  static int lsSolve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
+    auto* self = static_cast<Solver*>(ls->content);
+    if (self->refactorIfNeeded() < 0) return -1;
+    Work& w = *self->work;
+    const int k = self->k, n3 = 3 * k;
+    const double* B = N_VGetArrayPointer(b);
+    double* X = N_VGetArrayPointer(x);
+    const double g = self->gamma;
+    // kpb = Kp b1 (blockwise), rhs = b2 + gamma A kpb.
+    self->kpb.resize(n3);
+    for (int j = 0; j < k; ++j) {
+      const double* K = &self->kp[9 * j];
+      for (int a = 0; a < 3; ++a) {
+        self->kpb(3 * j + a) = K[3 * a] * B[3 * j] + K[3 * a + 1] * B[3 * j + 1] + K[3 * a + 2] * B[3 * j + 2];
+      }
+    }
+    self->rhs_y.resize(n3);
+    for (int r = 0; r < n3; ++r) {
+      const double* row = w.A.data() + r * n3;
+      double acc = 0;
+      for (int c = 0; c < n3; ++c) acc += row[c] * self->kpb(c);
+      self->rhs_y(r) = B[n3 + r] + g * acc;
+    }
+    self->kpb = self->lu.solve(self->rhs_y);  // y, reusing the buffer
+    for (int r = 0; r < n3; ++r) {
+      X[n3 + r] = self->kpb(r);
+      X[r] = B[r] + g * self->kpb(r);
     }
     return 0;
   }
+
+  static SUNLinearSolver_Type lsType(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
+  static SUNLinearSolver_ID lsId(SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; }
 
   static int root(sunrealtype, N_Vector y, sunrealtype* g, void* user) {
     auto* w = static_cast<Work*>(user);
@@ -183,7 +246,8 @@ struct GroundForceIntegrator::Solver {
     return 0;
   }
 
-  Solver(int k_, SUNContext c, Work* work, const GroundParams& p) : k(k_), ctx(c) {
+  Solver(int k_, SUNContext c, Work* work_, const GroundParams& p)
+      : k(k_), ctx(c), S(3 * k_, 3 * k_), lu(3 * k_), rhs_y(3 * k_), kpb(3 * k_), work(work_) {
     const int n = 6 * k;
     y = N_VNew_Serial(n, ctx);
     ytmp = N_VNew_Serial(n, ctx);
@@ -198,18 +262,20 @@ struct GroundForceIntegrator::Solver {
     check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
     check(CVodeSVtolerances(mem, p.cvode_rtol, atol), "tolerances");
     check(CVodeSetUserData(mem, work), "user data");
-    J = SUNDenseMatrix(n, n, ctx);
-    ls = SUNLinSol_Dense(y, J, ctx);
-    check(CVodeSetLinearSolver(mem, ls, J), "linear solver");
-    check(CVodeSetJacFn(mem, jac), "Jacobian");
+    ls = SUNLinSolNewEmpty(ctx);
+    if (!ls) throw std::runtime_error("SUNLinSolNewEmpty failed");
+    ls->content = this;
+    ls->ops->gettype = lsType;
+    ls->ops->getid = lsId;
+    ls->ops->solve = lsSolve;
+    check(CVodeSetLinearSolver(mem, ls, nullptr), "linear solver");
     check(CVodeRootInit(mem, k, root), "root finding");
     check(CVodeSetMaxNumSteps(mem, 20000), "max steps");
     check(CVodeSetNoInactiveRootWarn(mem), "root warning");
   }
   ~Solver() {
     CVodeFree(&mem);
-    SUNLinSolFree(ls);
-    SUNMatDestroy(J);
+    SUNLinSolFreeEmpty(ls);
     N_VDestroy(atol);
     N_VDestroy(ytmp);
     N_VDestroy(y);
@@ -294,6 +360,8 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
 
   // One internal BDF step at a time, so that the impulse can be gathered on
   // each step's interpolant; stop exactly at h.
+  ++stats_.reinits;
+  sv.factored = false;  // a new mobility
   bool ok = CVodeReInit(sv.mem, 0.0, sv.y) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
   setDirections();
   double t = 0, t_last = 0;
@@ -321,6 +389,7 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
         }
       }
       // The force law changed: restart the BDF history from here.
+      ++stats_.reinits;
       if (CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeSetStopTime(sv.mem, h) < 0) {
         ok = false;
         break;
@@ -331,8 +400,9 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   if (ok && t < h * (1 - 1e-12)) ok = false;
   {
     long ns = 0, nf = 0, nj = 0, nsetup = 0;
-    CVodeGetNumLinSolvSetups(sv.mem, &nsetup);
-    stats_.lu_setups += nsetup;
+    (void)nsetup;
+    stats_.lu_setups += sv.factorisations;
+    sv.factorisations = 0;
     CVodeGetNumSteps(sv.mem, &ns);
     CVodeGetNumRhsEvals(sv.mem, &nf);
     CVodeGetNumJacEvals(sv.mem, &nj);

@@ -16,7 +16,13 @@ add_executable(test_simulator_lcm
 target_link_libraries(test_simulator_lcm PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)
 
+# The physics step against the 1 ms reference, walking the motion library's tripod.
+add_executable(test_simulator_tripod
+  test_tripod_step.cpp)
+target_link_libraries(test_simulator_tripod PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+gtest_discover_tests(test_simulator_tripod PROPERTIES LABELS integration)
+
 if(HEXAPOD_BUILD_BENCHMARKS)
   add_executable(bench_simulator bench_simulator.cpp)
-  target_link_libraries(bench_simulator PRIVATE hexapod_sim benchmark::benchmark)
+  target_link_libraries(bench_simulator PRIVATE hexapod_sim hexapod_motion benchmark::benchmark)
 endif()

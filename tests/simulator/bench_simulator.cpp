@@ -1,4 +1,6 @@
-// Simulator speed, headless, at the configured 1 ms step: physics steps per
+// Simulator speed, headless, at the configured physics step (walking tripod
+// driven by the motion library's controller in-process, standing, an open-loop
+// hip swing): physics steps per
 // second, the real-time factor, and where a step's time goes (ODE against the
 // ground-force integration). Run: build/<preset>/bin/bench_simulator
 #include <benchmark/benchmark.h>
@@ -7,6 +9,7 @@
 #include <map>
 
 #include "hexapod/sim/simulation.hpp"
+#include "tripod_drive.hpp"
 
 namespace hexapod::sim {
 namespace {
@@ -34,24 +37,45 @@ void swingTargets(const SimModel& m, double t, std::array<double, kNumJoints>& q
   }
 }
 
-void runSteps(benchmark::State& state, const std::string& ground, bool walk) {
+enum class Drive { Stand, Swing, Tripod };
+
+void runSteps(benchmark::State& state, const std::string& ground, Drive drive) {
   const SimModel& m = model(ground);
   Simulation sim(m);
-  sim.advance(500);  // settle first
-  const StepTiming before = sim.timing();
+  std::unique_ptr<motion::LocomotionController> ctl;
+  if (drive == Drive::Tripod) {
+    ctl = std::make_unique<motion::LocomotionController>(m.config, tripodLibrary(m.config));
+    ctl->reset();
+  }
+  motion::JointTargets targets;
+  motion::CpgOutput cpg;
   std::array<double, kNumJoints> q, qd;
+  auto control = [&]() {
+    if (sim.steps() % m.steps_per_control != 0) return;
+    if (drive == Drive::Swing) {
+      swingTargets(m, sim.time(), q, qd);
+      sim.setTargets(q, qd);
+    } else if (drive == Drive::Tripod) {
+      ctl->step(targets, cpg);  // the controller's own cost is not the simulator's, but it is tiny
+      sim.setTargets(targets.q, targets.qd);
+    }
+  };
+  // Settle first (the tripod: past its 1 s amplitude ramp-in).
+  const int settle = static_cast<int>(std::lround((drive == Drive::Tripod ? 2.0 : 0.5) / m.physics_dt_s));
+  for (int i = 0; i < settle; ++i) {
+    control();
+    sim.step();
+  }
+  const StepTiming before = sim.timing();
+  const GroundStats gbefore = sim.groundStats();
   int64_t steps = 0;
   for (auto _ : state) {
-    if (sim.steps() % m.steps_per_control == 0) {
-      if (walk) {
-        swingTargets(m, sim.time(), q, qd);
-        sim.setTargets(q, qd);
-      }
-    }
+    control();
     sim.step();
     ++steps;
   }
   const StepTiming& t = sim.timing();
+  const GroundStats& g = sim.groundStats();
   const double n = static_cast<double>(t.steps - before.steps);
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
   state.counters["real_time_factor"] =
@@ -62,14 +86,20 @@ void runSteps(benchmark::State& state, const std::string& ground, bool walk) {
   const double total = (t.ode_ns - before.ode_ns) + (t.ground_ns - before.ground_ns) + (t.control_ns - before.control_ns);
   state.counters["ground_share"] = (t.ground_ns - before.ground_ns) / total;
   state.counters["ode_share"] = (t.ode_ns - before.ode_ns) / total;
+  state.counters["dt_ms"] = 1e3 * m.physics_dt_s;
+  state.counters["cvode_steps_per_step"] = (g.internal_steps - gbefore.internal_steps) / n;
+  state.counters["lu_per_step"] = (g.lu_setups - gbefore.lu_setups) / n;
+  state.counters["reinit_per_step"] = (g.reinits - gbefore.reinits) / n;
 }
 
-void BM_PhysicsStep_Standing_Cvode(benchmark::State& s) { runSteps(s, "cvode", false); }
-void BM_PhysicsStep_Swinging_Cvode(benchmark::State& s) { runSteps(s, "cvode", true); }
-void BM_PhysicsStep_Standing_OdeSoftContact(benchmark::State& s) { runSteps(s, "ode_soft_contact", false); }
-BENCHMARK(BM_PhysicsStep_Standing_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
-BENCHMARK(BM_PhysicsStep_Swinging_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
-BENCHMARK(BM_PhysicsStep_Standing_OdeSoftContact)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+void BM_PhysicsStep_WalkingTripod_Cvode(benchmark::State& s) { runSteps(s, "cvode", Drive::Tripod); }
+void BM_PhysicsStep_Standing_Cvode(benchmark::State& s) { runSteps(s, "cvode", Drive::Stand); }
+void BM_PhysicsStep_Swinging_Cvode(benchmark::State& s) { runSteps(s, "cvode", Drive::Swing); }
+void BM_PhysicsStep_Standing_OdeSoftContact(benchmark::State& s) { runSteps(s, "ode_soft_contact", Drive::Stand); }
+BENCHMARK(BM_PhysicsStep_WalkingTripod_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+BENCHMARK(BM_PhysicsStep_Standing_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+BENCHMARK(BM_PhysicsStep_Swinging_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+BENCHMARK(BM_PhysicsStep_Standing_OdeSoftContact)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 
 // The ground-force unit alone: one foot dropped and resting, one step per iteration.
 void BM_GroundForce_OneFoot(benchmark::State& state) {

@@ -60,7 +60,8 @@ struct GroundStats {
   int64_t internal_steps = 0; // CVODE's own steps, summed
   int64_t rhs_evals = 0;      // right-hand side evaluations, summed
   int64_t jac_evals = 0;      // Jacobian evaluations
-  int64_t lu_setups = 0;      // dense LU factorisations
+  int64_t lu_setups = 0;      // LU factorisations of the Newton matrix (its 3n x 3n Schur complement)
+  int64_t reinits = 0;        // CVodeReInit calls (a step's start, a touchdown or lift-off)
 };
 
 // The problem handed to integrate(): n feet, their states, their mobility.

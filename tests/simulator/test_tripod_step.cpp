@@ -1,0 +1,39 @@
+// The physics step against the 1 ms reference on a walking tripod: the
+// motion library's controller drives the simulator in-process for 10 s; the
+// configured step must match a 1 ms run in forward speed and body height
+// within 2 % (issue 8's accuracy condition for a larger step).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "tripod_drive.hpp"
+
+namespace hexapod::sim {
+namespace {
+
+TEST(SimTripodStep, ConfiguredStepMatchesThe1msReferenceInSpeedAndHeightWithin2Percent) {
+  const Config cfg = loadConfig(defaultConfigPath());
+  Config ref_cfg = cfg;
+  ref_cfg.simulator.physics_dt_s = 0.001;
+  const double seconds = 10.0, window = 3.0;
+  const TripodRun ref = walkTripod(ref_cfg, seconds, window);
+  const TripodRun run = walkTripod(cfg, seconds, window);
+  const double dv = run.speed_m_per_s / ref.speed_m_per_s - 1;
+  const double dz = run.mean_height_m / ref.mean_height_m - 1;
+  std::printf("tripod 10 s: 1 ms speed %.5f m/s height %.5f m; %.4g ms speed %.5f m/s (%+.3g%%) "
+              "height %.5f m (%+.3g%%); late touchdowns %lld, failures %lld\n",
+              ref.speed_m_per_s, ref.mean_height_m, 1e3 * cfg.simulator.physics_dt_s, run.speed_m_per_s,
+              100 * dv, run.mean_height_m, 100 * dz, static_cast<long long>(run.ground.late_touchdowns),
+              static_cast<long long>(run.ground.cvode_failures));
+  RecordProperty("physics_dt_s", std::to_string(cfg.simulator.physics_dt_s));
+  RecordProperty("speed_rel_diff", std::to_string(dv));
+  RecordProperty("height_rel_diff", std::to_string(dz));
+  EXPECT_GT(ref.speed_m_per_s, 0.01);  // it walks forward at all
+  EXPECT_LT(std::abs(dv), 0.02);
+  EXPECT_LT(std::abs(dz), 0.02);
+  EXPECT_EQ(run.ground.cvode_failures, 0);
+  EXPECT_EQ(ref.ground.cvode_failures, 0);
+}
+
+}  // namespace
+}  // namespace hexapod::sim
