@@ -1,3 +1,9 @@
 # Whole-process measurement tools for tools/hexapod bench.
 add_executable(hexapod-lcm-latency lcm_latency.cpp)
 target_link_libraries(hexapod-lcm-latency PRIVATE hexapod_common hexapod_lcmtypes)
+
+if(HEXAPOD_BUILD_BENCHMARKS)
+  add_executable(bench_control_loop bench_control_loop.cpp ${PROJECT_SOURCE_DIR}/tests/controller/allocation_counter.cpp)
+  target_include_directories(bench_control_loop PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
+  target_link_libraries(bench_control_loop PRIVATE hexapod_controller_node benchmark::benchmark)
+endif()
