@@ -155,7 +155,13 @@ TEST(LocomotionController, StandRampsIntoTheStandingPoseAndWalksAgain) {
   ASSERT_TRUE(controller.requestGait(Gait::Tripod, 0.0, 0.0));
   const Recorder again = runFor(controller, config.gait.transition_s + 2.0);
   EXPECT_LT(maxLagError(again.cpg.back().phase, gaitPhaseOffsets(Gait::Tripod)), 1.0 * kDeg);
-  EXPECT_GT(std::abs(again.targets.back().q[0] - stand[0]) + std::abs(again.targets[again.targets.size() - 30].q[0] - stand[0]), 1e-2);
+  // Walking again: the hip swings through its stride, not around the pose.
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t k = again.targets.size() - 100; k < again.targets.size(); ++k) {
+    lo = std::min(lo, again.targets[k].q[0]);
+    hi = std::max(hi, again.targets[k].q[0]);
+  }
+  EXPECT_GT(hi - lo, 0.2);
 }
 
 TEST(LocomotionController, DoublingTauHalvesTheSteppingFrequency) {
@@ -233,7 +239,6 @@ TEST(LocomotionController, TargetsStayInsideTheJointLimitsThroughEverything) {
 }
 
 TEST(LocomotionController, ConvergesFromRandomPhasesAndIsDeterministic) {
-  const Config& config = defaultConfig();
   LocomotionController controller(configWithInitialGait(Gait::Wave), defaultLibrary());
   std::mt19937 generator(99);
   std::uniform_real_distribution<double> uniform(0.0, kTwoPi);
@@ -246,7 +251,6 @@ TEST(LocomotionController, ConvergesFromRandomPhasesAndIsDeterministic) {
   controller.resetPhases(start);
   const Recorder second = runFor(controller, 10.0);
   for (std::size_t k = 0; k < first.targets.size(); ++k) ASSERT_EQ(first.targets[k].q, second.targets[k].q);
-  (void)config;
 }
 
 }  // namespace
