@@ -128,6 +128,9 @@ int send(const Args& a, lcm::LCM& lcm) {
 
 int main(int argc, char** argv) {
   const Args a = parse(argc, argv);
+  // Like the controller and the simulator, ask for real-time priority; where
+  // refused the figure is what a normal process gets.
+  std::fprintf(stderr, "hexapod-lcm-latency (%s): %s\n", a.role.c_str(), hexapod::requestRealtime(70).c_str());
   lcm::LCM lcm(a.url);
   if (!lcm.good()) {
     std::fprintf(stderr, "hexapod-lcm-latency: cannot open LCM on '%s'\n", a.url.c_str());
