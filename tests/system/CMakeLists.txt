@@ -18,3 +18,7 @@ hexapod_system_test(realtime_100hz test_run.py test_realtime_overruns_stay_under
 hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime")
 hexapod_system_test(gait_command_from_python test_run.py test_a_gait_command_from_python_changes_the_gait integration)
 hexapod_system_test(controller_sigkill test_run.py test_a_killed_controller_fails_the_run_and_keeps_the_log integration)
+add_test(NAME system.bad_inputs
+  COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_inputs.py)
+set_tests_properties(system.bad_inputs PROPERTIES LABELS "integration"
+  ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
