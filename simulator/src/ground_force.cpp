@@ -314,6 +314,14 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
       c.anchor[0] = s.p[0];
       c.anchor[1] = s.p[1];
       ++stats_.late_touchdowns;
+    } else if (c.anchored && s.p[2] > 0) {
+      // The mirror case: the rigid-body step lifted an anchored foot above
+      // ground (its first-order position update differs from the sub-model's
+      // by up to h dv / 2), so no upward crossing is left for the root
+      // finder. Without this the foot stayed anchored in the air, its
+      // tangential spring holding the robot back.
+      c.anchored = false;
+      ++stats_.late_liftoffs;
     }
     // An unanchored foot moves ballistically in the sub-model; it needs CVODE
     // only if it can reach the ground within the step.

@@ -25,4 +25,7 @@ gtest_discover_tests(test_simulator_tripod PROPERTIES LABELS integration)
 if(HEXAPOD_BUILD_BENCHMARKS)
   add_executable(bench_simulator bench_simulator.cpp)
   target_link_libraries(bench_simulator PRIVATE hexapod_sim hexapod_motion benchmark::benchmark)
+  # Development probe: a config and step against 1 ms on the walking tripod.
+  add_executable(probe_tripod probe_tripod.cpp)
+  target_link_libraries(probe_tripod PRIVATE hexapod_sim hexapod_motion)
 endif()

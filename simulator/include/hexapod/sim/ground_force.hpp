@@ -55,6 +55,7 @@ struct GroundStats {
   int64_t touchdowns = 0;     // located inside a step by root finding
   int64_t liftoffs = 0;
   int64_t late_touchdowns = 0;  // found below ground at a step's start, unanchored
+  int64_t late_liftoffs = 0;    // found above ground at a step's start, anchored: released
   int64_t slips = 0;          // Coulomb re-anchorings
   int64_t cvode_failures = 0; // integration errors (the force then falls back to explicit)
   int64_t internal_steps = 0; // CVODE's own steps, summed
