@@ -22,3 +22,4 @@ add_test(NAME system.bad_inputs
   COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_inputs.py)
 set_tests_properties(system.bad_inputs PROPERTIES LABELS "integration"
   ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
+hexapod_system_test(two_hosts test_two_hosts.py test_controller_on_another_host_walks_the_robot_with_a_complete_log integration)

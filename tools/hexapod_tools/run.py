@@ -48,6 +48,9 @@ def add_arguments(parser):
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     # Set when the run re-executes itself inside the namespace it made.
     parser.add_argument("--netns", help=argparse.SUPPRESS)
+    # For the two-host test: the controller runs in another network namespace
+    # (another "host" joined by a veth pair) while the rest runs here.
+    parser.add_argument("--controller-netns", help=argparse.SUPPRESS)
 
 
 def say(msg):
@@ -265,6 +268,8 @@ class Run:
                 ctl += ["--gait-library", args.gait_library]
             if args.mode == "realtime":
                 ctl += ["--duration", self.duration]
+            if args.controller_netns:
+                ctl = ["ip", "netns", "exec", args.controller_netns, *ctl]
             self.processes["controller"] = Process("controller", ctl, self.out)
             failed = self.supervise(progress)
         except KeyboardInterrupt:
