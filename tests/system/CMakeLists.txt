@@ -23,3 +23,4 @@ add_test(NAME system.bad_inputs
 set_tests_properties(system.bad_inputs PROPERTIES LABELS "integration"
   ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
 hexapod_system_test(two_hosts test_two_hosts.py test_controller_on_another_host_walks_the_robot_with_a_complete_log integration)
+hexapod_system_test(ten_runs_back_to_back test_run.py test_ten_runs_back_to_back_each_log_every_message integration)

@@ -123,3 +123,12 @@ def test_a_killed_controller_fails_the_run_and_keeps_the_log(namespace):
     assert not data.partial
     assert data.state.t[-1] > 3.0, "the log up to the kill is kept"
     assert data.targets.t[-1] > 3.0
+
+
+def test_ten_runs_back_to_back_each_log_every_message():
+    for i in range(10):
+        out = OUT / f"back_to_back_{i}"
+        result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 2, "--quiet")
+        assert result.returncode == 0, f"run {i}:\n{result.stdout}{result.stderr}"
+        summary = assert_complete(out)
+        assert summary["messages"]["HEXAPOD_STATE"]["missing"] == 0

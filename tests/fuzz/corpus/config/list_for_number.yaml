@@ -1,0 +1,76 @@
+# Hexapod robot, gains and rates: the one file both processes read.
+# Every field is required; units are in the names. docs/config.md explains each.
+format_version: 1
+
+robot:                       # Table 2.1
+  body:  {length_m: 0.5,  width_m: 0.3,  thickness_m: 0.05,  mass_kg: 2.0}
+  thigh: {length_m: 0.15, width_m: 0.01, thickness_m: 0.001, mass_kg: 0.5}
+  shank: {length_m: 0.15, width_m: 0.01, thickness_m: 0.001, mass_kg: 0.5}
+  hip_x_m: [0.25, 0.0, -0.25]   # front, middle, back, in the body frame
+  hip_y_m: 0.15                 # left legs at +y, right legs at -y
+  hip_z_m: 0.0
+  hip_limits_rad: [-1.2, 1.2]
+  knee_limits_rad: [-2.8, 0.0]  # knee-forward branch: the knee angle is <= 0
+  stand_height_m: 0.24          # hip above ground in the standing pose
+
+ground:                      # Table 2.2, section 2.2
+  kx_n_per_m: 2130.0
+  bx_n_s_per_m: 1056.0
+  ky_n_per_m: [1, 2]
+  by_n_s_per_m: 2745.0
+  clamp_normal: true         # a ground only pushes
+  mu: 0.0                    # Coulomb limit; 0 = unbounded, as in the thesis
+  model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
+  cvode_rtol: 1.0e-3         # walking tripod within 0.02 % of 1e-6 (docs/simulator.md)
+  cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
+
+joint_control:               # section 4.1
+  hip_kp_n_m_per_rad: 80.0
+  hip_kd_n_m_s_per_rad: 2.0
+  knee_kp_n_m_per_rad: 80.0
+  knee_kd_n_m_s_per_rad: 2.0
+  torque_limit_n_m: 20.0
+  interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
+
+simulator:
+  physics_dt_s: 0.001
+  state_publish_every: 1     # control periods per HEXAPOD_STATE
+  target_timeout_s: 0.025    # under 3 control periods: then hold the last target
+  hold_before_ramp_s: 0.2
+  ramp_to_stand_s: 1.0
+  gravity_m_per_s2: 9.81
+  initial_drop_m: 0.0
+  ode_stepper: step          # step (dWorldStep) | quickstep (dWorldQuickStep)
+
+controller:
+  rate_hz: 100.0             # section 4.1: 100 samples/s
+  stats_period_s: 1.0
+  state_timeout_s: 2.0       # lock-step: stop when states stop for this long
+  gait_command_min_interval_s: 0.1
+
+gait:                        # section 4.2, Table 4.1
+  stride_a_m: 0.05
+  swing_height_b_m: 0.04
+  stance_depth_b2_m: 0.0
+  stance_profile: constant_speed   # constant_speed | ellipse
+  period_s: 1.0
+  coupling_k: 2.0
+  transition_s: 1.0          # one cycle: new lags within 2 cycles (docs/motion.md)
+  duty_factor: {tripod: 0.5, ripple: 0.75, wave: 0.8333333333333334}
+  initial_gait: tripod
+
+dmp:                         # Eq 3.3-3.6
+  alpha_z: 25.0
+  beta_z: 6.25
+
+elanfis:                     # section 3.2
+  rules: 30
+  membership: von_mises      # von_mises (Eq 3.9) | bell
+  center_jitter: 0.2         # fraction of the centre spacing
+  width_min: 10.0
+  width_max: 30.0
+  bell_exponent_min: 1.0
+  bell_exponent_max: 3.0
+  ridge: 1.0e-9
+  draws: 5
+  seed: 42

@@ -1,0 +1,16 @@
+// libFuzzer harness: the config reader must refuse any input with ConfigError,
+// never crash, hang or throw anything else.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "hexapod/config.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    hexapod::parseConfig(text, "fuzz.yaml");
+  } catch (const hexapod::ConfigError&) {
+  }
+  return 0;
+}
