@@ -21,8 +21,8 @@ ground:                      # Table 2.2, section 2.2
   clamp_normal: true         # a ground only pushes
   mu: 0.0                    # Coulomb limit; 0 = unbounded, as in the thesis
   model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
-  cvode_rtol: 1.0e-6
-  cvode_atol_m: 1.0e-9       # on foot positions; velocities use the same figure per millisecond
+  cvode_rtol: 1.0e-3         # walking tripod within 0.02 % of 1e-6 (docs/simulator.md)
+  cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
 
 joint_control:               # section 4.1
   hip_kp_n_m_per_rad: 80.0

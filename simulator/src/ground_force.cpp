@@ -100,7 +100,6 @@ struct GroundForceIntegrator::Solver {
   int k = 0;
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, ytmp = nullptr, atol = nullptr;
-  std::array<double, 3 * kMaxFeet> impulse{};
   SUNLinearSolver ls = nullptr;
   void* mem = nullptr;
   std::array<int, kMaxFeet> roots{};
@@ -121,29 +120,9 @@ struct GroundForceIntegrator::Solver {
       const double* row = w->A.data() + r * n3;
       for (int c = 0; c < n3; ++c) a += row[c] * w->f[c];
       D[n3 + r] = a;
+      D[2 * n3 + r] = w->f[r];  // the impulse, integral of F dt
     }
     return 0;
-  }
-
-  // Adds the integral of the force over [t0, t1], a part of CVODE's last
-  // internal step, by 3-point Gauss-Legendre on CVODE's own interpolant
-  // (exact for polynomials of degree 5, the highest BDF order).
-  void addImpulse(Work& w, double t0, double t1, double* impulse) {
-    static constexpr double kNode[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-    static constexpr double kWeight[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-    if (t1 <= t0) return;
-    const double mid = 0.5 * (t0 + t1), half = 0.5 * (t1 - t0);
-    const int n3 = 3 * k;
-    const double* Y = N_VGetArrayPointer(ytmp);
-    for (int g = 0; g < 3; ++g) {
-      CVodeGetDky(mem, mid + half * kNode[g], 0, ytmp);
-      for (int i = 0; i < k; ++i) {
-        double f[3];
-        forceAndJacobian(*w.params, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, nullptr,
-                         nullptr);
-        for (int a = 0; a < 3; ++a) impulse[3 * i + a] += half * kWeight[g] * f[a];
-      }
-    }
   }
 
   // The Newton matrix of the BDF step, N = I - gamma J with the analytic
@@ -233,6 +212,18 @@ struct GroundForceIntegrator::Solver {
       X[n3 + r] = self->kpb(r);
       X[r] = B[r] + g * self->kpb(r);
     }
+    // The impulse rows, Q' = F(p, v): q = b3 + gamma (Kp x + Kv y), per foot.
+    for (int j = 0; j < k; ++j) {
+      const double* P = &self->kp[9 * j];
+      const double* V = &self->kv[9 * j];
+      const double* x3 = X + 3 * j;
+      const double* y3 = X + n3 + 3 * j;
+      for (int a = 0; a < 3; ++a) {
+        const double d = P[3 * a] * x3[0] + P[3 * a + 1] * x3[1] + P[3 * a + 2] * x3[2] + V[3 * a] * y3[0] +
+                         V[3 * a + 1] * y3[1] + V[3 * a + 2] * y3[2];
+        X[2 * n3 + 3 * j + a] = B[2 * n3 + 3 * j + a] + g * d;
+      }
+    }
     return 0;
   }
 
@@ -248,7 +239,11 @@ struct GroundForceIntegrator::Solver {
 
   Solver(int k_, SUNContext c, Work* work_, const GroundParams& p)
       : k(k_), ctx(c), S(3 * k_, 3 * k_), lu(3 * k_), rhs_y(3 * k_), kpb(3 * k_), work(work_) {
-    const int n = 6 * k;
+    // State: positions (3k), velocities (3k), impulses (3k). The impulse is
+    // integrated with the motion, so that v(h) - v(0) = a h + A Q(h) holds to
+    // round-off (BDF preserves linear invariants) at any tolerance: ODE, given
+    // Q / h, ends with the sub-model's foot velocity.
+    const int n = 9 * k;
     y = N_VNew_Serial(n, ctx);
     ytmp = N_VNew_Serial(n, ctx);
     atol = N_VNew_Serial(n, ctx);
@@ -256,7 +251,9 @@ struct GroundForceIntegrator::Solver {
     N_VConst(0.0, ytmp);
     // m on positions; on velocities the same figure per millisecond (m/s).
     double* at = N_VGetArrayPointer(atol);
-    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : 1e3 * p.cvode_atol_m;
+    // The impulse is left out of the error test (a huge tolerance): it is exact
+    // given p and v, and it must not shrink the steps.
+    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : i < 6 * k ? 1e3 * p.cvode_atol_m : 1e6;
     mem = CVodeCreate(CV_BDF, ctx);
     if (!mem) throw std::runtime_error("CVodeCreate failed");
     check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
@@ -357,30 +354,28 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     for (int a = 0; a < 3; ++a) {
       Y[3 * i + a] = s.p[a];
       Y[n3 + 3 * i + a] = s.v[a];
+      Y[2 * n3 + 3 * i + a] = 0.0;
     }
   }
-  sv.impulse.fill(0.0);
 
   auto setDirections = [&]() {
     for (int i = 0; i < k; ++i) sv.direction[i] = contacts[w.foot[i]].anchored ? +1 : -1;
     CVodeSetRootDirection(sv.mem, sv.direction.data());
   };
 
-  // One internal BDF step at a time, so that the impulse can be gathered on
-  // each step's interpolant; stop exactly at h.
+  // One internal BDF step at a time (roots are handled as they come); stop
+  // exactly at h.
   ++stats_.reinits;
   sv.factored = false;  // a new mobility
   bool ok = CVodeReInit(sv.mem, 0.0, sv.y) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
   setDirections();
-  double t = 0, t_last = 0;
+  double t = 0;
   for (int guard = 0; ok && t < h && guard < 100000; ++guard) {
     const int flag = CVode(sv.mem, h, sv.y, &t, CV_ONE_STEP);
     if (flag < 0) {
       ok = false;
       break;
     }
-    sv.addImpulse(w, t_last, t, sv.impulse.data());
-    t_last = t;
     if (flag == CV_ROOT_RETURN) {
       CVodeGetRootInfo(sv.mem, sv.roots.data());
       for (int i = 0; i < k; ++i) {
@@ -420,7 +415,7 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   }
 
   if (ok) {
-    const double* Q = sv.impulse.data();
+    const double* Q = Y + 2 * n3;
     for (int i = 0; i < k; ++i) {
       const int f = w.foot[i];
       for (int a = 0; a < 3; ++a) {
