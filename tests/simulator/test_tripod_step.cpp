@@ -1,7 +1,8 @@
-// The physics step against the 1 ms reference on a walking tripod: the
-// motion library's controller drives the simulator in-process for 10 s; the
-// configured step must match a 1 ms run in forward speed and body height
-// within 2 % (issue 8's accuracy condition for a larger step).
+// The configured physics step and ground tolerances against the 1 ms
+// reference on a walking tripod: the motion library's controller drives the
+// simulator in-process for 10 s; the configured run must match a 1 ms run at
+// tight CVODE tolerances (rtol 1e-6, atol 1e-9 m, the first version's) in
+// forward speed and body height within 2 % (issue 8's accuracy condition).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -11,18 +12,20 @@
 namespace hexapod::sim {
 namespace {
 
-TEST(SimTripodStep, ConfiguredStepMatchesThe1msReferenceInSpeedAndHeightWithin2Percent) {
+TEST(SimTripodStep, ConfiguredStepMatchesThe1msTightToleranceReferenceInSpeedAndHeightWithin2Percent) {
   const Config cfg = loadConfig(defaultConfigPath());
   Config ref_cfg = cfg;
   ref_cfg.simulator.physics_dt_s = 0.001;
+  ref_cfg.ground.cvode_rtol = 1e-6;
+  ref_cfg.ground.cvode_atol_m = 1e-9;
   const double seconds = 10.0, window = 3.0;
   const TripodRun ref = walkTripod(ref_cfg, seconds, window);
   const TripodRun run = walkTripod(cfg, seconds, window);
   const double dv = run.speed_m_per_s / ref.speed_m_per_s - 1;
   const double dz = run.mean_height_m / ref.mean_height_m - 1;
-  std::printf("tripod 10 s: 1 ms speed %.5f m/s height %.5f m; %.4g ms speed %.5f m/s (%+.3g%%) "
+  std::printf("tripod 10 s: 1 ms rtol 1e-6 speed %.5f m/s height %.5f m; %.4g ms rtol %.0e speed %.5f m/s (%+.3g%%) "
               "height %.5f m (%+.3g%%); late touchdowns %lld, failures %lld\n",
-              ref.speed_m_per_s, ref.mean_height_m, 1e3 * cfg.simulator.physics_dt_s, run.speed_m_per_s,
+              ref.speed_m_per_s, ref.mean_height_m, 1e3 * cfg.simulator.physics_dt_s, cfg.ground.cvode_rtol, run.speed_m_per_s,
               100 * dv, run.mean_height_m, 100 * dz, static_cast<long long>(run.ground.late_touchdowns),
               static_cast<long long>(run.ground.cvode_failures));
   RecordProperty("physics_dt_s", std::to_string(cfg.simulator.physics_dt_s));
