@@ -66,7 +66,9 @@ void Simulation::groundStep(double h) {
       // sub-model sees the step's other forces (gravity, joint torques) through
       // the feet's free acceleration, so the ground resists them inside the step.
       if (any) {
+        const int64_t m0 = monotonicNs();
         world_->footMobility(tau_, problem_);
+        mobility_ns_ = monotonicNs() - m0;
       } else {
         problem_.accel_ext.fill(0.0);
       }
@@ -113,6 +115,8 @@ void Simulation::step() {
   ++timing_.steps;
   timing_.control_ns += t1 - t0;
   timing_.ground_ns += t2 - t1;
+  timing_.mobility_ns += mobility_ns_;
+  mobility_ns_ = 0;
   timing_.ode_ns += t3 - t2;
 }
 

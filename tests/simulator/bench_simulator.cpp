@@ -82,6 +82,8 @@ void runSteps(benchmark::State& state, const std::string& ground, Drive drive) {
       benchmark::Counter(static_cast<double>(steps) * m.physics_dt_s, benchmark::Counter::kIsRate);
   state.counters["ode_us"] = (t.ode_ns - before.ode_ns) / n * 1e-3;
   state.counters["ground_us"] = (t.ground_ns - before.ground_ns) / n * 1e-3;
+  state.counters["mobility_us"] = (t.mobility_ns - before.mobility_ns) / n * 1e-3;
+  state.counters["cvode_us"] = ((t.ground_ns - before.ground_ns) - (t.mobility_ns - before.mobility_ns)) / n * 1e-3;
   state.counters["control_us"] = (t.control_ns - before.control_ns) / n * 1e-3;
   const double total = (t.ode_ns - before.ode_ns) + (t.ground_ns - before.ground_ns) + (t.control_ns - before.control_ns);
   state.counters["ground_share"] = (t.ground_ns - before.ground_ns) / total;

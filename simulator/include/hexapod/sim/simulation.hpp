@@ -22,6 +22,7 @@ struct StepTiming {
   int64_t steps = 0;
   int64_t ode_ns = 0;       // dWorldStep / dWorldQuickStep
   int64_t ground_ns = 0;    // mobility + CVODE ground force
+  int64_t mobility_ns = 0;  // of which: the feet's mobility and free acceleration (mass matrix, LLT)
   int64_t control_ns = 0;   // interpolation + PD
 };
 
@@ -75,6 +76,7 @@ class Simulation {
   GroundResult result_;
   int64_t steps_ = 0;
   StepTiming timing_;
+  int64_t mobility_ns_ = 0;  // this step's, set by groundStep
 };
 
 }  // namespace hexapod::sim
