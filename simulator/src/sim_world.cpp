@@ -258,12 +258,15 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
     M.bottomLeftCorner<12, 6>().setZero();
     M.topLeftCorner<6, 6>().setIdentity();
   }
+  // M = L L^T: with Y = L^-1 [J^T, Q], the mobility J M^-1 J^T = Y1^T Y1 and
+  // the free acceleration J M^-1 Q = Y1^T y2 (one triangular solve, one
+  // symmetric product: half the work of solving with M and multiplying by J).
   const Eigen::LLT<Mat18> llt(M);
-  Eigen::Matrix<double, 18, 19> rhs;
-  rhs.leftCols<18>() = JF.transpose();
-  rhs.col(18) = Q;
-  const Eigen::Matrix<double, 18, 19> X = llt.solve(rhs);
-  const Eigen::Matrix<double, 18, 19> AX = JF * X;
+  Eigen::Matrix<double, 18, 19> Y;
+  Y.leftCols<18>() = JF.transpose();
+  Y.col(18) = Q;
+  llt.matrixL().solveInPlace(Y);
+  const Eigen::Matrix<double, 18, 19> AX = Y.leftCols<18>().transpose().lazyProduct(Y);
   problem.num_feet = kNumLegs;
   for (int i = 0; i < 18; ++i) {
     for (int j = 0; j < 18; ++j) problem.A(i, j) = AX(i, j);
