@@ -23,7 +23,7 @@ APT_PACKAGES=(
   default-jdk-headless
   python3 python3-dev python3-venv
   iproute2 procps xvfb xauth x11-utils rt-tests valgrind ffmpeg
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev libomp-14-dev
 )
 PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel)
 
