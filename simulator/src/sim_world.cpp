@@ -2,9 +2,15 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <mutex>
 
 namespace hexapod::sim {
+
+struct SimWorld::Dynamics {
+  Eigen::LLT<Eigen::Matrix<double, 18, 18>> llt;
+  Eigen::Matrix<double, 18, 19> Y;  // L^-1 [J^T, Q]
+};
 
 namespace {
 
@@ -29,7 +35,8 @@ void linkRotation(double a, dMatrix3 R) { dRFromAxisAndAngle(R, 0, -1, 0, a); }
 
 }  // namespace
 
-SimWorld::SimWorld(const SimModel& model, WorldOptions options) : model_(model), options_(options) {
+SimWorld::SimWorld(const SimModel& model, WorldOptions options)
+    : model_(model), options_(options), dyn_(std::make_unique<Dynamics>()) {
   initOdeOnce();
   world_ = dWorldCreate();
   dWorldSetGravity(world_, 0, 0, -model.gravity_m_per_s2);
@@ -177,6 +184,11 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
 }
 
 void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const {
+  footMobility(tau, std::array<double, kNumJoints>{}, problem);
+}
+
+void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
+                            GroundProblem& problem) const {
   // Generalised velocity: body linear (3), body angular (3), 12 joint rates.
   using Mat18 = Eigen::Matrix<double, 18, 18>;
   using Vec3 = Eigen::Vector3d;
@@ -258,11 +270,13 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
     M.bottomLeftCorner<12, 6>().setZero();
     M.topLeftCorner<6, 6>().setIdentity();
   }
+  for (int j = 0; j < kNumJoints; ++j) M(6 + j, 6 + j) += damping_h[j];
   // M = L L^T: with Y = L^-1 [J^T, Q], the mobility J M^-1 J^T = Y1^T Y1 and
   // the free acceleration J M^-1 Q = Y1^T y2 (one triangular solve, one
   // symmetric product: half the work of solving with M and multiplying by J).
-  const Eigen::LLT<Mat18> llt(M);
-  Eigen::Matrix<double, 18, 19> Y;
+  Eigen::LLT<Mat18>& llt = dyn_->llt;
+  llt.compute(M);
+  Eigen::Matrix<double, 18, 19>& Y = dyn_->Y;
   Y.leftCols<18>() = JF.transpose();
   Y.col(18) = Q;
   llt.matrixL().solveInPlace(Y);
@@ -271,6 +285,37 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
   for (int i = 0; i < 18; ++i) {
     for (int j = 0; j < 18; ++j) problem.A(i, j) = AX(i, j);
     problem.accel_ext[i] = AX(i, 18);  // free acceleration (velocity terms neglected)
+  }
+}
+
+void SimWorld::jointAccelerations(const std::array<double, 3 * kMaxFeet>& foot_forces,
+                                  std::array<double, kNumJoints>& qdd) const {
+  // qdd = M'^-1 (Q + J^T F) = L^-T (L^-1 Q + (L^-1 J^T) F).
+  Eigen::Matrix<double, 18, 1> r = dyn_->Y.col(18);
+  r.noalias() += dyn_->Y.leftCols<18>() * Eigen::Map<const Eigen::Matrix<double, 18, 1>>(foot_forces.data());
+  dyn_->llt.matrixU().solveInPlace(r);
+  for (int j = 0; j < kNumJoints; ++j) qdd[j] = r(6 + j);
+}
+
+void SimWorld::setJointMotors(const std::array<double, kNumJoints>& v_target, const std::array<double, kNumJoints>& kd,
+                              double fmax) {
+  // ODE's constraint row with CFM: J v_new = c - CFM lambda (lambda a force),
+  // so lambda = (v_target - qd_new) / CFM = kd (v_target - qd_new) with CFM = 1 / kd.
+  motor_v_ = v_target;
+  motor_kd_ = kd;
+  motor_fmax_ = fmax;
+  for (int j = 0; j < kNumJoints; ++j) {
+    dJointSetHingeParam(hinge_[j], dParamVel, v_target[j]);
+    dJointSetHingeParam(hinge_[j], dParamFMax, kd[j] > 0 ? fmax : 0.0);
+    dJointSetHingeParam(hinge_[j], dParamCFM, kd[j] > 0 ? 1.0 / kd[j] : 1e-10);
+  }
+}
+
+void SimWorld::motorTorques(std::array<double, kNumJoints>& tau) const {
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (motor_kd_[j] > 0) {
+      tau[j] = std::clamp(motor_kd_[j] * (motor_v_[j] - dJointGetHingeAngleRate(hinge_[j])), -motor_fmax_, motor_fmax_);
+    }
   }
 }
 

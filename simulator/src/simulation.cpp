@@ -1,5 +1,8 @@
 #include "hexapod/sim/simulation.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "hexapod/periodic_loop.hpp"
 
 namespace hexapod::sim {
@@ -49,53 +52,77 @@ void Simulation::groundStep(double h) {
     case GroundModel::OdeSoftContact:
       world_->addSoftContacts(g.ky_n_per_m, g.by_n_s_per_m, h);
       return;
-    case GroundModel::Explicit:
+    case GroundModel::Explicit: {
       problem_.num_feet = kNumLegs;
       for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
+      const int64_t m0 = monotonicNs();
+      world_->footMobility(tau_, damping_h_, problem_);  // for the implicit joint damper
+      mobility_ns_ = monotonicNs() - m0;
       explicitGroundForce(g, problem_, contacts_, result_);
       break;
+    }
     case GroundModel::Cvode: {
       problem_.num_feet = kNumLegs;
-      bool any = false;
-      for (int leg = 0; leg < kNumLegs; ++leg) {
-        world_->footState(leg, problem_.feet[leg]);
-        const FootPointState& s = problem_.feet[leg];
-        any = any || contacts_[leg].anchored || s.p[2] + std::min(s.v[2], 0.0) * h < 0;
-      }
-      // The mobility is only needed when some foot can touch the ground. The
-      // sub-model sees the step's other forces (gravity, joint torques) through
-      // the feet's free acceleration, so the ground resists them inside the step.
-      if (any) {
-        const int64_t m0 = monotonicNs();
-        world_->footMobility(tau_, problem_);
-        mobility_ns_ = monotonicNs() - m0;
-      } else {
-        problem_.accel_ext.fill(0.0);
-      }
+      for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
+      // The mobility and free acceleration with the implicit joint damper
+      // (M + h Kd): the sub-model sees the step's other forces (gravity, joint
+      // torques, the damper) as ODE will, so the ground resists them inside
+      // the step and both end the step with the same foot velocities.
+      const int64_t m0 = monotonicNs();
+      world_->footMobility(tau_, damping_h_, problem_);
+      mobility_ns_ = monotonicNs() - m0;
       ground_->integrate(problem_, h, contacts_, result_);
       break;
     }
-  }
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    const double* f = &result_.mean_force[3 * leg];
-    if (f[0] != 0 || f[1] != 0 || f[2] != 0) world_->addFootForce(leg, f);
   }
 }
 
 void Simulation::step() {
   const double h = model_.physics_dt_s;
   const int64_t t0 = monotonicNs();
-  std::array<double, kNumJoints> q, qd;
+  std::array<double, kNumJoints> q, qd, qc, qdc;
   world_->jointState(q, qd);
   const double t = time();
-  for (int j = 0; j < kNumJoints; ++j) {
-    double qc, qdc;
-    evaluate(segments_[j], t, qc, qdc);
-    tau_[j] = pdTorque(model_.kp[j], model_.kd[j], model_.torque_limit_n_m, qc, qdc, q[j], qd[j]);
+  const double limit = model_.torque_limit_n_m;
+  for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], t, qc[j], qdc[j]);
+  // The PD law kp (q_cmd - q) + kd (qd_cmd - qd_new): the spring at the step's
+  // start (explicit), the damper at the step's end (implicit, qd_new = qd + h
+  // qdd), within the torque limit. A joint whose start-of-step torque is
+  // already at the limit is held there (its damper has no effect).
+  if (model_.ground_model == GroundModel::OdeSoftContact) {
+    // The contact force is inside ODE's step: ODE's hinge motor is the PD,
+    // kd (v - qd_new) with v = qd_cmd + kp / kd (q_cmd - q).
+    std::array<double, kNumJoints> v, kd;
+    for (int j = 0; j < kNumJoints; ++j) {
+      kd[j] = model_.kd[j];
+      v[j] = kd[j] > 0 ? qdc[j] + model_.kp[j] / kd[j] * (qc[j] - q[j]) : 0.0;
+      tau_[j] = kd[j] > 0 ? 0.0 : pdTorque(model_.kp[j], 0.0, limit, qc[j], qdc[j], q[j], qd[j]);
+    }
+    world_->setJointMotors(v, kd, limit);
+  } else {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const double tau0 = model_.kp[j] * (qc[j] - q[j]) + model_.kd[j] * (qdc[j] - qd[j]);
+      const bool saturated = std::abs(tau0) > limit;
+      tau_[j] = saturated ? std::clamp(tau0, -limit, limit) : tau0;
+      damping_h_[j] = saturated ? 0.0 : h * model_.kd[j];
+    }
   }
-  world_->addJointTorques(tau_);
   const int64_t t1 = monotonicNs();
   groundStep(h);
+  if (model_.ground_model != GroundModel::OdeSoftContact) {
+    // The damper's torque at the step's end, from the joint accelerations under
+    // the ground force just found: tau = tau0 - h kd qdd.
+    std::array<double, kNumJoints> qdd;
+    world_->jointAccelerations(result_.mean_force, qdd);
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (damping_h_[j] > 0) tau_[j] = std::clamp(tau_[j] - damping_h_[j] * qdd[j], -limit, limit);
+    }
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      const double* f = &result_.mean_force[3 * leg];
+      if (f[0] != 0 || f[1] != 0 || f[2] != 0) world_->addFootForce(leg, f);
+    }
+  }
+  world_->addJointTorques(tau_);
   const int64_t t2 = monotonicNs();
   world_->step(h);
   const int64_t t3 = monotonicNs();
@@ -106,6 +133,7 @@ void Simulation::step() {
       world_->softContactForce(leg, &grf_[3 * leg]);
       loaded_[leg] = grf_[3 * leg + 2] > 0;
     }
+    world_->motorTorques(tau_);
   } else {
     grf_ = result_.mean_force;
     for (int leg = 0; leg < kNumLegs; ++leg) {

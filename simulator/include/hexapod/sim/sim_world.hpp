@@ -10,6 +10,7 @@
 #include <ode/ode.h>
 
 #include <array>
+#include <memory>
 
 #include "hexapod/sim/ground_force.hpp"
 #include "hexapod/sim/sim_model.hpp"
@@ -52,6 +53,26 @@ class SimWorld {
   // current configuration; and the feet's free acceleration under gravity and
   // the joint torques tau, J M^-1 Q (velocity-product terms neglected).
   void footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const;
+  // The same with an implicit joint damper: damping_h[j] = h kd_j is added to
+  // joint j's diagonal of M (the damper kd (qd_cmd - qd_new) with qd_new = qd + h qdd
+  // is kd (qd_cmd - qd) - h kd qdd: a mass term). Keeps the factorisation for
+  // jointAccelerations().
+  void footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
+                    GroundProblem& problem) const;
+  // After footMobility: the joint accelerations under tau, the implicit damper
+  // and the given constant force on each foot (3 per leg, world):
+  // (M + h Kd) qdd = Q + J^T F.
+  void jointAccelerations(const std::array<double, 3 * kMaxFeet>& foot_forces,
+                          std::array<double, kNumJoints>& qdd) const;
+
+  // ODE's hinge motors as the joints' PD (for ODE's soft contact, where the
+  // contact force is inside ODE's step): target velocity v_j, force limit
+  // fmax, CFM 1 / kd_j, so that ODE applies kd_j (v_j - qd_new) within +-fmax.
+  // kd_j = 0 switches joint j's motor off.
+  void setJointMotors(const std::array<double, kNumJoints>& v_target, const std::array<double, kNumJoints>& kd,
+                      double fmax);
+  // The torques those motors applied in the last step: kd (v - qd_new), clamped.
+  void motorTorques(std::array<double, kNumJoints>& tau) const;
 
   void step(double h);
 
@@ -69,6 +90,10 @@ class SimWorld {
   std::array<dJointFeedback, kNumLegs> feedback_{};
   std::array<bool, kNumLegs> soft_contact_{};
   bool quickstep_ = false;
+  std::array<double, kNumJoints> motor_v_{}, motor_kd_{};
+  double motor_fmax_ = 0;
+  struct Dynamics;  // the last footMobility's factorisation (Eigen, kept out of this header)
+  std::unique_ptr<Dynamics> dyn_;
 };
 
 }  // namespace hexapod::sim

@@ -70,6 +70,7 @@ class Simulation {
   std::array<FootContact, kMaxFeet> contacts_{};
   std::array<CubicSegment, kNumJoints> segments_{};
   std::array<double, kNumJoints> tau_{};
+  std::array<double, kNumJoints> damping_h_{};  // h kd per joint this step (0: at the torque limit)
   std::array<double, 3 * kMaxFeet> grf_{};
   std::array<bool, kNumLegs> loaded_{};
   GroundProblem problem_;
