@@ -71,6 +71,21 @@ Verdict checkRobotState(const robot_state_t& msg) {
   return Verdict::Ok;
 }
 
+bool decodeMessage(const void* data, uint32_t size, gait_command_t& msg) {
+  // fingerprint (8) + utime (8) + string length (4) + string + period (8) + transition_s (8)
+  constexpr uint32_t kLengthAt = 16, kFixed = 20 + 16;
+  if (size < kFixed) return false;
+  const auto* bytes = static_cast<const uint8_t*>(data);
+  const int64_t length = static_cast<int32_t>((uint32_t{bytes[kLengthAt]} << 24) | (uint32_t{bytes[kLengthAt + 1]} << 16) |
+                                              (uint32_t{bytes[kLengthAt + 2]} << 8) | uint32_t{bytes[kLengthAt + 3]});
+  if (length < 1 || length != static_cast<int64_t>(size) - kFixed || bytes[20 + length - 1] != 0) return false;
+  try {
+    return msg.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait) {
   if (!std::isfinite(msg.period) || !std::isfinite(msg.transition_s)) return Verdict::NotFinite;
   Gait parsed = Gait::Tripod;

@@ -1,5 +1,5 @@
 add_executable(test_common test_config.cpp test_lcm_types.cpp test_periodic_loop.cpp)
-target_link_libraries(test_common PRIVATE hexapod_common hexapod_lcmtypes GTest::gtest_main)
+target_link_libraries(test_common PRIVATE hexapod_messages GTest::gtest_main)
 gtest_discover_tests(test_common PROPERTIES LABELS unit)
 
 # The shared LCM test vector, printed by C++ and by Java; pytest compares both

@@ -49,3 +49,29 @@ TEST(LcmTypes, TruncatedBytesFailCleanly) {
 
 }  // namespace
 }  // namespace hexapod::test
+
+#include "hexapod/message_checks.hpp"
+
+namespace hexapod::test {
+namespace {
+
+// Found by tests/fuzz/fuzz_messages.cpp: lcm-gen 1.3.1's string decoder throws
+// on a zero length and reads far past the payload on a negative one.
+TEST(LcmTypes, AGaitCommandWithABadStringLengthIsRefusedWithoutThrowing) {
+  gait_command_t cmd;
+  cmd.gait = "wave";
+  auto bytes = encode(cmd);
+  gait_command_t got;
+  ASSERT_TRUE(decodeMessage(bytes.data(), static_cast<uint32_t>(bytes.size()), got));
+  EXPECT_EQ(got.gait, "wave");
+  for (uint32_t length : {0u, 0xffffffffu, 0x80000000u, 4u, 6u}) {
+    bytes[16] = static_cast<uint8_t>(length >> 24);
+    bytes[17] = static_cast<uint8_t>(length >> 16);
+    bytes[18] = static_cast<uint8_t>(length >> 8);
+    bytes[19] = static_cast<uint8_t>(length);
+    EXPECT_FALSE(decodeMessage(bytes.data(), static_cast<uint32_t>(bytes.size()), got)) << length;
+  }
+}
+
+}  // namespace
+}  // namespace hexapod::test

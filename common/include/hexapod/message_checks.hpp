@@ -9,6 +9,7 @@
 #include <hexapod/robot_state_t.hpp>
 
 #include <cstdint>
+#include <exception>
 #include <limits>
 
 #include "hexapod/config.hpp"
@@ -55,10 +56,22 @@ constexpr double kMaxTransitionS = 30.0;
 // Fills `gait` on success. A period of 0 means "keep the current one".
 Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait);
 
-// Decodes a raw LCM payload; false on a fingerprint mismatch or short data.
+// Decodes a raw LCM payload; false on a fingerprint mismatch, short data or a
+// malformed field. lcm-gen 1.3.1's string decoding throws std::length_error on
+// a string length of 0 or less (found by tests/fuzz/fuzz_messages.cpp), which
+// would otherwise end the process from inside an LCM callback.
 template <typename Msg>
 bool decodeMessage(const void* data, uint32_t size, Msg& msg) {
-  return msg.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  try {
+    return msg.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  } catch (const std::exception&) {
+    return false;
+  }
 }
+
+// The one type with a string: its length field is checked before lcm-gen's
+// decoder sees it, because a negative length makes that decoder read (and
+// allocate) far past the payload.
+bool decodeMessage(const void* data, uint32_t size, gait_command_t& msg);
 
 }  // namespace hexapod
