@@ -140,6 +140,7 @@ struct GroundForceIntegrator::Solver {
   Vec rhs_y, kpb;
   std::array<double, 9 * kMaxFeet> kp{}, kv{};  // the Jacobian's force blocks at the last setup
   double gamma = 0;
+  double h_next = 0;           // CVODE's step size at the end of the last physics step (0: let CVODE estimate)
   bool factored = false;       // false: the mobility or the contacts changed, refactor at the next solve
   int64_t factorisations = 0;  // LU factorisations of S, for the stats
   Work* work = nullptr;
@@ -367,8 +368,14 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   // exactly at h.
   ++stats_.reinits;
   sv.factored = false;  // a new mobility
-  bool ok = CVodeReInit(sv.mem, 0.0, sv.y) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
+  // Start with the step size CVODE had reached at the end of the last
+  // physics step on this system (the dynamics change little from one step to
+  // the next) instead of its estimate from scratch; CVODE shrinks it if the
+  // error test fails.
+  bool ok = CVodeSetInitStep(sv.mem, std::min(sv.h_next, h)) >= 0 && CVodeReInit(sv.mem, 0.0, sv.y) >= 0 &&
+            CVodeSetStopTime(sv.mem, h) >= 0;
   setDirections();
+  bool rooted = false;
   double t = 0;
   for (int guard = 0; ok && t < h && guard < 100000; ++guard) {
     const int flag = CVode(sv.mem, h, sv.y, &t, CV_ONE_STEP);
@@ -391,9 +398,11 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
           ++stats_.liftoffs;
         }
       }
-      // The force law changed: restart the BDF history from here.
+      // The force law changed: restart the BDF history from here, the first
+      // step size estimated afresh.
       ++stats_.reinits;
-      if (CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeSetStopTime(sv.mem, h) < 0) {
+      rooted = true;
+      if (CVodeSetInitStep(sv.mem, 0.0) < 0 || CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeSetStopTime(sv.mem, h) < 0) {
         ok = false;
         break;
       }
@@ -401,6 +410,10 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     }
   }
   if (ok && t < h * (1 - 1e-12)) ok = false;
+  {
+    double hcur = 0;
+    sv.h_next = ok && !rooted && CVodeGetCurrentStep(sv.mem, &hcur) >= 0 ? hcur : 0.0;
+  }
   {
     long ns = 0, nf = 0, nj = 0, nsetup = 0;
     (void)nsetup;
