@@ -33,7 +33,7 @@ joint_control:               # section 4.1
   interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
 
 simulator:
-  physics_dt_s: 0.001
+  physics_dt_s: 0.01          # one step per control period: implicit joint damping + CVODE ground (docs/simulator.md)
   state_publish_every: 1     # control periods per HEXAPOD_STATE
   target_timeout_s: 0.025    # under 3 control periods: then hold the last target
   hold_before_ramp_s: 0.2

@@ -53,9 +53,11 @@ GroundProblem pointMass(double m) {
 // A foot's share of the robot: (2 + 12 * 0.5) kg / 6.
 constexpr double kFootMass = 8.0 / 6.0;
 
-TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAt1ms) {
+// Drops the foot-sized mass from 5 cm for 1 s in steps of h; the largest
+// error against the closed form over the largest penetration.
+double dropError(double h) {
   const GroundParams g = thesisGround();
-  const double h = 1e-3, z0 = 0.05;
+  const double z0 = 0.05;
   DropClosedForm exact(kFootMass, g.ky_n_per_m, g.by_n_s_per_m, z0);
   GroundForceIntegrator integ(g, 1);
   GroundProblem prob = pointMass(kFootMass);
@@ -63,7 +65,8 @@ TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAt1ms) {
   std::array<FootContact, kMaxFeet> contacts{};
   GroundResult res;
   double max_err = 0, max_pen = 0;
-  for (int step = 1; step <= 1000; ++step) {
+  const int n = static_cast<int>(std::lround(1.0 / h));
+  for (int step = 1; step <= n; ++step) {
     integ.integrate(prob, h, contacts, res);
     prob.feet[0] = res.end_state[0];  // re-initialised from its own state every step, as in the simulator
     const double t = step * h;
@@ -72,11 +75,24 @@ TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAt1ms) {
   }
   EXPECT_EQ(integ.stats().touchdowns, 1);
   EXPECT_EQ(integ.stats().cvode_failures, 0);
+  std::printf("drop test at %.4g ms: max |z - z_exact| = %.3g m, max penetration %.3g m, ratio %.3g\n", 1e3 * h,
+              max_err, max_pen, max_err / max_pen);
+  return max_err / max_pen;
+}
+
+TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAt1ms) {
+  const double ratio = dropError(1e-3);
   // Error relative to the largest penetration (mm), far stricter than the drop height.
-  RecordProperty("max_error_over_max_penetration", std::to_string(max_err / max_pen));
-  std::printf("drop test: max |z - z_exact| = %.3g m, max penetration %.3g m, ratio %.3g\n", max_err,
-              max_pen, max_err / max_pen);
-  EXPECT_LT(max_err / max_pen, 0.01);
+  RecordProperty("max_error_over_max_penetration", std::to_string(ratio));
+  EXPECT_LT(ratio, 0.01);
+}
+
+TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAtTheConfiguredStep) {
+  const double h = loadConfig(defaultConfigPath()).simulator.physics_dt_s;
+  const double ratio = dropError(h);
+  RecordProperty("physics_dt_s", std::to_string(h));
+  RecordProperty("max_error_over_max_penetration", std::to_string(ratio));
+  EXPECT_LT(ratio, 0.01);
 }
 
 TEST(GroundForceDrop, ImpulseAveragedForceReproducesTheMomentumChange) {
