@@ -24,3 +24,7 @@ set_tests_properties(system.bad_inputs PROPERTIES LABELS "integration"
   ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
 hexapod_system_test(two_hosts test_two_hosts.py test_controller_on_another_host_walks_the_robot_with_a_complete_log integration)
 hexapod_system_test(ten_runs_back_to_back test_run.py test_ten_runs_back_to_back_each_log_every_message integration)
+add_test(NAME system.log_tools_on_a_run
+  COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_log_tools_on_runs.py)
+set_tests_properties(system.log_tools_on_a_run PROPERTIES LABELS "integration"
+  ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs" TIMEOUT 300)

@@ -8,9 +8,12 @@ whole channel name. `--check` runs `hexapod-controller --check-log LOG` (the
 controller re-runs the logged states in lock-step and compares its targets
 with the logged ones bit for bit) and passes its output and exit code on.
 """
+import json
 import subprocess
 import sys
 import time
+from pathlib import Path
+
 
 from . import logread, paths
 from .cli import command_main
@@ -66,6 +69,18 @@ def controller_supports_check(exe) -> bool:
     return "--check-log" in (out.stdout + out.stderr)
 
 
+def run_controller_options(log) -> list:
+    """The gait, schedule and period the controller of a `run` was started with
+    (from run.json beside the log), so the check starts the same controller."""
+    summary = Path(log).with_name("run.json")
+    if not summary.is_file():
+        return []
+    try:
+        return [str(a) for a in json.loads(summary.read_text()).get("controller_options", [])]
+    except (OSError, ValueError):
+        return []
+
+
 def check_log(log, config=None) -> int:
     """Runs the controller's bit-for-bit check of a lock-step log; returns its exit code."""
     log = logread.log_path(log)
@@ -77,7 +92,7 @@ def check_log(log, config=None) -> int:
               file=sys.stderr)
         return 1
     config = config or logread.run_config_path(log)
-    cmd = [str(exe), "--check-log", str(log), "--config", str(config)]
+    cmd = [str(exe), "--check-log", str(log), "--config", str(config), *run_controller_options(log)]
     print("replay: " + " ".join(cmd), flush=True)
     return subprocess.call(cmd)
 

@@ -26,6 +26,13 @@ TOUR_DURATION_S = 30.0
 DEFAULT_DURATION_S = 10.0
 MARK_CHANNEL = "HEXAPOD_RUN_MARK"
 LOG_NAME = "hexapod.lcmlog"
+# lcm-logger 1.3.1 keeps LCM's default subscription queue of 30 messages: when
+# its thread is kept off the CPU for a few milliseconds while a lock-step run
+# streams thousands of messages a second, the queue overflows and messages are
+# dropped inside the logger (the kernel's UDP counters show no loss). Real-time
+# priority for the logger keeps it ahead of the burst; without root the
+# completeness check below still catches any loss.
+LOGGER_PREFIX = ["chrt", "-f", "20"] if os.geteuid() == 0 and shutil.which("chrt") else []
 CHANNELS_BY_PROCESS = {
     "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
     "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
@@ -46,6 +53,10 @@ def add_arguments(parser):
     parser.add_argument("--gait-library", type=Path, help="trained gait library (default: train at start-up)")
     parser.add_argument("--out", type=Path, help="run directory (default: runs/<date>-<time>)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--drop-targets", type=float, default=0.0, metavar="FRACTION",
+                        help="fault injection: the simulator drops this share of the targets on receipt "
+                             "(seeded; see hexapod-simulator --help)")
+    parser.add_argument("--drop-seed", type=int, default=0, help="seed of --drop-targets (default 0)")
     # Set when the run re-executes itself inside the namespace it made.
     parser.add_argument("--netns", help=argparse.SUPPRESS)
     # For the two-host test: the controller runs in another network namespace
@@ -238,6 +249,7 @@ class Run:
         if self.log_path.exists():
             self.log_path.unlink()
         self.processes = {}
+        self.controller_options = []
         self.mark_id = f"{os.getpid()}-{time.time_ns()}"
 
     def execute(self) -> int:
@@ -259,13 +271,14 @@ class Run:
             self.start_logger(url, progress)
             common = ["--mode", args.mode, "--lcm-url", url, "--config", self.out / "config.yaml"]
             self.processes["simulator"] = Process(
-                "simulator", [simulator, *common, "--duration", self.duration], self.out)
-            ctl = [controller, *common]
-            ctl += ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
+                "simulator", [simulator, *common, "--duration", self.duration, *self.fault_options()], self.out)
+            options = ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
             if args.period:
-                ctl += ["--period", args.period]
+                options += ["--period", str(args.period)]
             if args.gait_library:
-                ctl += ["--gait-library", args.gait_library]
+                options += ["--gait-library", str(args.gait_library)]
+            self.controller_options = options
+            ctl = [controller, *common, *options]
             if args.mode == "realtime":
                 ctl += ["--duration", self.duration]
             if args.controller_netns:
@@ -280,8 +293,13 @@ class Run:
             progress.close()
         return self.check_and_summarise(failed)
 
+    def fault_options(self):
+        if not self.args.drop_targets:
+            return []
+        return ["--drop-targets", self.args.drop_targets, "--drop-seed", self.args.drop_seed]
+
     def start_logger(self, url, progress):
-        logger = Process("logger", ["lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
+        logger = Process("logger", [*LOGGER_PREFIX, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
         self.processes["logger"] = logger
         deadline = time.monotonic() + 15.0
         mark = f"start {self.mark_id}"
@@ -394,6 +412,8 @@ class Run:
             "messages": counts,
             "losses": losses,
             "failures": failed,
+            # What replay --check needs to re-run the controller as it ran here.
+            "controller_options": self.controller_options,
             "processes": {
                 name: {"exit": p.describe_exit(), "peak_rss_kb": p.peak_rss_kb, "rss_samples_kb": p.rss_samples}
                 for name, p in self.processes.items()
