@@ -7,11 +7,17 @@ namespace hexapod::sim {
 
 const char* usage() {
   return "usage: hexapod-simulator [--config FILE] [--lcm-url URL] [--mode lockstep|realtime]\n"
-         "                         [--duration S] [--help]\n"
+         "                         [--duration S] [--drop-targets FRACTION] [--drop-seed N] [--help]\n"
          "  --config FILE   config file (default: the shipped config/hexapod.yaml)\n"
          "  --lcm-url URL   LCM provider URL (default: LCM's default)\n"
          "  --mode M        lockstep (default): one control period per target; realtime: wall clock\n"
-         "  --duration S    simulated seconds to run; 0 (default) = until SIGINT/SIGTERM\n";
+         "  --duration S    simulated seconds to run; 0 (default) = until SIGINT/SIGTERM\n"
+         "  --drop-targets FRACTION\n"
+         "                  fault injection: drop this share (0..1, default 0) of the valid targets on\n"
+         "                  receipt, as if lost on the wire; chosen per target tick from --drop-seed,\n"
+         "                  so a lock-step run stays deterministic. In lock-step a dropped tick still\n"
+         "                  advances one control period on the previous segment (no stall, no re-send)\n"
+         "  --drop-seed N   seed of the drop choice (default 0)\n";
 }
 
 CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, std::string& error) {
@@ -21,7 +27,8 @@ CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, s
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return CliResult::Help;
     if (i + 1 >= argc) {
-      error = a == "--config" || a == "--lcm-url" || a == "--mode" || a == "--duration"
+      error = a == "--config" || a == "--lcm-url" || a == "--mode" || a == "--duration" ||
+                      a == "--drop-targets" || a == "--drop-seed"
                   ? a + " needs a value"
                   : "unknown argument '" + a + "'";
       return CliResult::Error;
@@ -48,6 +55,22 @@ CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, s
         return CliResult::Error;
       }
       out.duration_s = d;
+    } else if (a == "--drop-targets") {
+      char* end = nullptr;
+      const double f = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(f >= 0 && f <= 1)) {
+        error = "--drop-targets must be a fraction in [0, 1], got '" + v + "'";
+        return CliResult::Error;
+      }
+      out.faults.drop_targets = f;
+    } else if (a == "--drop-seed") {
+      char* end = nullptr;
+      const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || v[0] == '-') {
+        error = "--drop-seed must be a non-negative integer, got '" + v + "'";
+        return CliResult::Error;
+      }
+      out.faults.drop_seed = n;
     } else {
       error = "unknown argument '" + a + "'";
       return CliResult::Error;

@@ -1,11 +1,37 @@
 #include "hexapod/sim/sim_node.hpp"
 
+#include <poll.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 namespace hexapod::sim {
 
 namespace {
 constexpr int64_t kNsPerS = 1000000000;
 constexpr int64_t kRepublishNs = 100000000;  // lock-step: 0.1 s
+
+const char* watchdogName(WatchdogState s) {
+  switch (s) {
+    case WatchdogState::Waiting: return "waiting";
+    case WatchdogState::Ok: return "ok";
+    case WatchdogState::Holding: return "holding the last command";
+    case WatchdogState::Standing: return "ramping to the standing pose";
+  }
+  return "?";
+}
 }  // namespace
+
+bool dropTarget(const FaultInjection& f, int64_t tick) {
+  if (f.drop_targets <= 0) return false;
+  if (f.drop_targets >= 1) return true;
+  uint64_t z = f.drop_seed + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(tick) + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53 < f.drop_targets;
+}
 
 SimulatorNode::SimulatorNode(const SimModel& model, lcm::LCM& lcm, WorldOptions options)
     : model_(model),
@@ -27,13 +53,41 @@ void SimulatorNode::onTargets(const lcm::ReceiveBuffer* rbuf, const std::string&
   }
   TargetVerdict v = validateTargets(msg, model_, history_, watchdog_.inputLost());
   if (v == TargetVerdict::Accept && mode_ == Mode::Lockstep) {
-    v = pending_ ? TargetVerdict::Stale : checkLockstepTime(msg, sim_.time());
+    v = pending_ || lost_tick_ ? TargetVerdict::Stale : checkLockstepTime(msg, sim_.time());
   }
   if (v != TargetVerdict::Accept) {
     ++counters_.rejected_messages;
     return;
   }
+  if (dropTarget(faults_, std::llround(msg.t / model_.control_period_s))) {
+    ++counters_.dropped_targets;
+    if (mode_ == Mode::Lockstep) lost_tick_ = true;
+    return;
+  }
   ++counters_.messages_received;
+  const bool new_session = !history_.any || watchdog_.inputLost();
+  if (new_session) {
+    ++counters_.sessions;
+    if (history_.any) {
+      // A restarted controller (or one back after a silence): say how far its
+      // first target is from what the joints are commanded to now.
+      std::array<double, kNumJoints> q_cmd, qd_cmd;
+      sim_.commanded(q_cmd, qd_cmd);
+      double jump = 0;
+      int joint = 0;
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (std::fabs(msg.q[j] - q_cmd[j]) > jump) {
+          jump = std::fabs(msg.q[j] - q_cmd[j]);
+          joint = j;
+        }
+      }
+      std::fprintf(stderr,
+                   "simulator: t=%.3f s: watchdog: targets again (seq %lld, t %.3f s), session %lld; "
+                   "first target %.5f rad from the command (joint %d)\n",
+                   sim_.time(), static_cast<long long>(msg.seq), msg.t,
+                   static_cast<long long>(counters_.sessions), jump, joint);
+    }
+  }
   history_.any = true;
   history_.last_seq = msg.seq;
   history_.last_t = msg.t;
@@ -61,6 +115,7 @@ void SimulatorNode::publishState() {
 }
 
 void SimulatorNode::publishStats(int64_t period_ns, const TimingSummary& t) {
+  reported_watchdog_ = watchdog_.state();
   stats_msg_.utime = wallClockUs();
   stats_msg_.seq = stats_seq_++;
   stats_msg_.period_ns = period_ns;
@@ -86,8 +141,33 @@ void SimulatorNode::applyWatchdog(double now_s) {
   bool entered = false;
   const WatchdogState s = watchdog_.update(now_s, entered);
   if (!entered) return;
+  std::fprintf(stderr, "simulator: t=%.3f s: watchdog: %s (no target for %.1f ms)\n", sim_.time(),
+               watchdogName(s), (now_s - watchdog_.lastTargetS()) * 1e3);
   if (s == WatchdogState::Holding) sim_.holdCommand();
   if (s == WatchdogState::Standing) sim_.rampToStand(model_.config.simulator.ramp_to_stand_s);
+}
+
+void SimulatorNode::idleUntil(int64_t deadline_ns, int64_t start_ns, int64_t period_ns, TimingWindow& window) {
+  constexpr int64_t kMarginNs = 200000;       // the last 0.2 ms are clock_nanosleep's
+  constexpr int64_t kWatchdogLateNs = 50000;  // update() fires strictly after its deadline
+  const int fd = lcm_.getFileno();
+  for (;;) {
+    const int64_t now = monotonicNs();
+    realtime_now_s_ = static_cast<double>(now - start_ns) * 1e-9;
+    applyWatchdog(realtime_now_s_);
+    if (watchdogChanged()) publishStats(period_ns, window.takeSummary());
+    int64_t until = deadline_ns - kMarginNs;
+    const double fire_s = watchdog_.nextTransitionS();
+    if (std::isfinite(fire_s)) until = std::min(until, start_ns + static_cast<int64_t>(fire_s * 1e9) + kWatchdogLateNs);
+    if (now >= until) return;
+    pollfd p{fd, POLLIN, 0};
+    const int64_t wait_ns = until - now;
+    const timespec ts{static_cast<time_t>(wait_ns / kNsPerS), static_cast<long>(wait_ns % kNsPerS)};
+    if (ppoll(&p, 1, &ts, nullptr) > 0) {
+      realtime_now_s_ = static_cast<double>(monotonicNs() - start_ns) * 1e-9;
+      lcm_.handleTimeout(0);
+    }
+  }
 }
 
 void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop) {
@@ -98,18 +178,23 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
   int64_t last_pub = monotonicNs();
   int64_t stats_due = last_pub + kNsPerS;
   while (!stop.load() && (duration_s <= 0 || sim_.time() < duration_s - 1e-9)) {
-    if (!pending_) {
+    if (!pending_ && !lost_tick_) {
       const int64_t left_ms = (kRepublishNs - (monotonicNs() - last_pub)) / 1000000;
       lcm_.handleTimeout(static_cast<int>(std::max<int64_t>(left_ms, 0)));
     }
-    if (pending_) {
-      pending_ = false;
+    if (pending_ || lost_tick_) {
       const int64_t t0 = monotonicNs();
-      sim_.setTargets(pending_q_, pending_qd_);
-      watchdog_.targetAccepted(sim_.time());
+      if (pending_) {
+        sim_.setTargets(pending_q_, pending_qd_);
+        watchdog_.targetAccepted(sim_.time());
+      } else {
+        ++counters_.periods_without_target;  // the previous segment goes on (and holds at its end)
+      }
+      pending_ = lost_tick_ = false;
       sim_.advance(model_.steps_per_control);
       // Simulated time: a target arrives every period, so the watchdog stays
       // Ok; a silent controller stalls the simulation instead (the protocol).
+      // Only dropped targets (fault injection) can make it fire here.
       applyWatchdog(sim_.time());
       ++counters_.control_periods;
       publishState();
@@ -120,7 +205,9 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
       ++counters_.states_republished;
       last_pub = monotonicNs();
     }
-    if (monotonicNs() >= stats_due) {
+    if (watchdogChanged()) {
+      publishStats(period_ns, window.takeSummary());
+    } else if (monotonicNs() >= stats_due) {
       publishStats(period_ns, window.takeSummary());
       stats_due += kNsPerS;
     }
@@ -140,6 +227,7 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
   clock.start();
   int64_t periods = 0;
   while (!stop.load() && (duration_s <= 0 || sim_.time() < duration_s - 1e-9)) {
+    idleUntil(clock.deadlineNs(), start, period_ns, window);
     const int64_t missed = clock.waitNext();
     realtime_now_s_ = (monotonicNs() - start) * 1e-9;
     while (lcm_.handleTimeout(0) > 0) {
@@ -153,7 +241,9 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
     }
     const bool overrun = clock.finishCycle();
     window.record(clock.lastWakeLatencyNs(), clock.lastComputeNs(), overrun, missed);
-    if (monotonicNs() >= stats_due) {
+    if (watchdogChanged()) {
+      publishStats(period_ns, window.takeSummary());
+    } else if (monotonicNs() >= stats_due) {
       publishStats(period_ns, window.takeSummary());
       stats_due += kNsPerS;
     }

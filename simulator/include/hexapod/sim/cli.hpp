@@ -12,6 +12,7 @@ struct CliOptions {
   std::string lcm_url;      // default: "" (LCM's default)
   Mode mode = Mode::Lockstep;
   double duration_s = 0;    // simulated seconds; 0 = until SIGINT/SIGTERM
+  FaultInjection faults;    // --drop-targets, --drop-seed
 };
 
 enum class CliResult { Run, Help, Error };

@@ -26,6 +26,22 @@ inline constexpr const char* kStatsChannel = "HEXAPOD_SIM_STATS";
 
 enum class Mode { Lockstep, Realtime };
 
+// Fault injection (off by default): targets that pass validation are dropped
+// on receipt, as if lost on the wire. Whether a target is dropped is a
+// function of the seed and the target's tick (its t in control periods), not
+// of timing: a lock-step run with drops is still deterministic, and a re-send
+// of a dropped tick is dropped too. In lock-step a dropped target for the
+// current time still advances the simulation by one control period on the
+// previous segment (which ends at its target and then holds), so a loss costs
+// one tick of tracking, never a stall.
+struct FaultInjection {
+  double drop_targets = 0;  // share of targets dropped, [0, 1]
+  uint64_t drop_seed = 0;
+};
+
+// Whether the target for `tick` is dropped (splitmix64 of seed and tick).
+bool dropTarget(const FaultInjection& f, int64_t tick);
+
 struct NodeCounters {
   int64_t messages_received = 0;  // accepted targets
   int64_t rejected_messages = 0;
@@ -34,6 +50,9 @@ struct NodeCounters {
   int64_t states_republished = 0;  // lock-step: same t again after 0.1 s without a target
   int64_t stats_published = 0;
   int64_t control_periods = 0;
+  int64_t dropped_targets = 0;     // fault injection: valid targets discarded on receipt
+  int64_t periods_without_target = 0;  // lock-step: periods advanced on a dropped target
+  int64_t sessions = 0;            // controller sessions: 1 + restarts accepted after the watchdog fired
 };
 
 class SimulatorNode {
@@ -47,6 +66,8 @@ class SimulatorNode {
   void runLockstep(double duration_s, const std::atomic<bool>& stop);
   void runRealtime(double duration_s, const std::atomic<bool>& stop);
 
+  void setFaultInjection(const FaultInjection& f) { faults_ = f; }
+
   const NodeCounters& counters() const { return counters_; }
   const Simulation& simulation() const { return sim_; }
   WatchdogState watchdogState() const { return watchdog_.state(); }
@@ -57,6 +78,14 @@ class SimulatorNode {
   void publishState();
   void publishStats(int64_t period_ns, const TimingSummary& t);
   void applyWatchdog(double now_s);
+  // Real time, between physics steps: waits on LCM until shortly before the
+  // next step's deadline, taking each target as it arrives (stamped with its
+  // arrival) and waking for the watchdog's own deadline, so the watchdog's
+  // resolution is not the physics step's.
+  void idleUntil(int64_t deadline_ns, int64_t start_ns, int64_t period_ns, TimingWindow& window);
+  // Publishes the stats at once when the watchdog state changed since the
+  // last stats message, so the log shows each transition at its time.
+  bool watchdogChanged() const { return watchdog_.state() != reported_watchdog_; }
 
   const SimModel& model_;
   lcm::LCM& lcm_;
@@ -67,6 +96,9 @@ class SimulatorNode {
   NodeCounters counters_;
   Mode mode_ = Mode::Lockstep;
   bool pending_ = false;  // lock-step: a target for the current time arrived
+  bool lost_tick_ = false;  // lock-step: the current time's target was dropped (fault injection)
+  FaultInjection faults_;
+  WatchdogState reported_watchdog_ = WatchdogState::Waiting;
   std::array<double, kNumJoints> pending_q_{}, pending_qd_{};
   double realtime_now_s_ = 0;  // real time: wall seconds since the loop started
   int64_t state_seq_ = 0, stats_seq_ = 0;

@@ -9,6 +9,7 @@
 #include <hexapod/loop_stats_t.hpp>
 
 #include <cstdint>
+#include <limits>
 
 namespace hexapod::sim {
 
@@ -40,6 +41,13 @@ class Watchdog {
     return state_;
   }
   WatchdogState state() const { return state_; }
+  double lastTargetS() const { return last_; }
+  // When update() will next change the state if no target arrives (+inf: never).
+  double nextTransitionS() const {
+    if (state_ == WatchdogState::Ok) return last_ + timeout_;
+    if (state_ == WatchdogState::Holding) return last_ + timeout_ + hold_;
+    return std::numeric_limits<double>::infinity();
+  }
   // The controller was declared lost: a restarted one may begin its seq and t anew.
   bool inputLost() const { return state_ == WatchdogState::Holding || state_ == WatchdogState::Standing; }
 
