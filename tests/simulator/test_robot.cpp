@@ -159,9 +159,11 @@ TEST(RobotStanding, ExplicitGroundForceAt1msDoesNotStand) {
   // The same robot with the force at the step start: the stiff damper makes
   // the feet chatter and the body does not settle, where CVODE is steady.
   Config cfg = defaultConfig();
+  cfg.simulator.physics_dt_s = 0.001;  // the name's step, whatever the configured one
+  Config cvode = cfg;
   cfg.ground.model = "explicit";
   const StandResult r = stand(cfg, 2.0);
-  const StandResult ok = stand(defaultConfig(), 2.0);
+  const StandResult ok = stand(cvode, 2.0);
   std::printf("standing (explicit force at 1 ms): body z range over the last 0.5 s %.3g m (CVODE %.3g m), "
               "z end %.4g m\n", r.z_range, ok.z_range, r.z_end);
   EXPECT_TRUE(!std::isfinite(r.z_range) || r.z_range > 100 * ok.z_range);
