@@ -21,9 +21,12 @@ double secondsNow() { return static_cast<double>(monotonicNs()) * 1e-9; }
 class Inbox {
  public:
   Inbox(lcm::LCM& lcm, ControllerNode& node) : node_(node) {
-    lcm.subscribe(channels::kState, &Inbox::onState, this);
-    lcm.subscribe(channels::kGaitCommand, &Inbox::onCommand, this);
+    // LCM's default queue of 30 messages per subscription drops a burst that
+    // arrives while the loop is busy; a second of states fits in 1000.
+    lcm.subscribe(channels::kState, &Inbox::onState, this)->setQueueCapacity(kQueueCapacity);
+    lcm.subscribe(channels::kGaitCommand, &Inbox::onCommand, this)->setQueueCapacity(kQueueCapacity);
   }
+  static constexpr int kQueueCapacity = 1000;
   bool gotState() const { return got_state_; }
   void clear() { got_state_ = false; }
 
