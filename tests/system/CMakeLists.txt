@@ -28,3 +28,9 @@ add_test(NAME system.log_tools_on_a_run
   COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_log_tools_on_runs.py)
 set_tests_properties(system.log_tools_on_a_run PROPERTIES LABELS "integration"
   ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs" TIMEOUT 300)
+# Issue 9: failure modes end to end (tests/system/test_reliability.py; docs/reliability.md).
+hexapod_system_test(controller_loss test_reliability.py test_controller_killed_mid_walk_then_restarted "integration;realtime")
+hexapod_system_test(invalid_messages_live test_reliability.py test_invalid_and_wrong_type_messages_on_a_live_lockstep_run_change_nothing integration)
+hexapod_system_test(target_loss_10pct test_reliability.py test_ten_percent_target_loss_still_walks_within_ten_percent_of_the_speed integration)
+hexapod_system_test(unprivileged test_reliability.py test_processes_run_as_nobody_and_carry_on_without_realtime_priority "integration;realtime")
+hexapod_system_test(gait_command_burst test_reliability.py test_a_burst_of_gait_commands_is_mostly_refused "integration;realtime")
