@@ -17,6 +17,7 @@ COMMANDS = {
     "animate": "animate",
     "spy": "spy",
     "bench": "bench",
+    "soak": "soak",
 }
 
 NOT_LANDED_EXIT = 3
