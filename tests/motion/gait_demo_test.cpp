@@ -16,7 +16,14 @@ FootPathParams pathFor(Gait gait, StanceProfile profile, double depth_b2 = 0.0) 
   return p;
 }
 
-// Fraction of the cycle where the foot is on or below the stance line and
+// The ground's surface relative to the hip: the stance line raised by the
+// expected penetration (surface_offset_m, constant-speed path only).
+double surfaceZ(const FootPathParams& path) {
+  return -path.stand_height_m +
+         (path.profile == StanceProfile::ConstantSpeed ? path.surface_offset_m : 0.0);
+}
+
+// Fraction of the cycle where the foot is on or below the ground's surface and
 // moving backward, measured on a fine grid.
 double measuredStanceFraction(const FootPathParams& path) {
   constexpr int kSamples = 200000;
@@ -25,7 +32,7 @@ double measuredStanceFraction(const FootPathParams& path) {
     const double phase = kTwoPi * (k + 0.5) / kSamples;
     const FootPoint a = footPosition(path, phase - 1e-7), b = footPosition(path, phase + 1e-7);
     const FootPoint f = footPosition(path, phase);
-    if (f.z <= -path.stand_height_m + 1e-12 && b.x < a.x) ++stance;
+    if (f.z <= surfaceZ(path) + 1e-12 && b.x < a.x) ++stance;
   }
   return static_cast<double>(stance) / kSamples;
 }
@@ -50,7 +57,7 @@ TEST(GaitDemo, StanceFractionOfTheControlRateSamplesEqualsTheDutyFactor) {
                                                       config.gait.period_s, config.controller.rate_hz);
     const Eigen::Index n = demo.foot_z.size();
     int on_ground = 0;
-    for (Eigen::Index k = 0; k < n; ++k) on_ground += demo.foot_z[k] <= -path.stand_height_m + 1e-12;
+    for (Eigen::Index k = 0; k < n; ++k) on_ground += demo.foot_z[k] <= surfaceZ(path) + 1e-12;
     // Touchdown (phase 0) is a stance sample; lift-off (2 pi beta) is the first swing one.
     EXPECT_NEAR(static_cast<double>(on_ground) / n, path.duty_factor, 1.0 / n + 1e-12) << gaitName(gait);
   }
@@ -64,7 +71,9 @@ TEST(GaitDemo, PhaseZeroIsTouchdownAtTheFrontAndLiftOffIsAtTheBack) {
       const FootPoint liftoff = footPosition(path, kTwoPi * path.duty_factor);
       EXPECT_NEAR(touchdown.x, path.stride_a_m, 1e-12);
       EXPECT_NEAR(liftoff.x, -path.stride_a_m, 1e-12);
-      EXPECT_NEAR(touchdown.z, -path.stand_height_m, 1e-12);
+      // The foot meets the surface at touchdown and leaves it at lift-off.
+      EXPECT_NEAR(touchdown.z, surfaceZ(path), 1e-12);
+      EXPECT_NEAR(liftoff.z, surfaceZ(path), 1e-9);
       // The highest point of the swing is B above the stance line.
       double top = -1e9;
       for (int k = 0; k < 10000; ++k) top = std::max(top, footPosition(path, kTwoPi * k / 10000.0).z);

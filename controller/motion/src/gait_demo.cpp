@@ -1,5 +1,6 @@
 #include "hexapod/motion/gait_demo.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -24,6 +25,18 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   p.profile = config.gait.stance_profile;
   p.duty_factor = config.gait.duty_factor[static_cast<int>(gait)];
   p.stand_height_m = config.robot.stand_height_m;
+  // The weight spread over the gait's mean number of stance feet (6 beta)
+  // compresses the vertical ground spring by m g / (6 beta Ky) (section 2.2);
+  // kSurfaceOffsetFraction of it is where the lightest-loaded feet meet the
+  // surface (docs/tuning.md).
+  const RobotParams& r = config.robot;
+  const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
+  p.surface_offset_m = kSurfaceOffsetFraction * mass_kg * config.simulator.gravity_m_per_s2 /
+                       (6.0 * p.duty_factor * config.ground.ky_n_per_m);
+  p.lift_ramp_rad = kTwoPi * kLiftRampCycleFraction;
+  p.touchdown_ramp_rad = kTwoPi * kTouchdownRampCycleFraction;
+  p.lift_shape = kLiftShape;
+  p.landing_m_per_rad = kLandingSpeedMPerRad;
   return p;
 }
 
@@ -43,6 +56,79 @@ double smoothBump(double u) {
 // 10u^3 - 15u^4 + 6u^5: from 0 to 1 with zero slope and curvature at both ends.
 double quinticRise(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
 
+// The regularized incomplete beta function I_u(3, b) for an integer b >= 3: a
+// rise from 0 to 1 whose slope and curvature are zero at u = 0 and whose
+// first b - 1 derivatives are zero at u = 1. b = 3 is quinticRise; a larger b
+// rises sooner and comes to rest more gently.
+double betaRise(double u, int b) {
+  // 1 - sum_{j < 3} C(n, j) u^j (1-u)^(n-j), n = b + 2.
+  const int n = b + 2;
+  const double v = 1.0 - u;
+  double vn2 = 1.0;  // (1-u)^(n-2)
+  for (int k = 0; k < n - 2; ++k) vn2 *= v;
+  return 1.0 - vn2 * (v * v + n * u * v + 0.5 * n * (n - 1) * u * u);
+}
+
+// The u in [0, 1] at which betaRise(u, b) = level (level in [0, 1]), by bisection.
+double betaRiseInverse(double level, int b) {
+  thread_local double cached_level = -1.0, cached_u = 0.0;
+  thread_local int cached_b = -1;
+  if (level == cached_level && b == cached_b) return cached_u;
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (betaRise(mid, b) < level ? lo : hi) = mid;
+  }
+  cached_level = level;
+  cached_b = b;
+  cached_u = 0.5 * (lo + hi);
+  return cached_u;
+}
+
+// Height of the constant-speed path's lift above the stance line (docs/motion.md).
+//  - Lift-off: a rise I_u(3, lift_shape) to B over lift_ramp_rad, quick at
+//    first and coming to rest gently, started early by the phase it takes to
+//    reach the ground's surface (surface_offset_m above the stance line), so
+//    that the foot leaves the ground at 2 pi beta.
+//  - Touchdown: from B down to the surface over touchdown_ramp_rad, arriving
+//    at phase 0 with the small landing speed landing_m_per_rad and no
+//    acceleration, then on into the ground at that speed, slowing to rest on
+//    the stance line (a quintic Hermite over 2 d / w): the load comes on
+//    gradually instead of in an impact on the stiff, heavily damped ground.
+double liftAboveStanceLine(const FootPathParams& path, double phi) {
+  const double B = path.swing_height_b_m;
+  if (B <= 0.0) return 0.0;
+  const double d = std::min(path.surface_offset_m, 0.5 * B);
+  const double swing = kTwoPi * (1.0 - path.duty_factor);
+  const double w = path.landing_m_per_rad;
+  double up = path.lift_ramp_rad, down = path.touchdown_ramp_rad;
+  const double at_surface_up = betaRiseInverse(d / B, path.lift_shape);
+  // The ramps may not overlap: scale both down to fit the swing.
+  const double fit = swing / (up * (1.0 - at_surface_up) + down);
+  if (fit < 1.0) {
+    up *= fit;
+    down *= fit;
+  }
+  const double lead_up = up * at_surface_up;
+  // Phase after lift-off's ramp start, and phase to go to touchdown (negative after it).
+  const double v = wrapPhase(phi - (kTwoPi * path.duty_factor - lead_up));
+  const double to_touchdown = wrappedDifference(0.0, phi);
+  const double sink = w > 0.0 ? 2.0 * d / w : 0.0;  // phase from the surface to the stance line
+  if (to_touchdown <= 0.0 && -to_touchdown < sink) {
+    const double s = -to_touchdown / sink;  // quintic Hermite: d, slope -w -> 0, 0
+    const double h0 = 1.0 - s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+    const double h1 = s - s * s * s * (6.0 - 8.0 * s + 3.0 * s * s);
+    return d * h0 - w * sink * h1;
+  }
+  if (to_touchdown > 0.0 && to_touchdown <= down) {
+    const double r = quinticRise(to_touchdown / down);
+    return d + w * to_touchdown * (1.0 - r) + (B - d) * r;
+  }
+  if (v < up) return B * betaRise(v / up, path.lift_shape);
+  if (v < swing + lead_up) return B;
+  return 0.0;
+}
+
 }  // namespace
 
 FootPoint footPosition(const FootPathParams& path, double phase) {
@@ -60,15 +146,16 @@ FootPoint footPosition(const FootPathParams& path, double phase) {
     const double height = stance ? path.stance_depth_b2_m : path.swing_height_b_m;
     return {A * std::cos(psi), -h - height * std::sin(psi)};
   }
+  const double lift = liftAboveStanceLine(path, phi);
   if (phi < stance_end) {
     const double s = phi / stance_end;
-    return {A * (1.0 - 2.0 * s), -h - path.stance_depth_b2_m * smoothBump(s)};
+    return {A * (1.0 - 2.0 * s), -h - path.stance_depth_b2_m * smoothBump(s) + lift};
   }
   const double u = (phi - stance_end) / (kTwoPi - stance_end);
   // dx/du at both ends equals the stance's constant ground speed in swing time.
   const double end_slope = -2.0 * A * (1.0 - beta) / beta;
   const double x = -A + end_slope * u + (2.0 * A - end_slope) * quinticRise(u);
-  return {x, -h + path.swing_height_b_m * smoothBump(u)};
+  return {x, -h + lift};
 }
 
 LegAngles legAnglesAt(const FootPathParams& path, const LegGeometry& leg, double phase) {

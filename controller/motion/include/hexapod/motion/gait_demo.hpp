@@ -23,6 +23,19 @@ double wrapPhase(double phase);
 // a - b wrapped to [-pi, pi).
 double wrappedDifference(double a, double b);
 
+// The constant-speed path's lift (docs/motion.md, docs/tuning.md): the rise
+// I_u(3, kLiftShape) over kLiftRampCycleFraction of the cycle (quick off the
+// ground, then coming gently to rest: the legs are 3/4 of the robot's mass and
+// an abrupt stop throws the body up), the descent over
+// kTouchdownRampCycleFraction, meeting the ground at kLandingSpeedMPerRad.
+constexpr double kLiftRampCycleFraction = 0.2;
+// Of the mean static ground penetration: the lift and landing are timed on a
+// surface this fraction of it above the stance line.
+constexpr double kSurfaceOffsetFraction = 0.6;
+constexpr double kTouchdownRampCycleFraction = 0.15;
+constexpr int kLiftShape = 8;
+constexpr double kLandingSpeedMPerRad = 0.1 / kTwoPi;  // 0.1 m/s at a 1 s period
+
 struct FootPathParams {
   double stride_a_m = 0;         // A: the foot moves between x = +A and x = -A
   double swing_height_b_m = 0;   // B: largest lift in swing
@@ -30,6 +43,19 @@ struct FootPathParams {
   StanceProfile profile = StanceProfile::ConstantSpeed;
   double duty_factor = 0.5;      // beta: the stance fraction of the cycle
   double stand_height_m = 0;     // the stance line is z = -stand_height_m
+  // ConstantSpeed only. The ground's surface sits this far above the stance
+  // line under the gait's mean stance load (the stance feet sink into the
+  // spring ground): the lift is timed so the foot crosses the surface, not the
+  // stance line, at lift-off (2 pi beta) and touchdown (0).
+  double surface_offset_m = 0;
+  // ConstantSpeed only: phase (rad) the lift takes to rise from the stance
+  // line to B after lift-off, and to come back down to it at touchdown.
+  double lift_ramp_rad = 0;
+  double touchdown_ramp_rad = 0;
+  // Shape b of the lift ramp, I_u(3, b) (>= 3; 3 is the quintic smoothstep).
+  int lift_shape = 3;
+  // Foot speed through the surface at touchdown, m per rad of phase.
+  double landing_m_per_rad = 0;
 
   static FootPathParams fromConfig(const Config& config, Gait gait);
 };
@@ -39,8 +65,11 @@ struct FootPathParams {
 //     [0, pi) in stance and [pi, 2*pi) in swing, x = A cos psi, z = -h - B' sin psi
 //     in stance and -h - B sin psi in swing.
 //   ConstantSpeed: x falls linearly in stance; the swing is a quintic that
-//     joins it with matching velocity and zero acceleration, and the lift is
-//     B * 64 u^3 (1-u)^3, so the path is twice continuously differentiable.
+//     joins it with matching velocity and zero acceleration. The lift rises
+//     from the stance line to B by a quintic smoothstep over lift_ramp_rad,
+//     holds B, and comes down the same way; it is shifted so that the foot
+//     passes surface_offset_m (the ground) exactly at lift-off and touchdown.
+//     The path is twice continuously differentiable.
 FootPoint footPosition(const FootPathParams& path, double phase);
 bool inStance(const FootPathParams& path, double phase);
 
