@@ -32,6 +32,7 @@ ControllerNode::ControllerNode(const Config& config, const motion::GaitLibrary& 
       throw std::invalid_argument("the initial gait or period was refused");
     }
   }
+  if (options_.initial_phases) controller_.resetPhases(*options_.initial_phases);
 }
 
 template <typename Msg>

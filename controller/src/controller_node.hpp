@@ -4,6 +4,9 @@
 // MessageSink, so a test or the log checker can stand in for the network.
 #pragma once
 
+#include <array>
+#include <optional>
+
 #include <hexapod/cpg_state_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
@@ -38,6 +41,9 @@ struct ControllerOptions {
   Gait initial_gait = Gait::Tripod;
   double initial_period_s = 0;  // 0: the config's
   GaitSchedule schedule;
+  // Start the CPG at these phases (rad) instead of on the initial gait's limit
+  // cycle (--random-phases: the convergence run, Fig 4.5).
+  std::optional<std::array<double, kNumLegs>> initial_phases;
 };
 
 class ControllerNode {

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "controller_loops.hpp"
@@ -24,6 +25,9 @@ Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.
   --period S                 initial gait period in seconds (default: the config's)
   --schedule LIST            gait changes in controller time, e.g. "0:tripod,10:ripple,20:wave"
   --duration S               realtime: stop after S seconds (default: run until SIGINT/SIGTERM)
+  --random-phases SEED       start the six CPG phases at random (uniform in [0, 2 pi),
+                             std::mt19937 seeded with SEED) instead of on the initial
+                             gait's limit cycle; the coupling then pulls them in (Fig 4.5)
   --check-log LOG            feed a lock-step log's states to a fresh controller and compare
                              its targets with the logged ones bit for bit; exit 1 on a difference
   --help                     this text
@@ -48,6 +52,7 @@ struct Arguments {
   std::string check_log;
   double period_s = 0;
   double duration_s = 0;
+  long random_phases_seed = -1;  // < 0: start on the limit cycle
 };
 
 double parseSeconds(const char* flag, const std::string& text) {
@@ -76,6 +81,11 @@ Arguments parseArguments(int argc, char** argv) {
     else if (flag == "--schedule") a.schedule = value;
     else if (flag == "--duration") a.duration_s = parseSeconds("--duration", value);
     else if (flag == "--check-log") a.check_log = value;
+    else if (flag == "--random-phases") {
+      char* end = nullptr;
+      a.random_phases_seed = std::strtol(value.c_str(), &end, 10);
+      if (end == value.c_str() || *end != '\0' || a.random_phases_seed < 0) badUsage("--random-phases needs a seed >= 0, got '" + value + "'");
+    }
     else badUsage("unknown option: " + flag);
   }
   if (a.mode != "realtime" && a.mode != "lockstep") badUsage("--mode must be realtime or lockstep, got '" + a.mode + "'");
@@ -99,6 +109,12 @@ int main(int argc, char** argv) {
     }
     options.initial_period_s = args.period_s;
     if (!args.schedule.empty()) options.schedule = GaitSchedule::parse(args.schedule);
+    if (args.random_phases_seed >= 0) {
+      std::mt19937 rng(static_cast<std::mt19937::result_type>(args.random_phases_seed));
+      std::array<double, kNumLegs> phases{};
+      for (double& p : phases) p = 2.0 * 3.14159265358979323846 * (static_cast<double>(rng()) / 4294967296.0);
+      options.initial_phases = phases;
+    }
     library = std::make_unique<motion::GaitLibrary>(
         args.library_path.empty() ? motion::GaitLibrary::train(config)
                                   : motion::GaitLibrary::load(args.library_path, config));
