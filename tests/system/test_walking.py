@@ -1,0 +1,173 @@
+"""Issue 6's "Must show": each gait walked 20 s, transitions in one run, speed
+from the period, convergence from random phases. Lock-step runs (deterministic)
+through `tools/hexapod run`; the numbers come from hexapod_tools.metrics, the
+same code `run` and `report` print. Runs are shared between tests through
+module-scoped fixtures. Bounds are the issue's; docs/results.md has the figures.
+"""
+import math
+import os
+import stat
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from system_support import OUT, load_log, run
+
+from hexapod_tools import metrics, paths
+
+SETTLE_S = 4.0           # start-up ramp (1 s) and settling, skipped for the steady-state checks
+DURATION_S = 20
+# Largest per-tick joint-target change allowed in a transition run: 1.25 x the
+# largest per-tick change of the walking gaits themselves (wave, 5.4 deg/tick,
+# docs/motion.md), 6.75 deg.
+MAX_TICK_STEP_DEG = 1.25 * 5.4
+
+
+def _config():
+    return yaml.safe_load(paths.default_config().read_text())
+
+
+def _walk(name, *args):
+    out = OUT / f"walking_{name}"
+    result = run(out, "--mode", "lockstep", "--quiet", *args, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    data = load_log(out)
+    return data, yaml.safe_load((out / "config.yaml").read_text())
+
+
+@pytest.fixture(scope="module", params=["tripod", "ripple", "wave"])
+def gait_run(request):
+    data, config = _walk(request.param, "--gait", request.param, "--duration", DURATION_S)
+    m = metrics.gait_metrics(data, config, settle_s=SETTLE_S)
+    (segment,) = m["segments"]
+    print(f"{request.param}: {segment}")
+    return request.param, data, config, segment
+
+
+class TestEachGait:
+    """Each gait, 20 s (one run per gait, shared by these checks)."""
+
+    def test_duty_factor_is_the_gaits(self, gait_run):
+        gait, _, _, m = gait_run
+        expected = {"tripod": 0.5, "ripple": 0.75, "wave": 5 / 6}[gait]
+        per_leg = m["duty_factor"]["per_leg"]
+        assert all(abs(d - expected) <= 0.05 for d in per_leg), f"{gait}: duty {per_leg}, expected {expected:.3f}"
+
+
+    def test_touchdown_lags_are_table_4_1s(self, gait_run):
+        gait, _, _, m = gait_run
+        lags = m["phase_lag_deg"]
+        assert lags["touchdown_max_error"] is not None
+        assert lags["touchdown_max_error"] <= 10.0, f"{gait}: lags {lags['touchdown']} vs {lags['expected']}"
+
+
+    def test_body_stays_up_and_level(self, gait_run):
+        gait, data, config, _ = gait_run
+        # Throughout: the whole run, not only the settled window.
+        whole = metrics.gait_metrics(data, config)
+        stand = config["robot"]["stand_height_m"]
+        assert whole["body_height_m"]["min"] > 0.7 * stand, whole["body_height_m"]
+        assert whole["roll_deg"]["max_abs"] < 10.0 and whole["pitch_deg"]["max_abs"] < 10.0
+
+
+    def test_forward_speed_is_the_design_speed(self, gait_run):
+        gait, _, _, m = gait_run
+        ratio = m["forward_speed_m_s"] / m["design_speed_m_s"]
+        assert abs(ratio - 1.0) <= 0.15, f"{gait}: {m['forward_speed_m_s']:.3f} vs design {m['design_speed_m_s']:.3f} m/s"
+
+
+    def test_heading_drifts_under_5_deg_per_metre(self, gait_run):
+        gait, _, _, m = gait_run
+        assert m["distance_m"] > 1.0
+        assert m["heading_drift_deg_per_m"] < 5.0, f"{gait}: {m['heading_drift_deg_per_m']:.2f} deg/m"
+
+
+# ------------------------------------------------------------------ transitions
+
+SCHEDULE = "0:tripod,8:ripple,16:wave,24:tripod"
+
+
+@pytest.fixture(scope="module")
+def transition_run():
+    data, config = _walk("transitions", "--schedule", SCHEDULE, "--duration", 32)
+    return data, config
+
+
+class TestTransitions:
+    """Tripod, ripple, wave, tripod in one run (shared by these checks)."""
+
+    def test_transitions_reach_the_new_lags_within_two_cycles(self, transition_run):
+        data, config = transition_run
+        period = config["gait"]["period_s"]
+        t_cpg = metrics.channel_time(data, data.cpg)
+        lags = np.degrees(np.mod(data.cpg.phase[:, [0]] - data.cpg.phase, 2 * math.pi))
+        for start, gait in [(8, "ripple"), (16, "wave"), (24, "tripod")]:
+            expected = np.array(metrics.expected_lags_deg(gait))
+            after = (t_cpg >= start + 2 * period) & (t_cpg < start + 8 - 0.01)
+            err = np.abs((lags[after] - expected + 180.0) % 360.0 - 180.0).max()
+            assert err < 10.0, f"{gait} at {start} s: CPG lags {err:.1f} deg off 2 cycles after the switch"
+
+
+    def test_transitions_do_not_fall(self, transition_run):
+        data, config = transition_run
+        m = metrics.gait_metrics(data, config)
+        assert m["body_height_m"]["min"] > 0.7 * config["robot"]["stand_height_m"]
+        assert m["roll_deg"]["max_abs"] < 10.0 and m["pitch_deg"]["max_abs"] < 10.0
+        assert m["forward_speed_m_s"] > 0.05
+
+
+    def test_transitions_keep_the_joint_targets_continuous(self, transition_run):
+        data, _ = transition_run
+        step = np.degrees(np.abs(np.diff(data.targets.q, axis=0))).max()
+        print(f"largest per-tick joint-target change: {step:.2f} deg (bound {MAX_TICK_STEP_DEG:.2f})")
+        assert step < MAX_TICK_STEP_DEG
+
+
+# ------------------------------------------------------------------------ speed
+
+def test_doubling_the_period_halves_the_speed():
+    period = _config()["gait"]["period_s"]
+    speeds = []
+    for p in (period, 2 * period):
+        data, config = _walk(f"period_{p:g}", "--gait", "tripod", "--period", p, "--duration", DURATION_S)
+        speeds.append(metrics.gait_metrics(data, config, settle_s=2 * SETTLE_S)["forward_speed_m_s"])
+    ratio = speeds[0] / speeds[1]
+    print(f"speeds {speeds[0]:.4f} and {speeds[1]:.4f} m/s, ratio {ratio:.3f}")
+    assert abs(ratio - 2.0) <= 0.2
+
+
+# ------------------------------------------------------------------ convergence
+
+def _build_dir_with_random_phases(tmp, seed):
+    """A build directory whose hexapod-controller adds --random-phases SEED
+    (tools/hexapod run has no such option; the controller does)."""
+    real = paths.build_dir()
+    (tmp / "bin").mkdir(parents=True, exist_ok=True)
+    for name in ("hexapod-simulator",):
+        link = tmp / "bin" / name
+        if not link.exists():
+            link.symlink_to(real / "bin" / name)
+    if not (tmp / "lcmtypes").exists():
+        (tmp / "lcmtypes").symlink_to(real / "lcmtypes")
+    wrapper = tmp / "bin" / "hexapod-controller"
+    wrapper.write_text(f'#!/bin/sh\nexec "{real / "bin" / "hexapod-controller"}" "$@" --random-phases {seed}\n')
+    wrapper.chmod(wrapper.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+    return tmp
+
+
+def test_lags_converge_from_random_phases(tmp_path, monkeypatch):
+    build = _build_dir_with_random_phases(tmp_path / "build", seed=7)
+    monkeypatch.setenv("HEXAPOD_BUILD_DIR", str(build))
+    data, config = _walk("random_phases", "--gait", "tripod", "--duration", 10)
+    t = metrics.channel_time(data, data.cpg)
+    lags = np.degrees(np.mod(data.cpg.phase[:, [0]] - data.cpg.phase, 2 * math.pi))
+    err = np.abs((lags - np.array(metrics.expected_lags_deg("tripod")) + 180.0) % 360.0 - 180.0).max(axis=1)
+    assert err[0] > 20.0, "the run did not start off the limit cycle"
+    within = np.nonzero(err > 1.0)[0]
+    converged_at = t[within[-1] + 1] if len(within) else t[0]
+    print(f"initial largest lag error {err[0]:.1f} deg; within 1 deg from t = {converged_at:.2f} s")
+    assert converged_at < 5.0
+    m = metrics.gait_metrics(data, config, settle_s=6.0)
+    assert m["body_height_m"]["min"] > 0.7 * config["robot"]["stand_height_m"]
