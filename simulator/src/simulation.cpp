@@ -136,8 +136,12 @@ void Simulation::step() {
     world_->motorTorques(tau_);
   } else {
     grf_ = result_.mean_force;
+    // Contact is the stance of the gait: touchdown to lift-off, the foot in
+    // the ground and its tangential spring anchored. A lightly loaded foot in
+    // the ground can carry no normal force for a few milliseconds (the
+    // damper cancels the spring as it rises), which is still stance.
     for (int leg = 0; leg < kNumLegs; ++leg) {
-      loaded_[leg] = contacts_[leg].anchored && result_.end_force[3 * leg + 2] > 0;
+      loaded_[leg] = contacts_[leg].anchored;
     }
   }
   ++timing_.steps;

@@ -19,7 +19,7 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libode-dev libsundials-dev libyaml-cpp-dev
   libgtest-dev libbenchmark-dev
-  liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
+  liblcm-dev liblcm-bin liblcm-java libjchart2d-java libglib2.0-dev
   default-jdk-headless
   python3 python3-dev python3-venv
   iproute2 procps xvfb xauth x11-utils rt-tests valgrind ffmpeg
