@@ -25,15 +25,15 @@ ground:                      # Table 2.2, section 2.2
   cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
 
 joint_control:               # section 4.1
-  hip_kp_n_m_per_rad: 80.0
-  hip_kd_n_m_s_per_rad: 2.0
-  knee_kp_n_m_per_rad: 80.0
-  knee_kd_n_m_s_per_rad: 2.0
+  hip_kp_n_m_per_rad: 150.0
+  hip_kd_n_m_s_per_rad: 2.5
+  knee_kp_n_m_per_rad: 150.0
+  knee_kd_n_m_s_per_rad: 2.5
   torque_limit_n_m: 20.0
   interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
 
 simulator:
-  physics_dt_s: 0.01          # one step per control period: implicit joint damping + CVODE ground (docs/simulator.md)
+  physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
   state_publish_every: 1     # control periods per HEXAPOD_STATE
   target_timeout_s: 0.025    # under 3 control periods: then hold the last target
   hold_before_ramp_s: 0.2
@@ -50,7 +50,7 @@ controller:
 
 gait:                        # section 4.2, Table 4.1
   stride_a_m: 0.05
-  swing_height_b_m: 0.04
+  swing_height_b_m: 0.05
   stance_depth_b2_m: 0.0
   stance_profile: constant_speed   # constant_speed | ellipse
   period_s: 1.0

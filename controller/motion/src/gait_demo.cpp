@@ -20,7 +20,8 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   if (gait == Gait::Stand) throw std::invalid_argument("FootPathParams: Stand has no foot path");
   FootPathParams p;
   p.stride_a_m = config.gait.stride_a_m;
-  p.swing_height_b_m = config.gait.swing_height_b_m;
+  p.swing_height_b_m = config.gait.swing_height_b_m *
+                       std::min(1.0, (1.0 - config.gait.duty_factor[static_cast<int>(gait)]) / kFullLiftSwingFraction);
   p.stance_depth_b2_m = config.gait.stance_depth_b2_m;
   p.profile = config.gait.stance_profile;
   p.duty_factor = config.gait.duty_factor[static_cast<int>(gait)];

@@ -35,6 +35,12 @@ constexpr double kSurfaceOffsetFraction = 0.6;
 constexpr double kTouchdownRampCycleFraction = 0.15;
 constexpr int kLiftShape = 8;
 constexpr double kLandingSpeedMPerRad = 0.1 / kTwoPi;  // 0.1 m/s at a 1 s period
+// A swing shorter than this fraction of the cycle lifts proportionally less
+// than gait.swing_height_b_m (wave: 1/6 of the cycle, B x 2/3), so the short
+// swing's vertical speeds and accelerations are no larger than ripple's: at
+// the full B the wave's hind feet were thrown in late and left early
+// (docs/tuning.md).
+constexpr double kFullLiftSwingFraction = 0.25;
 
 struct FootPathParams {
   double stride_a_m = 0;         // A: the foot moves between x = +A and x = -A
