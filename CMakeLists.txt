@@ -17,7 +17,11 @@ option(HEXAPOD_FUZZ "Build the libFuzzer harnesses (clang only)" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(HEXAPOD_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -fno-sanitize=vptr: UBSan's vptr check reports LCM's own lcm-cpp-impl.hpp
+  # (Debian's 1.3.1, a header we compile but do not own) on the first message
+  # of every subscription; every other UBSan check stays on and aborts.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(HEXAPOD_FUZZ)

@@ -36,15 +36,15 @@ std::string loadError(const std::string& path, const Config& config) {
   return "";
 }
 
-TEST(GaitLibrary, TrainsAllThreeGaitsWellUnderASecond) {
+// How fast training is belongs to the benchmark (BM_TrainGaitLibrary, goal
+// <= 50 ms, in docs/benchmarks.md); a timed assertion here would flake on a
+// loaded machine or under the sanitizers.
+TEST(GaitLibrary, TrainsAllThreeGaits) {
   const auto start = std::chrono::steady_clock::now();
   const GaitLibrary library = GaitLibrary::train(defaultConfig());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "[ training the three gaits took " << seconds * 1e3 << " ms ]\n";
   for (Gait g : kWalkingGaits) EXPECT_EQ(library.dmps(g).gait, g);
-#ifdef NDEBUG  // optimised builds only: a debug Eigen is many times slower
-  EXPECT_LT(seconds, 0.5);
-#endif
 }
 
 TEST(GaitLibrary, SaveThenLoadGivesIdenticalForcingTerms) {
