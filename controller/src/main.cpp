@@ -128,6 +128,9 @@ int main(int argc, char** argv) {
 
   if (!args.check_log.empty()) return checkLog(args.check_log, config, *library, std::move(options));
 
+  // Real-time policy before LCM starts its receive thread, so the thread
+  // inherits it and states and commands are not delivered late.
+  const std::string realtime = args.mode == "realtime" ? requestRealtime(80) : std::string();
   lcm::LCM lcm(args.lcm_url);
   if (!lcm.good()) {
     std::fprintf(stderr, "hexapod-controller: cannot open LCM on '%s' (is there a multicast route? see README)\n",
@@ -143,7 +146,7 @@ int main(int argc, char** argv) {
     LcmSink sink(lcm);
     ControllerNode node(config, *library, sink, std::move(options));
     if (args.mode == "lockstep") return runLockstep(lcm, node, config);
-    std::printf("controller: %s\n", requestRealtime(80).c_str());
+    std::printf("controller: %s\n", realtime.c_str());
     std::fflush(stdout);
     return runRealtime(lcm, node, config, args.duration_s);
   } catch (const std::exception& e) {

@@ -39,6 +39,9 @@ SimulatorNode::SimulatorNode(const SimModel& model, lcm::LCM& lcm, WorldOptions 
       sim_(model, options),
       watchdog_(model.config.simulator.target_timeout_s, model.config.simulator.hold_before_ramp_s) {
   subscription_ = lcm_.subscribe(kTargetsChannel, &SimulatorNode::onTargets, this);
+  // LCM's default queue of 30 messages per subscription drops a burst that
+  // arrives while a step runs; a second of 1 kHz targets fits in 1000.
+  if (subscription_) subscription_->setQueueCapacity(1000);
 }
 
 SimulatorNode::~SimulatorNode() {
