@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -407,10 +408,22 @@ def unprivileged_run():
     out = OUT / "reliability_unprivileged"
     ns = namespace_or_skip()
     nobody = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups"]
+    # The checkout may sit where nobody cannot read (a home directory): the
+    # executables and the config go into a world-readable folder first.
+    shared = Path(tempfile.mkdtemp(prefix="hexapod-nobody-"))
+    shared.chmod(0o755)
+    for name in ("hexapod-simulator", "hexapod-controller"):
+        shutil.copy2(paths.executable(name), shared / name)
+    config = shared / "hexapod.yaml"
+    shutil.copy(paths.default_config(), config)
+    config.chmod(0o644)
+    as_nobody = lambda name, *args: [str(shared / name), "--lcm-url", URL, "--config", str(config), *args]  # noqa: E731
     try:
         logger = start_logger(ns, out)
-        sim = Proc(ns, "simulator", out, *simulator_cmd("--mode", "realtime", "--duration", 6), prefix=nobody)
-        ctl = Proc(ns, "controller", out, *controller_cmd("--mode", "realtime", "--duration", 5, "--gait", "tripod"),
+        sim = Proc(ns, "simulator", out, *as_nobody("hexapod-simulator", "--mode", "realtime", "--duration", 6),
+                   prefix=nobody)
+        ctl = Proc(ns, "controller", out,
+                   *as_nobody("hexapod-controller", "--mode", "realtime", "--duration", 5, "--gait", "tripod"),
                    prefix=nobody)
         burst = helper(ns, "burst", 20, 2.0)
         ctl.proc.wait(timeout=120)
@@ -421,6 +434,7 @@ def unprivileged_run():
         return out, sim, ctl, burst
     finally:
         ns.delete()
+        shutil.rmtree(shared, ignore_errors=True)
 
 
 _UNPRIVILEGED = {}

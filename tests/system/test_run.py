@@ -41,7 +41,11 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
 @pytest.mark.parametrize("rate_hz", [100, 1000])
 def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
     out = OUT / f"realtime_{rate_hz}hz"
-    config = config_with(tmp_path, {"controller.rate_hz": float(rate_hz)})
+    # A 1 kHz control period holds one 1 ms physics step (the step must divide it).
+    edits = {"controller.rate_hz": float(rate_hz)}
+    if rate_hz == 1000:
+        edits["simulator.physics_dt_s"] = 0.001
+    config = config_with(tmp_path, edits)
     result = run(out, "--mode", "realtime", "--gait", "tripod", "--duration", 10, "--config", config, "--quiet")
     assert result.returncode == 0, result.stdout + result.stderr
     assert_complete(out)

@@ -191,17 +191,14 @@ void Elanfis::predictSharedPremise(const Elanfis& first, const Elanfis& second, 
     out_second = second.predictOnCircle(x1, x2);
     return;
   }
-  const int n = first.basisCount();
-  double weighted_first = 0, weighted_second = 0, total = 0;
-  for (int i = 0; i < n; ++i) {
-    // One firing strength (Eq 3.9) for both rule bases.
-    const double w = std::exp(first.scaled_cos_[i] * x1 + first.scaled_sin_[i] * x2 - first.premise_.width[i]);
-    weighted_first += w * (first.p_[i] * x1 + first.q_[i] * x2 + first.r_[i]);
-    weighted_second += w * (second.p_[i] * x1 + second.q_[i] * x2 + second.r_[i]);
-    total += w;
-  }
-  out_first = weighted_first / total;
-  out_second = weighted_second / total;
+  // One set of firing strengths (Eq 3.9) for both rule bases, as one array
+  // expression so that Eigen evaluates exp two lanes at a time (the exps are
+  // most of the controller step). scratch_ is sized once: no allocation.
+  Eigen::ArrayXd& w = first.scratch_;
+  w = (first.scaled_cos_ * x1 + first.scaled_sin_ * x2 - first.premise_.width).exp();
+  const double total = w.sum();
+  out_first = (w * (first.p_ * x1 + first.q_ * x2 + first.r_)).sum() / total;     // Eq 3.8
+  out_second = (w * (second.p_ * x1 + second.q_ * x2 + second.r_)).sum() / total;
 }
 
 std::unique_ptr<FunctionApproximator> Elanfis::clone() const { return std::make_unique<Elanfis>(*this); }
@@ -227,17 +224,8 @@ double Elanfis::predictOnCircle(double x1, double x2) const {
     return (scratch_ * (p_ * x1 + q_ * x2 + r_)).sum() / scratch_.sum();  // Eq 3.8
   }
   // von Mises, one pass: w_i = exp(h_i cos c_i x1 + h_i sin c_i x2 - h_i) (Eq 3.9).
-  const int n = basisCount();
-  const double* a = scaled_cos_.data();
-  const double* b = scaled_sin_.data();
-  const double* h = premise_.width.data();
-  double weighted = 0, total = 0;
-  for (int i = 0; i < n; ++i) {
-    const double w = std::exp(a[i] * x1 + b[i] * x2 - h[i]);
-    weighted += w * (p_[i] * x1 + q_[i] * x2 + r_[i]);
-    total += w;
-  }
-  return weighted / total;  // Eq 3.8, normalised strengths
+  scratch_ = (scaled_cos_ * x1 + scaled_sin_ * x2 - premise_.width).exp();
+  return (scratch_ * (p_ * x1 + q_ * x2 + r_)).sum() / scratch_.sum();  // Eq 3.8, normalised strengths
 }
 
 void Elanfis::write(std::ostream& out) const {
