@@ -14,8 +14,15 @@ option(HEXAPOD_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON
 option(HEXAPOD_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(HEXAPOD_TSAN "Build with the thread sanitizer" OFF)
 option(HEXAPOD_FUZZ "Build the libFuzzer harnesses (clang only)" OFF)
+option(HEXAPOD_NATIVE_ARCH "Compile for this machine's CPU (-march=native): AVX2 and FMA halve the controller step" ON)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# The stack is built where it runs (the robot's computer, the desk machine, CI),
+# never shipped as binaries, so it may use the whole instruction set. Every
+# target gets the same flag: Eigen's alignment must agree across the project.
+if(HEXAPOD_NATIVE_ARCH)
+  add_compile_options(-march=native)
+endif()
 if(HEXAPOD_SANITIZE)
   # -fno-sanitize=vptr: UBSan's vptr check reports LCM's own lcm-cpp-impl.hpp
   # (Debian's 1.3.1, a header we compile but do not own) on the first message
