@@ -1,5 +1,7 @@
 #include "controller_node.hpp"
 
+#include "hexapod/loop_stats.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -129,16 +131,7 @@ void ControllerNode::runTick(double t) {
 void ControllerNode::sendTargets() { send(channels::kJointTargets, targets_, targets_buffer_, sent_targets_); }
 
 void ControllerNode::publishStats(const TimingSummary& timing, int64_t period_ns) {
-  stats_.period_ns = period_ns;
-  stats_.cycles = timing.cycles;
-  stats_.overruns = timing.overruns;
-  stats_.missed_cycles = timing.missed_cycles;
-  stats_.wake_latency_p50_ns = timing.wake_latency_p50_ns;
-  stats_.wake_latency_p99_ns = timing.wake_latency_p99_ns;
-  stats_.wake_latency_max_ns = timing.wake_latency_max_ns;
-  stats_.compute_p50_ns = timing.compute_p50_ns;
-  stats_.compute_p99_ns = timing.compute_p99_ns;
-  stats_.compute_max_ns = timing.compute_max_ns;
+  fillLoopTiming(stats_, timing, period_ns);
   stats_.rejected_messages = rejected_;
   stats_.wrong_type_messages = wrong_type_;
   stats_.messages_received = received_;

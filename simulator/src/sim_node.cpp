@@ -1,5 +1,7 @@
 #include "hexapod/sim/sim_node.hpp"
 
+#include "hexapod/loop_stats.hpp"
+
 #include <poll.h>
 
 #include <algorithm>
@@ -121,16 +123,7 @@ void SimulatorNode::publishStats(int64_t period_ns, const TimingSummary& t) {
   reported_watchdog_ = watchdog_.state();
   stats_msg_.utime = wallClockUs();
   stats_msg_.seq = stats_seq_++;
-  stats_msg_.period_ns = period_ns;
-  stats_msg_.cycles = t.cycles;
-  stats_msg_.overruns = t.overruns;
-  stats_msg_.missed_cycles = t.missed_cycles;
-  stats_msg_.wake_latency_p50_ns = t.wake_latency_p50_ns;
-  stats_msg_.wake_latency_p99_ns = t.wake_latency_p99_ns;
-  stats_msg_.wake_latency_max_ns = t.wake_latency_max_ns;
-  stats_msg_.compute_p50_ns = t.compute_p50_ns;
-  stats_msg_.compute_p99_ns = t.compute_p99_ns;
-  stats_msg_.compute_max_ns = t.compute_max_ns;
+  fillLoopTiming(stats_msg_, t, period_ns);
   stats_msg_.rejected_messages = counters_.rejected_messages;
   stats_msg_.wrong_type_messages = counters_.wrong_type_messages;
   stats_msg_.messages_received = counters_.messages_received;
