@@ -9,6 +9,7 @@ const char* verdictName(TargetVerdict v) {
     case TargetVerdict::Accept: return "accept";
     case TargetVerdict::NonFinite: return "non-finite";
     case TargetVerdict::OutOfLimits: return "out of joint limits";
+    case TargetVerdict::UnknownGait: return "unknown gait";
     case TargetVerdict::SeqBackwards: return "seq backwards";
     case TargetVerdict::TimeBackwards: return "t backwards";
     case TargetVerdict::Stale: return "stale";
@@ -19,12 +20,12 @@ const char* verdictName(TargetVerdict v) {
 
 TargetVerdict validateTargets(const joint_targets_t& m, const SimModel& model, const TargetHistory& h,
                               bool session_restart_allowed) {
-  if (!std::isfinite(m.t)) return TargetVerdict::NonFinite;
-  for (int j = 0; j < kNumJoints; ++j) {
-    if (!std::isfinite(m.q[j]) || !std::isfinite(m.qd[j])) return TargetVerdict::NonFinite;
-  }
-  for (int j = 0; j < kNumJoints; ++j) {
-    if (m.q[j] < model.q_min[j] || m.q[j] > model.q_max[j]) return TargetVerdict::OutOfLimits;
+  // The field checks are the ones every subscriber shares (common/message_checks).
+  switch (checkJointTargets(m, model.config.robot)) {
+    case Verdict::Ok: break;
+    case Verdict::OutOfLimits: return TargetVerdict::OutOfLimits;
+    case Verdict::UnknownGait: return TargetVerdict::UnknownGait;
+    default: return TargetVerdict::NonFinite;
   }
   if (h.any && !session_restart_allowed) {
     if (m.seq <= h.last_seq) return TargetVerdict::SeqBackwards;

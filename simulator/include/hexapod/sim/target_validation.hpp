@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "hexapod/message_checks.hpp"
 #include "hexapod/sim/sim_model.hpp"
 
 namespace hexapod::sim {
@@ -16,6 +17,7 @@ enum class TargetVerdict {
   Accept,
   NonFinite,      // NaN or Inf in any field
   OutOfLimits,    // a q outside [q_min, q_max]
+  UnknownGait,    // gait not one of joint_targets_t's constants
   SeqBackwards,   // seq not above the last accepted one
   TimeBackwards,  // t below the last accepted one
   Stale,          // lock-step: t before the simulation time
