@@ -77,16 +77,27 @@ def _stance_runs(contact, t):
     return [(t[a] - dt / 2, t[b] - t[a] + dt) for a, b in zip(starts, ends)]
 
 
+def _state_mask(data, window, fig, axes, path):
+    """The states inside the window; with none, every panel says so, the
+    figure is saved as it is, and None is returned."""
+    st = data.state
+    t0, t1 = window
+    mask = (st.t >= t0) & (st.t <= t1) if len(st) else np.zeros(0, bool)
+    if mask.any():
+        return mask
+    for ax in np.ravel(axes):
+        _no_data(ax, "no HEXAPOD_STATE messages in the window")
+    _save(fig, path)
+    return None
+
+
 def figure_gait_diagram(path, data, window, segments, period):
     plt = _pyplot()
     st = data.state
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), gridspec_kw={"height_ratios": [1, 1]})
     t0, t1 = window
-    mask = (st.t >= t0) & (st.t <= t1) if len(st) else np.zeros(0, bool)
-    if not mask.any():
-        for ax in axes:
-            _no_data(ax, "no HEXAPOD_STATE messages in the window")
-        _save(fig, path)
+    mask = _state_mask(data, window, fig, axes, path)
+    if mask is None:
         return
     t = st.t[mask]
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
@@ -196,12 +207,8 @@ def figure_body(path, data, window, segments, stand_height):
     plt = _pyplot()
     fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
     st = data.state
-    t0, t1 = window
-    mask = (st.t >= t0) & (st.t <= t1) if len(st) else np.zeros(0, bool)
-    if not mask.any():
-        for ax in axes:
-            _no_data(ax, "no HEXAPOD_STATE messages in the window")
-        _save(fig, path)
+    mask = _state_mask(data, window, fig, axes, path)
+    if mask is None:
         return
     t = st.t[mask]
     pos = np.asarray(st.body_pos)[mask]
@@ -230,20 +237,17 @@ def figure_ground_force(path, data, window):
     plt = _pyplot()
     fig, axes = plt.subplots(6, 1, figsize=(10, 10), sharex=True)
     st = data.state
-    t0, t1 = window
-    mask = (st.t >= t0) & (st.t <= t1) if len(st) else np.zeros(0, bool)
+    mask = _state_mask(data, window, fig, axes, path)
+    if mask is None:
+        return
     for leg in range(6):
         ax = axes[leg]
-        if not mask.any():
-            _no_data(ax, "no HEXAPOD_STATE messages in the window")
-            continue
         t = st.t[mask]
         grf = np.asarray(st.grf)[mask, leg]
         ax.plot(t, grf[:, 2], color="k", lw=0.8, label="normal Fz")
         ax.plot(t, np.hypot(grf[:, 0], grf[:, 1]), color="tab:orange", lw=0.8, label="tangential |Fxy|")
         ax.set_ylabel(f"{LEG_LABELS[leg]}\n(N)", fontsize=8)
-    if mask.any():
-        axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("simulation time (s)")
     fig.suptitle("ground reaction force on each foot", fontsize=10)
     fig.tight_layout()
