@@ -45,7 +45,7 @@ simulator:
 controller:
   rate_hz: 100.0             # section 4.1: 100 samples/s
   stats_period_s: 1.0
-  state_timeout_s: 2.0       # lock-step: stop when states stop for this long
+  state_timeout_s: 10.0      # lock-step, started by hand: stop when states stop for this long
   gait_command_min_interval_s: 0.1
 
 gait:                        # section 4.2, Table 4.1

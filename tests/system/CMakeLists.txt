@@ -7,6 +7,10 @@ function(hexapod_system_test name file selector labels)
   add_test(NAME system.${name}
     COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider
             ${CMAKE_CURRENT_SOURCE_DIR}/${file}::${selector})
+  # Real-time runs measure timing: they run alone, not beside other tests.
+  if("realtime" IN_LIST labels)
+    set_tests_properties(system.${name} PROPERTIES RUN_SERIAL TRUE)
+  endif()
   set_tests_properties(system.${name} PROPERTIES
     LABELS "${labels}"
     ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs"
