@@ -38,6 +38,10 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   p.touchdown_ramp_rad = kTwoPi * kTouchdownRampCycleFraction;
   p.lift_shape = kLiftShape;
   p.landing_m_per_rad = kLandingSpeedMPerRad;
+  if (1.0 - p.duty_factor < kFullLiftSwingFraction) {
+    p.landing_dip_m = kShortSwingLandingDipM;
+    p.landing_dip_rad = kTwoPi * kLandingDipCycleFraction;
+  }
   return p;
 }
 
@@ -147,7 +151,10 @@ FootPoint footPosition(const FootPathParams& path, double phase) {
     const double height = stance ? path.stance_depth_b2_m : path.swing_height_b_m;
     return {A * std::cos(psi), -h - height * std::sin(psi)};
   }
-  const double lift = liftAboveStanceLine(path, phi);
+  double lift = liftAboveStanceLine(path, phi);
+  if (path.landing_dip_m > 0.0 && phi < path.landing_dip_rad) {
+    lift -= path.landing_dip_m * smoothBump(phi / path.landing_dip_rad);
+  }
   if (phi < stance_end) {
     const double s = phi / stance_end;
     return {A * (1.0 - 2.0 * s), -h - path.stance_depth_b2_m * smoothBump(s) + lift};

@@ -41,6 +41,15 @@ constexpr double kLandingSpeedMPerRad = 0.1 / kTwoPi;  // 0.1 m/s at a 1 s perio
 // the full B the wave's hind feet were thrown in late and left early
 // (docs/tuning.md).
 constexpr double kFullLiftSwingFraction = 0.25;
+// A swing that short (wave) also presses the foot below the stance line in
+// early stance: a bump 64u^3(1-u)^3 of kShortSwingLandingDipM over the first
+// kLandingDipCycleFraction of the cycle. In the wave a hind leg lands as the
+// opposite front leg lifts off; the body rocks about the other diagonal and
+// lifts the hind hip ~3 mm, so the just-landed hind foot bounced off and landed
+// again ~26 deg late (docs/tuning.md). 1.7-2.0 mm keeps it down; 1.5 does not,
+// 2.2 makes the front feet bounce.
+constexpr double kShortSwingLandingDipM = 0.0018;
+constexpr double kLandingDipCycleFraction = 0.2;
 
 struct FootPathParams {
   double stride_a_m = 0;         // A: the foot moves between x = +A and x = -A
@@ -62,6 +71,10 @@ struct FootPathParams {
   int lift_shape = 3;
   // Foot speed through the surface at touchdown, m per rad of phase.
   double landing_m_per_rad = 0;
+  // ConstantSpeed only: early stance presses the foot landing_dip_m below the
+  // stance line, a smooth bump over phase [0, landing_dip_rad) (0: none).
+  double landing_dip_m = 0;
+  double landing_dip_rad = 0;
 
   static FootPathParams fromConfig(const Config& config, Gait gait);
 };
