@@ -134,7 +134,8 @@ class Process:
         self.proc = subprocess.Popen(self.cmd, stdout=self.log, stderr=subprocess.STDOUT,
                                      start_new_session=True)
 
-        self.peak_rss_kb = None
+        self.peak_rss_kb = None  # wait4's ru_maxrss, includes the forked Python
+        self.peak_hwm_kb = None  # the process's own peak, from /proc (VmHWM)
         self.rss_samples = []  # (seconds since start, resident kB)
         self.started = time.monotonic()
 
@@ -148,10 +149,14 @@ class Process:
         return self.proc.returncode
 
     def sample_rss(self):
+        """Resident memory now, and the process's own peak (VmHWM). wait4's
+        ru_maxrss would also count the forked Python before exec (~15 MB)."""
         try:
             for line in open(f"/proc/{self.proc.pid}/status"):
                 if line.startswith("VmRSS:"):
                     self.rss_samples.append((round(time.monotonic() - self.started, 2), int(line.split()[1])))
+                elif line.startswith("VmHWM:"):
+                    self.peak_hwm_kb = max(self.peak_hwm_kb or 0, int(line.split()[1]))
         except OSError:
             pass
 
@@ -315,7 +320,7 @@ class Run:
     def supervise(self, progress):
         sim, ctl = self.processes["simulator"], self.processes["controller"]
         started = time.monotonic()
-        last_print = 0.0
+        last_print = last_sample = 0.0
         # Real time runs at 1x; lock-step far faster, so its limit is generous.
         limit = self.duration * (1.5 if self.args.mode == "realtime" else 10.0) + 30.0
         while True:
@@ -323,9 +328,11 @@ class Run:
             if now - last_print >= 2.0:
                 if not self.args.quiet:
                     say(progress.line(self.duration))
+                last_print = now
+            if now - last_sample >= 0.5:
                 sim.sample_rss()
                 ctl.sample_rss()
-                last_print = now
+                last_sample = now
             sim_code, ctl_code = sim.poll(), ctl.poll()
             if ctl_code not in (None, 0):
                 return [f"controller failed ({ctl.describe_exit()})"]
@@ -415,7 +422,8 @@ class Run:
             # What replay --check needs to re-run the controller as it ran here.
             "controller_options": self.controller_options,
             "processes": {
-                name: {"exit": p.describe_exit(), "peak_rss_kb": p.peak_rss_kb, "rss_samples_kb": p.rss_samples}
+                name: {"exit": p.describe_exit(), "peak_rss_kb": p.peak_hwm_kb, "ru_maxrss_kb": p.peak_rss_kb,
+                       "rss_samples_kb": p.rss_samples}
                 for name, p in self.processes.items()
             },
         }
