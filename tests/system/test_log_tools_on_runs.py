@@ -84,3 +84,21 @@ def test_a_log_cut_mid_event_is_partial_and_keeps_everything_before_the_cut(lock
     assert result.returncode == 0, result.stderr
     assert "partial" in (result.stdout + result.stderr)
     assert "Traceback" not in result.stderr
+
+
+def test_lcm_spy_decodes_every_project_channel_of_a_run(lockstep_run):
+    """lcm-spy's own lookup (lcm.spy.LCMTypeDatabase over the classpath that
+    `tools/hexapod spy` uses) finds a type for every message: no '??'."""
+    from hexapod_tools import paths, spy
+    classpath = f"{paths.build_dir() / 'tests' / 'java'}:{spy.classpath()}"
+    result = subprocess.run(["java", "-cp", classpath, "SpyTypeCheck", str(lockstep_run / "hexapod.lcmlog")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    decoded = dict(line.split() for line in result.stdout.splitlines() if line.startswith("HEXAPOD_"))
+    assert decoded == {
+        "HEXAPOD_STATE": "hexapod.robot_state_t",
+        "HEXAPOD_JOINT_TARGETS": "hexapod.joint_targets_t",
+        "HEXAPOD_CPG": "hexapod.cpg_state_t",
+        "HEXAPOD_CONTROLLER_STATS": "hexapod.loop_stats_t",
+        "HEXAPOD_SIM_STATS": "hexapod.loop_stats_t",
+    }
