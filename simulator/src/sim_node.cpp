@@ -166,6 +166,15 @@ void SimulatorNode::idleUntil(int64_t deadline_ns, int64_t start_ns, int64_t per
   }
 }
 
+void SimulatorNode::publishStatsWhenDue(int64_t period_ns, TimingWindow& window, int64_t& stats_due_ns) {
+  if (watchdogChanged()) {
+    publishStats(period_ns, window.takeSummary());
+  } else if (monotonicNs() >= stats_due_ns) {
+    publishStats(period_ns, window.takeSummary());
+    stats_due_ns += kNsPerS;
+  }
+}
+
 void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop) {
   mode_ = Mode::Lockstep;
   const int64_t period_ns = std::llround(model_.control_period_s * 1e9);
@@ -201,12 +210,7 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
       ++counters_.states_republished;
       last_pub = monotonicNs();
     }
-    if (watchdogChanged()) {
-      publishStats(period_ns, window.takeSummary());
-    } else if (monotonicNs() >= stats_due) {
-      publishStats(period_ns, window.takeSummary());
-      stats_due += kNsPerS;
-    }
+    publishStatsWhenDue(period_ns, window, stats_due);
   }
   publishStats(period_ns, window.takeSummary());
 }
@@ -237,12 +241,7 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
     }
     const bool overrun = clock.finishCycle();
     window.record(clock.lastWakeLatencyNs(), clock.lastComputeNs(), overrun, missed);
-    if (watchdogChanged()) {
-      publishStats(period_ns, window.takeSummary());
-    } else if (monotonicNs() >= stats_due) {
-      publishStats(period_ns, window.takeSummary());
-      stats_due += kNsPerS;
-    }
+    publishStatsWhenDue(period_ns, window, stats_due);
   }
   publishStats(period_ns, window.takeSummary());
 }

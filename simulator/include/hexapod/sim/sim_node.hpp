@@ -77,6 +77,8 @@ class SimulatorNode {
   void onTargets(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void publishState();
   void publishStats(int64_t period_ns, const TimingSummary& t);
+  // At once when the watchdog changes state, otherwise once a second.
+  void publishStatsWhenDue(int64_t period_ns, TimingWindow& window, int64_t& stats_due_ns);
   void applyWatchdog(double now_s);
   // Real time, between physics steps: waits on LCM until shortly before the
   // next step's deadline, taking each target as it arrives (stamped with its
