@@ -24,8 +24,9 @@ describe = "Run the benchmarks and write docs/benchmarks.md (figures beside thei
 
 def add_arguments(parser):
     parser.add_argument("--quick", action="store_true", help="fewer repetitions and shorter runs (about a minute)")
-    parser.add_argument("--out", type=Path, default=paths.ROOT / "docs" / "benchmarks.md",
-                        help="where to write the table (default docs/benchmarks.md)")
+    parser.add_argument("--out", type=Path,
+                        help="where to write the table (default docs/benchmarks.md; with --only, nowhere "
+                             "unless given, so a partial run does not replace the full table)")
     parser.add_argument("--only", help="regex: run only the rows whose key matches")
 
 
@@ -300,5 +301,7 @@ def main(args) -> int:
             except (subprocess.CalledProcessError, OSError, ValueError, SystemExit) as err:
                 bench.notes.append(f"{key} failed: {err}")
                 say(f"{key} failed: {err}")
-    bench.write(args.out)
+    out = args.out or (None if args.only else paths.ROOT / "docs" / "benchmarks.md")
+    if out:
+        bench.write(out)
     return 0
