@@ -1,5 +1,6 @@
 #include "hexapod/periodic_loop.hpp"
 
+#include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -122,6 +123,14 @@ bool PeriodicClock::finishCycle() {
   const int64_t now = monotonicNs();
   last_compute_ns_ = now - wake_ns_;
   return now > deadline_ns_;
+}
+
+void raiseThreadPriority(int steps) {
+  int policy = 0;
+  sched_param param{};
+  if (pthread_getschedparam(pthread_self(), &policy, &param) != 0 || policy != SCHED_FIFO) return;
+  param.sched_priority = std::min(param.sched_priority + steps, sched_get_priority_max(SCHED_FIFO));
+  pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
 }
 
 std::string requestRealtime(int fifo_priority) {

@@ -137,6 +137,10 @@ int main(int argc, char** argv) {
                  args.lcm_url.c_str());
     return 1;
   }
+  // The loop thread one step above LCM's receive thread: that thread wakes for
+  // every packet on the group, the process's own looped-back messages too, and
+  // at equal priority it delays the loop's wake-up.
+  if (args.mode == "realtime") raiseThreadPriority(1);
   installStopHandlers();
   std::printf("controller: %s at %.0f Hz on '%s', gait %s, library %s\n", args.mode.c_str(),
               config.controller.rate_hz, args.lcm_url.empty() ? "(LCM default)" : args.lcm_url.c_str(),

@@ -205,7 +205,10 @@ class Progress:
         self.robot_state_t = hexapod.robot_state_t
         self.latest = None
         self.quiet = quiet
-        self.lcm.subscribe("HEXAPOD_STATE", self.on_state)
+        # Decoding every state in Python takes CPU from the processes on a
+        # 2-core machine; a quiet run only publishes its marks.
+        if not quiet:
+            self.lcm.subscribe("HEXAPOD_STATE", self.on_state)
         self.stop_flag = False
         self.thread = threading.Thread(target=self.loop, daemon=True)
         self.thread.start()

@@ -85,4 +85,8 @@ class PeriodicClock {
 // granted or why it was refused; the caller prints it and carries on.
 std::string requestRealtime(int fifo_priority);
 
+// For the calling thread only: SCHED_FIFO priority + `steps`, if it runs
+// SCHED_FIFO at all (no-op otherwise). Threads created earlier keep theirs.
+void raiseThreadPriority(int steps);
+
 }  // namespace hexapod
