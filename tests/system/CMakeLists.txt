@@ -3,10 +3,14 @@
 # `tools/hexapod run`. They run under ctest with the project's Python.
 set(HEXAPOD_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python of the tools' virtual environment")
 
+# `selector` picks one test (or class) in `file`; "" runs the whole file.
 function(hexapod_system_test name file selector labels)
+  set(target ${CMAKE_CURRENT_SOURCE_DIR}/${file})
+  if(selector)
+    set(target ${target}::${selector})
+  endif()
   add_test(NAME system.${name}
-    COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider
-            ${CMAKE_CURRENT_SOURCE_DIR}/${file}::${selector})
+    COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${target})
   # Real-time runs measure timing: they run alone, not beside other tests.
   if("realtime" IN_LIST labels)
     set_tests_properties(system.${name} PROPERTIES RUN_SERIAL TRUE)
@@ -22,16 +26,10 @@ hexapod_system_test(realtime_100hz test_run.py test_realtime_overruns_stay_under
 hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime")
 hexapod_system_test(gait_command_from_python test_run.py test_a_gait_command_from_python_changes_the_gait integration)
 hexapod_system_test(controller_sigkill test_run.py test_a_killed_controller_fails_the_run_and_keeps_the_log integration)
-add_test(NAME system.bad_inputs
-  COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_inputs.py)
-set_tests_properties(system.bad_inputs PROPERTIES LABELS "integration"
-  ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
+hexapod_system_test(bad_inputs test_bad_inputs.py "" integration)
 hexapod_system_test(two_hosts test_two_hosts.py test_controller_on_another_host_walks_the_robot_with_a_complete_log integration)
 hexapod_system_test(ten_runs_back_to_back test_run.py test_ten_runs_back_to_back_each_log_every_message integration)
-add_test(NAME system.log_tools_on_a_run
-  COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_log_tools_on_runs.py)
-set_tests_properties(system.log_tools_on_a_run PROPERTIES LABELS "integration"
-  ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs" TIMEOUT 300)
+hexapod_system_test(log_tools_on_a_run test_log_tools_on_runs.py "" integration)
 # Issue 9: failure modes end to end (tests/system/test_reliability.py; docs/reliability.md).
 hexapod_system_test(controller_loss test_reliability.py test_controller_killed_mid_walk_then_restarted "integration;realtime")
 hexapod_system_test(invalid_messages_live test_reliability.py test_invalid_and_wrong_type_messages_on_a_live_lockstep_run_change_nothing integration)
