@@ -155,15 +155,7 @@ class Bench:
             config = Path(tmp) / "config.yaml"
             text = paths.default_config().read_text()
             config.write_text(re.sub(r"(?m)^(  rate_hz:) *[0-9.]+", r"\1 1000.0", text))
-            url = netns.host_private_url()
-            ns = None
-            prefix = []
-            if netns.can_make_namespace():
-                ns = netns.unique_name("hexapod-bench")
-                netns.create(ns)
-                prefix = ["ip", "netns", "exec", ns]
-                url = netns.PRIVATE_URL
-            try:
+            with netns.private_network("hexapod-bench") as (prefix, url):
                 ctl = subprocess.Popen(prefix + [str(paths.executable("hexapod-controller")), "--mode", "realtime",
                                                  "--config", str(config), "--lcm-url", url, "--duration", str(seconds)],
                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -174,9 +166,6 @@ class Bench:
                                         capture_output=True, text=True)
                     ct_out = ct.stdout + ct.stderr
                 ctl_out, _ = ctl.communicate(timeout=seconds + 60)
-            finally:
-                if ns:
-                    netns.delete(ns)
         m = re.search(r"wake latency p50 (\d+) us, p99 (\d+) us, max (\d+) us", ctl_out)
         o = re.search(r"(\d+) cycles, (\d+) overruns, (\d+) missed", ctl_out)
         c = re.search(r"# Max Latencies:\s+(\d+)", ct_out)
@@ -212,17 +201,9 @@ class Bench:
     def lcm_latency(self):
         count = 5000 if self.quick else 20000
         values = []
-        ns = None
-        prefix = []
-        url = netns.host_private_url()
-        if netns.can_make_namespace():
-            ns = netns.unique_name("hexapod-lat")
-            netns.create(ns)
-            prefix = ["ip", "netns", "exec", ns]
-            url = netns.PRIVATE_URL
         probe = str(paths.executable("hexapod-lcm-latency"))
         detail = ""
-        try:
+        with netns.private_network("hexapod-lat") as (prefix, url):
             for _ in range(self.reps if not self.quick else 2):
                 rx = subprocess.Popen(prefix + [probe, "--role", "receive", "--lcm-url", url, "--count", str(count)],
                                       stdout=subprocess.PIPE, text=True)
@@ -233,9 +214,6 @@ class Bench:
                 values.append(result["p99_us"])
                 detail = (f"; p50 {result['p50_us']} µs; encode {result['encode_ns']} ns, decode "
                           f"{result['decode_ns']} ns of it; {result['received']}/{result['sent']} received")
-        finally:
-            if ns:
-                netns.delete(ns)
         self.add("lcm", "LCM, joint_targets_t from one process to another (1 kHz)", "p99 ≤ 200 µs",
                  spread(values, "{:.0f}") + " µs" + detail, bool(values) and statistics.median(values) <= 200,
                  f"hexapod-lcm-latency --role receive|send --count {count} --rate 1000")

@@ -4,6 +4,7 @@ LCM's UDP multicast needs a multicast route. A run that makes its own network
 namespace (root only) gets a loopback with such a route and nothing else: no
 packet can leave it, and runs at the same time cannot hear each other.
 """
+import contextlib
 import os
 import random
 import shutil
@@ -38,6 +39,22 @@ def create(name: str) -> None:
 
 def delete(name: str) -> None:
     subprocess.run(["ip", "netns", "delete", name], capture_output=True)
+
+
+@contextlib.contextmanager
+def private_network(prefix: str = "hexapod"):
+    """Yields (command prefix, LCM URL) for processes that must hear only each
+    other: a namespace of their own where that can be made (root), else a
+    random host port with ttl=0. The namespace is deleted on exit."""
+    if not can_make_namespace():
+        yield [], host_private_url()
+        return
+    name = unique_name(prefix)
+    create(name)
+    try:
+        yield ["ip", "netns", "exec", name], PRIVATE_URL
+    finally:
+        delete(name)
 
 
 def unique_name(prefix: str = "hexapod") -> str:
