@@ -3,13 +3,42 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 
 namespace hexapod::sim {
 
+// M (18x18: base linear, base angular, the 12 joints) couples a leg's joints
+// to another leg's only through the base, so each leg's 2x2 joint block
+// M_ll = L L^T is eliminated on its own, leaving the base's 6x6 Schur
+// complement S = M_bb - sum_l W_l^T W_l (W_l = L^-1 M_lb) to factor densely.
+// That is M^-1 exactly, at a fraction of a dense 18x18 Cholesky, and the
+// foot Jacobian's block sparsity (a foot moves with the base and its own leg
+// only) carries through: foot i's Jacobian J_i = [Jb_i, G_i] condenses to
+// E_i = Jb_i - H_i^T W_i on the base (H_i = L^-1 G_i^T), and
+//   J M^-1 J^T = E S^-1 E^T + blockdiag(H_i^T H_i).
 struct SimWorld::Dynamics {
-  Eigen::LLT<Eigen::Matrix<double, 18, 18>> llt;
-  Eigen::Matrix<double, 18, 19> Y;  // L^-1 [J^T, Q]
+  struct Leg {
+    double l00, l10, l11;           // L, lower triangular
+    double inv00, inv11;            // 1 / L's diagonal
+    Eigen::Matrix<double, 2, 6> W;  // L^-1 M_lb
+    Eigen::Matrix<double, 2, 3> H;  // L^-1 G^T
+    Eigen::Vector2d y;              // L^-1 Q_l
+    Eigen::Vector2d lowerSolve(Eigen::Vector2d v) const {  // L^-1 v
+      v(0) *= inv00;
+      v(1) = (v(1) - l10 * v(0)) * inv11;
+      return v;
+    }
+    Eigen::Vector2d upperSolve(Eigen::Vector2d v) const {  // L^-T v
+      v(1) *= inv11;
+      v(0) = (v(0) - l10 * v(1)) * inv00;
+      return v;
+    }
+  };
+  std::array<Leg, kNumLegs> legs;
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> base;  // S = Ls Ls^T
+  Eigen::Matrix<double, 6, 3 * kNumLegs> Z;      // Ls^-1 E^T
+  Eigen::Matrix<double, 6, 1> z;                 // Ls^-1 (Q_b - sum_l W_l^T y_l)
 };
 
 namespace {
@@ -189,112 +218,162 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
 
 void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
                             GroundProblem& problem) const {
-  // Generalised velocity: body linear (3), body angular (3), 12 joint rates.
-  using Mat18 = Eigen::Matrix<double, 18, 18>;
   using Vec3 = Eigen::Vector3d;
+  using Mat3 = Eigen::Matrix3d;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
   auto vec = [](const dReal* p) { return Vec3(p[0], p[1], p[2]); };
   auto skew = [](const Vec3& r) {
-    Eigen::Matrix3d S;
+    Mat3 S;
     S << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
     return S;
   };
+  const bool free_base = !options_.fixed_base;
   const Vec3 pb = vec(dBodyGetPosition(body_));
-  Mat18 M = Mat18::Zero();
-  // Generalised force of gravity and the joint torques.
-  Eigen::Matrix<double, 18, 1> Q = Eigen::Matrix<double, 18, 1>::Zero();
   const Vec3 gravity(0, 0, -model_.gravity_m_per_s2);
-  // Adds m Jv^T Jv + Jw^T I Jw for one body with the given chain of joints.
-  auto addBody = [&](dBodyID b, const int* joints, int nj) {
-    dMass m;
-    dBodyGetMass(b, &m);
-    const Vec3 c = vec(dBodyGetPosition(b));
-    const dReal* R = dBodyGetRotation(b);  // 3x4 row-major
-    Eigen::Matrix3d Rm;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) Rm(i, j) = R[4 * i + j];
-    Eigen::Matrix3d Ib;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) Ib(i, j) = m.I[4 * i + j];
-    const Eigen::Matrix3d Iw = Rm * Ib * Rm.transpose();
-    // Compressed Jacobian over columns {0..5, joints}.
-    Eigen::Matrix<double, 6, 8> J = Eigen::Matrix<double, 6, 8>::Zero();
-    int cols[8] = {0, 1, 2, 3, 4, 5, 0, 0};
-    J.block<3, 3>(0, 0).setIdentity();
-    J.block<3, 3>(0, 3) = -skew(c - pb);
-    J.block<3, 3>(3, 3).setIdentity();
-    for (int k = 0; k < nj; ++k) {
-      dVector3 a, o;
-      dJointGetHingeAxis(hinge_[joints[k]], a);
-      dJointGetHingeAnchor(hinge_[joints[k]], o);
-      const Vec3 av(a[0], a[1], a[2]);
-      J.block<3, 1>(0, 6 + k) = av.cross(c - Vec3(o[0], o[1], o[2]));
-      J.block<3, 1>(3, 6 + k) = av;
-      cols[6 + k] = 6 + joints[k];
-    }
-    Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
-    W.block<3, 3>(0, 0) = m.mass * Eigen::Matrix3d::Identity();
-    W.block<3, 3>(3, 3) = Iw;
-    const int n = 6 + nj;
-    const Eigen::Matrix<double, 8, 8> B = J.transpose() * W * J;
-    const Eigen::Matrix<double, 8, 1> Qg = J.topRows<3>().transpose() * (m.mass * gravity);
-    for (int i = 0; i < n; ++i) {
-      Q(cols[i]) += Qg(i);
-      for (int j = 0; j < n; ++j) M(cols[i], cols[j]) += B(i, j);
-    }
+  // M_bb = [[m I, -S(sum m r)], [S(sum m r), sum I_w + m (|r|^2 I - r r^T)]]
+  // over all 13 bodies (r from the base's origin), so only these three sums
+  // are kept, not a 6x6 per body.
+  double mass = 0;
+  Vec3 moment = Vec3::Zero();
+  Mat3 inertia = Mat3::Zero();
+  struct Link {
+    double m;
+    Vec3 c, r;  // centre (world), and from the base
+    Mat3 Iw;    // inertia about the centre, world axes
   };
-  addBody(body_, nullptr, 0);
-  Eigen::Matrix<double, 18, 18> JF = Eigen::Matrix<double, 18, 18>::Zero();
+  auto readBody = [&](dBodyID b) {
+    dMass dm;
+    dBodyGetMass(b, &dm);
+    Link l;
+    l.m = dm.mass;
+    l.c = vec(dBodyGetPosition(b));
+    l.r = l.c - pb;
+    const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> R(dBodyGetRotation(b));
+    const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> Ib(dm.I);
+    l.Iw.noalias() = R.leftCols<3>() * Ib.leftCols<3>() * R.leftCols<3>().transpose();
+    mass += l.m;
+    moment += l.m * l.r;
+    inertia += l.Iw + l.m * (l.r.squaredNorm() * Mat3::Identity() - l.r * l.r.transpose());
+    return l;
+  };
+  readBody(body_);
+
+  Dynamics& d = *dyn_;
+  Mat6 schur_sum = Mat6::Zero();  // sum_l W_l^T W_l
+  Vec6 r = Vec6::Zero();          // -sum_l W_l^T y_l, Q_b added below
   const double tip = -0.5 * model_.config.robot.shank.length_m;
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    const int chain[2] = {hipIndex(leg), kneeIndex(leg)};
-    addBody(thigh_[leg], chain, 1);
-    addBody(shank_[leg], chain, 2);
-    dVector3 f;
+    const int hip = hipIndex(leg), knee = kneeIndex(leg);
+    dVector3 av, ov, f;
+    dJointGetHingeAxis(hinge_[hip], av);
+    dJointGetHingeAnchor(hinge_[hip], ov);
+    const Vec3 ah = vec(av), oh = vec(ov);
+    dJointGetHingeAxis(hinge_[knee], av);
+    dJointGetHingeAnchor(hinge_[knee], ov);
+    const Vec3 ak = vec(av), ok = vec(ov);
     dBodyGetRelPointPos(shank_[leg], 0, 0, tip, f);
-    const Vec3 fv(f[0], f[1], f[2]);
-    JF.block<3, 3>(3 * leg, 0).setIdentity();
-    JF.block<3, 3>(3 * leg, 3) = -skew(fv - pb);
-    for (int j : chain) {
-      dVector3 a, o;
-      dJointGetHingeAxis(hinge_[j], a);
-      dJointGetHingeAnchor(hinge_[j], o);
-      JF.block<3, 1>(3 * leg, 6 + j) = Vec3(a[0], a[1], a[2]).cross(fv - Vec3(o[0], o[1], o[2]));
+    const Vec3 fv = vec(f);
+    const Link t = readBody(thigh_[leg]);
+    const Link s = readBody(shank_[leg]);
+    // Each link's Jacobian has only these joint columns (linear a x (c - o),
+    // angular a), so M_ll and M_lb are a few dot products, not J^T W J.
+    const Vec3 vth = ah.cross(t.c - oh), vsh = ah.cross(s.c - oh), vsk = ak.cross(s.c - ok);
+    const Vec3 Ith = t.Iw * ah, Ish = s.Iw * ah, Isk = s.Iw * ak;
+    const double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + damping_h[hip];
+    const double m10 = s.m * vsh.dot(vsk) + ak.dot(Ish);
+    const double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + damping_h[knee];
+    // Joint rows of M's base coupling, linear then angular; its linear part
+    // is also the joint's lever on gravity.
+    Eigen::Matrix<double, 2, 6> Mlb;
+    Mlb.block<1, 3>(0, 0) = (t.m * vth + s.m * vsh).transpose();
+    Mlb.block<1, 3>(0, 3) = (t.m * t.r.cross(vth) + Ith + s.m * s.r.cross(vsh) + Ish).transpose();
+    Mlb.block<1, 3>(1, 0) = (s.m * vsk).transpose();
+    Mlb.block<1, 3>(1, 3) = (s.m * s.r.cross(vsk) + Isk).transpose();
+    const Eigen::Vector2d Ql(Mlb.block<1, 3>(0, 0).dot(gravity) + tau[hip],
+                             Mlb.block<1, 3>(1, 0).dot(gravity) + tau[knee]);  // tau . q-dot is the joint's power
+    if (!free_base) Mlb.setZero();
+
+    Dynamics::Leg& L = d.legs[leg];
+    L.l00 = std::sqrt(m00);
+    L.inv00 = 1.0 / L.l00;
+    L.l10 = m10 * L.inv00;
+    L.l11 = std::sqrt(m11 - L.l10 * L.l10);
+    L.inv11 = 1.0 / L.l11;
+    L.W.row(0) = Mlb.row(0) * L.inv00;
+    L.W.row(1) = (Mlb.row(1) - L.l10 * L.W.row(0)) * L.inv11;
+    Eigen::Matrix<double, 3, 2> G;  // the foot's joint columns
+    G.col(0) = ah.cross(fv - oh);
+    G.col(1) = ak.cross(fv - ok);
+    L.H.row(0) = G.col(0).transpose() * L.inv00;
+    L.H.row(1) = (G.col(1).transpose() - L.l10 * L.H.row(0)) * L.inv11;
+    L.y = L.lowerSolve(Ql);
+    schur_sum.noalias() += L.W.transpose() * L.W;
+    r.noalias() -= L.W.transpose() * L.y;
+    // E_i^T = Jb_i^T - W^T H with Jb_i = [I, -S(f - pb)].
+    auto Et = d.Z.middleCols<3>(3 * leg);
+    Et.noalias() = -L.W.transpose() * L.H;
+    if (free_base) {
+      Et.topRows<3>() += Mat3::Identity();
+      Et.bottomRows<3>() += skew(fv - pb);
     }
   }
-  for (int j = 0; j < kNumJoints; ++j) Q(6 + j) += tau[j];  // tau . q-dot is the joint's power
-  if (options_.fixed_base) {
-    // The base does not move: only the joint block of M matters.
-    JF.leftCols<6>().setZero();
-    Q.head<6>().setZero();
-    M.topRightCorner<6, 12>().setZero();
-    M.bottomLeftCorner<12, 6>().setZero();
-    M.topLeftCorner<6, 6>().setIdentity();
+  Mat6 S;
+  if (free_base) {
+    S.topLeftCorner<3, 3>() = mass * Mat3::Identity();
+    S.topRightCorner<3, 3>() = -skew(moment);
+    S.bottomLeftCorner<3, 3>() = skew(moment);
+    S.bottomRightCorner<3, 3>() = inertia;
+    S -= schur_sum;
+    r.head<3>() += mass * gravity;
+    r.tail<3>() += moment.cross(gravity);
+  } else {
+    S.setIdentity();  // the welded base: W, E and r are all zero, so S only needs to be regular
   }
-  for (int j = 0; j < kNumJoints; ++j) M(6 + j, 6 + j) += damping_h[j];
-  // M = L L^T: with Y = L^-1 [J^T, Q], the mobility J M^-1 J^T = Y1^T Y1 and
-  // the free acceleration J M^-1 Q = Y1^T y2 (one triangular solve, one
-  // symmetric product: half the work of solving with M and multiplying by J).
-  Eigen::LLT<Mat18>& llt = dyn_->llt;
-  llt.compute(M);
-  Eigen::Matrix<double, 18, 19>& Y = dyn_->Y;
-  Y.leftCols<18>() = JF.transpose();
-  Y.col(18) = Q;
-  llt.matrixL().solveInPlace(Y);
-  const Eigen::Matrix<double, 18, 19> AX = Y.leftCols<18>().transpose().lazyProduct(Y);
+  d.base.compute(S);
+  d.base.matrixL().solveInPlace(d.Z);
+  d.z = d.base.matrixL().solve(r);
+
+  // Only the upper triangle of Z^T Z is used, mirrored, so that A is exactly
+  // symmetric whatever order the vectorised product sums in.
+  const Eigen::Matrix<double, 3 * kNumLegs, 3 * kNumLegs> ZZ = d.Z.transpose().lazyProduct(d.Z);
+  const Eigen::Matrix<double, 3 * kNumLegs, 1> a = d.Z.transpose() * d.z;
   problem.num_feet = kNumLegs;
-  for (int i = 0; i < 18; ++i) {
-    for (int j = 0; j < 18; ++j) problem.A(i, j) = AX(i, j);
-    problem.accel_ext[i] = AX(i, 18);  // free acceleration (velocity terms neglected)
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Dynamics::Leg& L = d.legs[leg];
+    const Mat3 own = L.H.transpose() * L.H;
+    const Vec3 own_a = L.H.transpose() * L.y;
+    for (int u = 0; u < 3; ++u) {
+      const int i = 3 * leg + u;
+      problem.accel_ext[i] = a(i) + own_a(u);  // free acceleration (velocity terms neglected)
+      for (int v = u; v < 3; ++v) {
+        const int j = 3 * leg + v;
+        problem.A(i, j) = problem.A(j, i) = ZZ(i, j) + own(u, v);
+      }
+      for (int j = 3 * leg + 3; j < 3 * kNumLegs; ++j) problem.A(i, j) = problem.A(j, i) = ZZ(i, j);
+    }
   }
 }
 
 void SimWorld::jointAccelerations(const std::array<double, 3 * kMaxFeet>& foot_forces,
                                   std::array<double, kNumJoints>& qdd) const {
-  // qdd = M'^-1 (Q + J^T F) = L^-T (L^-1 Q + (L^-1 J^T) F).
-  Eigen::Matrix<double, 18, 1> r = dyn_->Y.col(18);
-  r.noalias() += dyn_->Y.leftCols<18>() * Eigen::Map<const Eigen::Matrix<double, 18, 1>>(foot_forces.data());
-  dyn_->llt.matrixU().solveInPlace(r);
-  for (int j = 0; j < kNumJoints; ++j) qdd[j] = r(6 + j);
+  // The base first, qdd_b = S^-1 (r + E^T F) = Ls^-T (z + Z F); then each leg
+  // from its own block, qdd_l = M_ll^-1 (Q_l + G^T F_l - M_lb qdd_b)
+  // = L^-T (y + H F_l - W qdd_b).
+  const Dynamics& d = *dyn_;
+  const Eigen::Map<const Eigen::Matrix<double, 3 * kMaxFeet, 1>> F(foot_forces.data());
+  Eigen::Matrix<double, 6, 1> xb = d.z;
+  xb.noalias() += d.Z * F;
+  d.base.matrixU().solveInPlace(xb);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Dynamics::Leg& L = d.legs[leg];
+    Eigen::Vector2d v = L.y;
+    v.noalias() += L.H * F.segment<3>(3 * leg);
+    v.noalias() -= L.W * xb;
+    const Eigen::Vector2d x = L.upperSolve(v);
+    qdd[hipIndex(leg)] = x(0);
+    qdd[kneeIndex(leg)] = x(1);
+  }
 }
 
 void SimWorld::setJointMotors(const std::array<double, kNumJoints>& v_target, const std::array<double, kNumJoints>& kd,

@@ -16,6 +16,12 @@ add_executable(test_simulator_lcm
 target_link_libraries(test_simulator_lcm PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)
 
+# The structured mobility against a dense computation from ODE's state.
+add_executable(test_simulator_mobility
+  test_foot_mobility.cpp)
+target_link_libraries(test_simulator_mobility PRIVATE hexapod_sim GTest::gtest_main)
+gtest_discover_tests(test_simulator_mobility PROPERTIES LABELS integration)
+
 # The physics step against the 1 ms reference, walking the motion library's tripod.
 add_executable(test_simulator_tripod
   test_tripod_step.cpp)

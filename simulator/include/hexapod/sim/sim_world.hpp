@@ -77,6 +77,12 @@ class SimWorld {
   void step(double h);
 
   dWorldID world() const { return world_; }
+  // The ODE handles, so that a test can check what this class derives from
+  // ODE's state (the mobility) against its own reading of that state.
+  dBodyID baseBody() const { return body_; }
+  dBodyID thighBody(int leg) const { return thigh_[leg]; }
+  dBodyID shankBody(int leg) const { return shank_[leg]; }
+  dJointID hingeJoint(int j) const { return hinge_[j]; }
 
  private:
   const SimModel& model_;
