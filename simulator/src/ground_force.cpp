@@ -1,6 +1,6 @@
 #include "hexapod/sim/ground_force.hpp"
 
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
@@ -99,7 +99,7 @@ struct GroundForceIntegrator::Work {
 struct GroundForceIntegrator::Solver {
   int k = 0;
   SUNContext ctx = nullptr;
-  N_Vector y = nullptr, ytmp = nullptr, atol = nullptr;
+  N_Vector y = nullptr, ytmp = nullptr, atol = nullptr, impulse = nullptr;
   SUNLinearSolver ls = nullptr;
   void* mem = nullptr;
   std::array<int, kMaxFeet> roots{};
@@ -120,7 +120,18 @@ struct GroundForceIntegrator::Solver {
       const double* row = w->A.data() + r * n3;
       for (int c = 0; c < n3; ++c) a += row[c] * w->f[c];
       D[n3 + r] = a;
-      D[2 * n3 + r] = w->f[r];  // the impulse, integral of F dt
+    }
+    return 0;
+  }
+
+  // The impulse's rate, a quadrature: Q' = F(p, v).
+  static int impulseRate(sunrealtype, N_Vector y, N_Vector qdot, void* user) {
+    auto* w = static_cast<Work*>(user);
+    const double* Y = N_VGetArrayPointer(y);
+    double* D = N_VGetArrayPointer(qdot);
+    for (int i = 0; i < w->k; ++i) {
+      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + 3 * w->k + 3 * i, D + 3 * i, nullptr,
+                       nullptr);
     }
     return 0;
   }
@@ -213,18 +224,6 @@ struct GroundForceIntegrator::Solver {
       X[n3 + r] = self->kpb(r);
       X[r] = B[r] + g * self->kpb(r);
     }
-    // The impulse rows, Q' = F(p, v): q = b3 + gamma (Kp x + Kv y), per foot.
-    for (int j = 0; j < k; ++j) {
-      const double* P = &self->kp[9 * j];
-      const double* V = &self->kv[9 * j];
-      const double* x3 = X + 3 * j;
-      const double* y3 = X + n3 + 3 * j;
-      for (int a = 0; a < 3; ++a) {
-        const double d = P[3 * a] * x3[0] + P[3 * a + 1] * x3[1] + P[3 * a + 2] * x3[2] + V[3 * a] * y3[0] +
-                         V[3 * a + 1] * y3[1] + V[3 * a + 2] * y3[2];
-        X[2 * n3 + 3 * j + a] = B[2 * n3 + 3 * j + a] + g * d;
-      }
-    }
     return 0;
   }
 
@@ -240,26 +239,31 @@ struct GroundForceIntegrator::Solver {
 
   Solver(int k_, SUNContext c, Work* work_, const GroundParams& p)
       : k(k_), ctx(c), S(3 * k_, 3 * k_), lu(3 * k_), rhs_y(3 * k_), kpb(3 * k_), work(work_) {
-    // State: positions (3k), velocities (3k), impulses (3k). The impulse is
-    // integrated with the motion, so that v(h) - v(0) = a h + A Q(h) holds to
-    // round-off (BDF preserves linear invariants) at any tolerance: ODE, given
-    // Q / h, ends with the sub-model's foot velocity.
-    const int n = 9 * k;
+    // State: positions (3k) and velocities (3k). The step's impulse (3k) is a
+    // quadrature: integrated by the same BDF steps from the converged states,
+    // but outside the Newton iteration and the error test (it must not shrink
+    // the steps). So v(h) - v(0) = a h + A Q(h) holds to the Newton
+    // tolerance, and ODE, given Q / h, ends the step with the sub-model's foot
+    // velocity. (Q cannot be recovered from the velocity change instead: A is
+    // singular, as every hinge axis is parallel to the body's y axis, so
+    // lateral forces that cancel between the feet move nothing.)
+    const int n = 6 * k;
     y = N_VNew_Serial(n, ctx);
     ytmp = N_VNew_Serial(n, ctx);
     atol = N_VNew_Serial(n, ctx);
+    impulse = N_VNew_Serial(3 * k, ctx);
     N_VConst(0.0, y);
     N_VConst(0.0, ytmp);
+    N_VConst(0.0, impulse);
     // m on positions; on velocities the same figure per millisecond (m/s).
     double* at = N_VGetArrayPointer(atol);
-    // The impulse is left out of the error test (a huge tolerance): it is exact
-    // given p and v, and it must not shrink the steps.
-    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : i < 6 * k ? 1e3 * p.cvode_atol_m : 1e6;
+    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : 1e3 * p.cvode_atol_m;
     mem = CVodeCreate(CV_BDF, ctx);
     if (!mem) throw std::runtime_error("CVodeCreate failed");
     check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
     check(CVodeSVtolerances(mem, p.cvode_rtol, atol), "tolerances");
     check(CVodeSetUserData(mem, work), "user data");
+    check(CVodeQuadInit(mem, impulseRate, impulse), "impulse quadrature");
     ls = SUNLinSolNewEmpty(ctx);
     if (!ls) throw std::runtime_error("SUNLinSolNewEmpty failed");
     ls->content = this;
@@ -274,6 +278,7 @@ struct GroundForceIntegrator::Solver {
   ~Solver() {
     CVodeFree(&mem);
     SUNLinSolFreeEmpty(ls);
+    N_VDestroy(impulse);
     N_VDestroy(atol);
     N_VDestroy(ytmp);
     N_VDestroy(y);
@@ -355,7 +360,6 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     for (int a = 0; a < 3; ++a) {
       Y[3 * i + a] = s.p[a];
       Y[n3 + 3 * i + a] = s.v[a];
-      Y[2 * n3 + 3 * i + a] = 0.0;
     }
   }
 
@@ -372,8 +376,9 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   // physics step on this system (the dynamics change little from one step to
   // the next) instead of its estimate from scratch; CVODE shrinks it if the
   // error test fails.
+  N_VConst(0.0, sv.impulse);
   bool ok = CVodeSetInitStep(sv.mem, std::min(sv.h_next, h)) >= 0 && CVodeReInit(sv.mem, 0.0, sv.y) >= 0 &&
-            CVodeSetStopTime(sv.mem, h) >= 0;
+            CVodeQuadReInit(sv.mem, sv.impulse) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
   setDirections();
   bool rooted = false;
   double t = 0;
@@ -402,7 +407,11 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
       // step size estimated afresh.
       ++stats_.reinits;
       rooted = true;
-      if (CVodeSetInitStep(sv.mem, 0.0) < 0 || CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeSetStopTime(sv.mem, h) < 0) {
+      // The impulse so far carries over.
+      double tq = 0;
+      if (CVodeGetQuad(sv.mem, &tq, sv.impulse) < 0 || CVodeSetInitStep(sv.mem, 0.0) < 0 ||
+          CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeQuadReInit(sv.mem, sv.impulse) < 0 ||
+          CVodeSetStopTime(sv.mem, h) < 0) {
         ok = false;
         break;
       }
@@ -428,7 +437,11 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   }
 
   if (ok) {
-    const double* Q = Y + 2 * n3;
+    double tq = 0;
+    ok = CVodeGetQuad(sv.mem, &tq, sv.impulse) >= 0;
+  }
+  if (ok) {
+    const double* Q = N_VGetArrayPointer(sv.impulse);
     for (int i = 0; i < k; ++i) {
       const int f = w.foot[i];
       for (int a = 0; a < 3; ++a) {
