@@ -7,7 +7,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cctype>
 #include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 
 namespace hexapod {
 
@@ -131,6 +135,89 @@ void raiseThreadPriority(int steps) {
   if (pthread_getschedparam(pthread_self(), &policy, &param) != 0 || policy != SCHED_FIFO) return;
   param.sched_priority = std::min(param.sched_priority + steps, sched_get_priority_max(SCHED_FIFO));
   pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+}
+
+CpuSplit splitCpus(const std::vector<int>& allowed, int requested_loop_cpu, const std::vector<long long>& device_irqs) {
+  CpuSplit split;
+  if (requested_loop_cpu == kNoLoopCpu) return split;
+  if (requested_loop_cpu == kAutoLoopCpu) {
+    if (allowed.size() < 2) return split;
+    // Away from the devices: a disk or network interrupt on the loop's CPU
+    // delays its wake-up (here the disk's and the network's all go to CPU 1,
+    // and the 1 kHz wake p99 there was about twice CPU 0's).
+    auto irqs = [&](int cpu) {
+      return cpu < static_cast<int>(device_irqs.size()) ? device_irqs[static_cast<std::size_t>(cpu)] : 0LL;
+    };
+    split.loop_cpu = allowed.front();
+    for (int cpu : allowed) {
+      if (irqs(cpu) < irqs(split.loop_cpu)) split.loop_cpu = cpu;
+    }
+  } else {
+    if (std::find(allowed.begin(), allowed.end(), requested_loop_cpu) == allowed.end()) {
+      std::string list;
+      for (int cpu : allowed) list += (list.empty() ? "" : ",") + std::to_string(cpu);
+      throw std::invalid_argument("CPU " + std::to_string(requested_loop_cpu) +
+                                  " is not one this process may use (" + list + ")");
+    }
+    if (allowed.size() < 2) return split;  // nothing to keep off it
+    split.loop_cpu = requested_loop_cpu;
+  }
+  for (int cpu : allowed) {
+    if (cpu != split.loop_cpu) split.others.push_back(cpu);
+  }
+  return split;
+}
+
+std::vector<long long> deviceInterruptsPerCpu(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) return {};
+  std::istringstream header(line);
+  std::size_t cpus = 0;
+  for (std::string word; header >> word;) {
+    if (word.rfind("CPU", 0) == 0) ++cpus;
+  }
+  std::vector<long long> counts(cpus, 0);
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string label;
+    row >> label;
+    if (label.empty() || label.back() != ':' || !std::isdigit(static_cast<unsigned char>(label.front()))) continue;
+    for (std::size_t cpu = 0; cpu < cpus; ++cpu) {
+      long long n = 0;
+      if (!(row >> n)) break;
+      counts[cpu] += n;
+    }
+  }
+  return counts;
+}
+
+std::string readProcInterrupts() {
+  std::ifstream file("/proc/interrupts");
+  std::ostringstream text;
+  text << file.rdbuf();
+  return file ? text.str() : std::string();
+}
+
+std::vector<int> allowedCpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cpus;
+  if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0) return cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  }
+  return cpus;
+}
+
+bool setThreadCpus(const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (int cpu : cpus) {
+    if (cpu < 0 || cpu >= CPU_SETSIZE) return false;
+    CPU_SET(cpu, &set);
+  }
+  return !cpus.empty() && pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
 }
 
 std::string requestRealtime(int fifo_priority) {

@@ -73,8 +73,23 @@ void printSentCounts(const ControllerNode& node) {
   std::fflush(stdout);
 }
 
-int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s) {
+int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s, const CpuSplit& cpus) {
+  // LCM starts its receive thread at the first subscription, and the thread
+  // inherits the subscriber's CPUs: subscribe from the other CPUs, then move
+  // the loop onto its own. The receive thread wakes for every packet on the
+  // group, the loop's own looped-back messages too; sharing a CPU with it, the
+  // loop's 1 kHz wake p99 was 41-46 us in two of three 60 s runs, and 23-25 us
+  // in four of four when split (docs/benchmarks.md).
+  const bool split = cpus.loop_cpu >= 0 && setThreadCpus(cpus.others);
   Inbox inbox(lcm, node);
+  if (split && setThreadCpus({cpus.loop_cpu})) {
+    std::string others;
+    for (int cpu : cpus.others) others += (others.empty() ? "" : ",") + std::to_string(cpu);
+    std::printf("controller: loop on CPU %d, LCM receive thread on CPU %s\n", cpus.loop_cpu, others.c_str());
+  } else if (cpus.loop_cpu >= 0) {
+    std::printf("controller: could not place the loop on CPU %d; the scheduler places it\n", cpus.loop_cpu);
+  }
+  std::fflush(stdout);
   const int64_t period_ns = static_cast<int64_t>(1e9 / config.controller.rate_hz + 0.5);
   const int64_t stats_every =
       std::max<int64_t>(1, static_cast<int64_t>(config.controller.stats_period_s * config.controller.rate_hz + 0.5));

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "controller_node.hpp"
+#include "hexapod/periodic_loop.hpp"
 
 namespace lcm {
 class LCM;
@@ -28,7 +29,8 @@ void installStopHandlers();
 bool stopRequested();
 
 // Each returns the process exit code.
-int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s);
+// `cpus`: where the loop and LCM's receive thread go (loop_cpu -1: anywhere).
+int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, double duration_s, const CpuSplit& cpus);
 int runLockstep(lcm::LCM& lcm, ControllerNode& node, const Config& config);
 // Feeds the logged states and gait commands to a fresh node in log order and
 // compares the targets it produces with the logged ones, bit for bit.

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "controller_loops.hpp"
+#include "hexapod/periodic_loop.hpp"
 #include "hexapod/motion/gait_library.hpp"
 
 namespace {
@@ -25,6 +26,10 @@ Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.
   --period S                 initial gait period in seconds (default: the config's)
   --schedule LIST            gait changes in controller time, e.g. "0:tripod,10:ripple,20:wave"
   --duration S               realtime: stop after S seconds (default: run until SIGINT/SIGTERM)
+  --loop-cpu N|auto|none     realtime: the CPU the loop runs on alone; LCM's receive thread
+                             runs on the others (default auto: of two or more CPUs, the one
+                             that has served the fewest device interrupts; none: let the
+                             scheduler place both)
   --random-phases SEED       start the six CPG phases at random (uniform in [0, 2 pi),
                              std::mt19937 seeded with SEED) instead of on the initial
                              gait's limit cycle; the coupling then pulls them in (Fig 4.5)
@@ -53,6 +58,7 @@ struct Arguments {
   double period_s = 0;
   double duration_s = 0;
   long random_phases_seed = -1;  // < 0: start on the limit cycle
+  int loop_cpu = hexapod::kAutoLoopCpu;
 };
 
 double parseSeconds(const char* flag, const std::string& text) {
@@ -81,6 +87,14 @@ Arguments parseArguments(int argc, char** argv) {
     else if (flag == "--schedule") a.schedule = value;
     else if (flag == "--duration") a.duration_s = parseSeconds("--duration", value);
     else if (flag == "--check-log") a.check_log = value;
+    else if (flag == "--loop-cpu") {
+      char* end = nullptr;
+      const long cpu = std::strtol(value.c_str(), &end, 10);
+      if (value == "auto") a.loop_cpu = hexapod::kAutoLoopCpu;
+      else if (value == "none") a.loop_cpu = hexapod::kNoLoopCpu;
+      else if (end != value.c_str() && *end == '\0' && cpu >= 0 && cpu < 1024) a.loop_cpu = static_cast<int>(cpu);
+      else badUsage("--loop-cpu needs a CPU number, auto or none, got '" + value + "'");
+    }
     else if (flag == "--random-phases") {
       char* end = nullptr;
       a.random_phases_seed = std::strtol(value.c_str(), &end, 10);
@@ -127,6 +141,14 @@ int main(int argc, char** argv) {
   }
 
   if (!args.check_log.empty()) return checkLog(args.check_log, config, *library, std::move(options));
+  CpuSplit cpus;
+  if (args.mode == "realtime") {
+    try {
+      cpus = splitCpus(allowedCpus(), args.loop_cpu, deviceInterruptsPerCpu(readProcInterrupts()));
+    } catch (const std::invalid_argument& e) {
+      badUsage(std::string("--loop-cpu: ") + e.what());
+    }
+  }
 
   // Real-time policy before LCM starts its receive thread, so the thread
   // inherits it and states and commands are not delivered late.
@@ -152,7 +174,7 @@ int main(int argc, char** argv) {
     if (args.mode == "lockstep") return runLockstep(lcm, node, config);
     std::printf("controller: %s\n", realtime.c_str());
     std::fflush(stdout);
-    return runRealtime(lcm, node, config, args.duration_s);
+    return runRealtime(lcm, node, config, args.duration_s, cpus);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hexapod-controller: %s\n", e.what());
     return 1;

@@ -2,6 +2,10 @@
 
 #include <time.h>
 
+#include <stdexcept>
+#include <string>
+#include <vector>
+
 #include "hexapod/periodic_loop.hpp"
 
 namespace hexapod {
@@ -57,5 +61,59 @@ TEST(LatencyHistogram, PercentilesAreBinEdgesAboveTheSamples) {
   EXPECT_EQ(h.maxNs(), 5'000'000);
   EXPECT_EQ(h.percentileNs(1.0), 1'000'000);
 }
+TEST(SplitCpus, AutoPutsTheLoopAloneOnTheAllowedCpuWithTheFewestDeviceInterrupts) {
+  const CpuSplit split = splitCpus({1, 2, 3}, kAutoLoopCpu, {0, 900, 40, 7});
+  EXPECT_EQ(split.loop_cpu, 3);  // CPU 0 has none, but the process may not use it
+  EXPECT_EQ(split.others, (std::vector<int>{1, 2}));
+  EXPECT_EQ(splitCpus({0, 1}, kAutoLoopCpu).loop_cpu, 0);  // no table: the first
+}
+
+TEST(DeviceInterrupts, CountsTheNumberedLinesPerCpuOnly) {
+  const std::string text =
+      "           CPU0       CPU1       \n"
+      "  0:         16          0   IO-APIC   2-edge      timer\n"
+      " 36:          3     772793  PCI-MSIX-0000:00:02.0   1-edge      virtio1-req.0\n"
+      " 38:        100      23255  PCI-MSIX-0000:00:03.0   1-edge      virtio2-input.0\n"
+      "NMI:          9          9   Non-maskable interrupts\n"
+      "LOC:    5000000    4000000   Local timer interrupts\n"
+      "ERR:          0\n";
+  EXPECT_EQ(deviceInterruptsPerCpu(text), (std::vector<long long>{119, 796048}));
+  EXPECT_TRUE(deviceInterruptsPerCpu("").empty());
+}
+
+TEST(SplitCpus, ARequestedCpuIsHonouredAndLeftToTheLoop) {
+  const CpuSplit split = splitCpus({0, 1, 2}, 1);
+  EXPECT_EQ(split.loop_cpu, 1);
+  EXPECT_EQ(split.others, (std::vector<int>{0, 2}));
+}
+
+TEST(SplitCpus, OneCpuOrNoneAskedForMeansNoSplit) {
+  EXPECT_EQ(splitCpus({5}, kAutoLoopCpu).loop_cpu, -1);
+  EXPECT_EQ(splitCpus({5}, 5).loop_cpu, -1);
+  const CpuSplit none = splitCpus({0, 1}, kNoLoopCpu);
+  EXPECT_EQ(none.loop_cpu, -1);
+  EXPECT_TRUE(none.others.empty());
+}
+
+TEST(SplitCpus, ACpuTheProcessMayNotUseIsRefusedByName) {
+  try {
+    splitCpus({0, 1}, 7);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("CPU 7"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("0,1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SplitCpus, TheCallingThreadCanBeMovedAndMovedBack) {
+  const std::vector<int> allowed = allowedCpus();
+  ASSERT_FALSE(allowed.empty());
+  ASSERT_TRUE(setThreadCpus({allowed.front()}));
+  EXPECT_EQ(allowedCpus(), (std::vector<int>{allowed.front()}));
+  ASSERT_TRUE(setThreadCpus(allowed));
+  EXPECT_EQ(allowedCpus(), allowed);
+  EXPECT_FALSE(setThreadCpus({}));
+}
+
 }  // namespace
 }  // namespace hexapod

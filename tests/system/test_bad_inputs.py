@@ -53,6 +53,13 @@ def test_a_missing_config_or_a_bad_option_exits_2(binary):
     assert run(binary, "--no-such-option", "1").returncode == 2
 
 
+@pytest.mark.parametrize("value", ["99", "-1", "first"])
+def test_a_bad_loop_cpu_exits_2_naming_the_option(value):
+    result = run("hexapod-controller", "--loop-cpu", value, "--duration", "1")
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "--loop-cpu" in result.stderr, result.stderr
+
+
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
     path = tmp_path_factory.mktemp("lib") / "gait_library.txt"

@@ -89,4 +89,36 @@ std::string requestRealtime(int fifo_priority);
 // SCHED_FIFO at all (no-op otherwise). Threads created earlier keep theirs.
 void raiseThreadPriority(int steps);
 
+// Where a real-time loop and the threads that serve it run: the loop alone on
+// one CPU, every other thread of the process (LCM's receive thread) on the
+// rest, so the serving threads' wake-ups never land on the loop's CPU.
+struct CpuSplit {
+  int loop_cpu = -1;        // -1: no split (one CPU, or not asked for)
+  std::vector<int> others;  // the CPUs left for the other threads
+};
+
+// Pure. `allowed`: the CPUs the process may use; `requested_loop_cpu`: a CPU
+// in `allowed`, kAutoLoopCpu or kNoLoopCpu. Auto (when two or more are
+// allowed): the allowed CPU that has served the fewest device interrupts
+// (`device_irqs[cpu]`, from deviceInterruptsPerCpu; ties and an empty table:
+// the first such CPU). Throws std::invalid_argument if the request is not in
+// `allowed`.
+constexpr int kAutoLoopCpu = -1;
+constexpr int kNoLoopCpu = -2;
+CpuSplit splitCpus(const std::vector<int>& allowed, int requested_loop_cpu,
+                   const std::vector<long long>& device_irqs = {});
+
+// Device interrupts served per CPU so far, from the text of /proc/interrupts
+// (the numbered lines; the per-CPU timer, IPIs and the like are not devices).
+// Pure; empty if the text has no CPU header.
+std::vector<long long> deviceInterruptsPerCpu(const std::string& proc_interrupts);
+std::string readProcInterrupts();  // "" where unreadable
+
+// The CPUs the calling thread may run on (sched_getaffinity).
+std::vector<int> allowedCpus();
+
+// Moves the calling thread onto `cpus`. Returns false (and changes nothing) if
+// the kernel refuses.
+bool setThreadCpus(const std::vector<int>& cpus);
+
 }  // namespace hexapod
