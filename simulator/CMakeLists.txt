@@ -4,6 +4,7 @@
 add_library(hexapod_sim
   src/ground_force.cpp
   src/interpolation.cpp
+  src/nvector_kernels.cpp
   src/sim_model.cpp
   src/sim_world.cpp
   src/simulation.cpp

@@ -1,5 +1,7 @@
 #include "hexapod/sim/ground_force.hpp"
 
+#include "hexapod/sim/nvector_kernels.hpp"
+
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -252,6 +254,7 @@ struct GroundForceIntegrator::Solver {
     ytmp = N_VNew_Serial(n, ctx);
     atol = N_VNew_Serial(n, ctx);
     impulse = N_VNew_Serial(3 * k, ctx);
+    for (N_Vector v : {y, ytmp, atol, impulse}) useProjectVectorKernels(v);
     N_VConst(0.0, y);
     N_VConst(0.0, ytmp);
     N_VConst(0.0, impulse);
