@@ -7,7 +7,6 @@
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 
-#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
@@ -74,6 +73,64 @@ void forceAndJacobian(const GroundParams& g, const FootContact& c, const double 
     dfdv[8] = dfn_dvz;
   }
 }
+
+// LU with partial pivoting of an n x n matrix, n <= 3 kMaxFeet, in place.
+// Eigen's PartialPivLU on a dynamic-size matrix spent ~8.6k instructions on
+// one 12 x 12 factorisation here (blocking and size logic for matrices a
+// hundred times larger); this loop is the same algorithm without them.
+class SmallLu {
+ public:
+  static constexpr int kMax = 3 * kMaxFeet;
+  // Factors the leading n x n of row-major `a` (row stride kMax). False if a
+  // pivot is exactly zero (singular).
+  bool compute(int n, const double* a) {
+    n_ = n;
+    for (int r = 0; r < n; ++r) std::copy(a + r * kMax, a + r * kMax + n, lu_.data() + r * kMax);
+    for (int c = 0; c < n; ++c) {
+      int p = c;
+      for (int r = c + 1; r < n; ++r) {
+        if (std::abs(at(r, c)) > std::abs(at(p, c))) p = r;
+      }
+      pivot_[c] = p;
+      if (p != c) std::swap_ranges(lu_.data() + c * kMax, lu_.data() + c * kMax + n, lu_.data() + p * kMax);
+      const double d = at(c, c);
+      if (d == 0.0) return false;
+      const double inv = 1.0 / d;
+      for (int r = c + 1; r < n; ++r) {
+        const double l = at(r, c) *= inv;
+        const double* urow = lu_.data() + c * kMax;
+        double* row = lu_.data() + r * kMax;
+        for (int j = c + 1; j < n; ++j) row[j] -= l * urow[j];
+      }
+    }
+    return true;
+  }
+  // x = A^-1 b (x may be b).
+  void solve(const double* b, double* x) const {
+    if (x != b) std::copy(b, b + n_, x);
+    for (int c = 0; c < n_; ++c) {
+      if (pivot_[c] != c) std::swap(x[c], x[pivot_[c]]);
+    }
+    for (int r = 1; r < n_; ++r) {
+      const double* row = lu_.data() + r * kMax;
+      double acc = x[r];
+      for (int j = 0; j < r; ++j) acc -= row[j] * x[j];
+      x[r] = acc;
+    }
+    for (int r = n_ - 1; r >= 0; --r) {
+      const double* row = lu_.data() + r * kMax;
+      double acc = x[r];
+      for (int j = r + 1; j < n_; ++j) acc -= row[j] * x[j];
+      x[r] = acc / row[r];
+    }
+  }
+
+ private:
+  double& at(int r, int c) { return lu_[static_cast<std::size_t>(r * kMax + c)]; }
+  int n_ = 0;
+  std::array<double, kMax * kMax> lu_{};
+  std::array<int, kMax> pivot_{};
+};
 
 void check(int flag, const char* what) {
   if (flag < 0) throw std::runtime_error(std::string("CVODE setup failed: ") + what);
@@ -146,11 +203,9 @@ struct GroundForceIntegrator::Solver {
   // A 3k x 3k factorisation instead of 6k x 6k: 8x fewer flops, and no 6k x 6k
   // matrix is formed, copied or scaled. A SUNDIALS "matrix-embedded" solver:
   // CVODE hands over gamma and the state, the solver owns its matrix.
-  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3 * kMaxFeet, 3 * kMaxFeet>;
-  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxFeet, 1>;
-  Mat S;
-  Eigen::PartialPivLU<Mat> lu;
-  Vec rhs_y, kpb;
+  std::array<double, SmallLu::kMax * SmallLu::kMax> S{};  // row-major, stride kMax
+  SmallLu lu;
+  std::array<double, SmallLu::kMax> rhs_y{}, kpb{};
   std::array<double, 9 * kMaxFeet> kp{}, kv{};  // the Jacobian's force blocks at the last setup
   double gamma = 0;
   double h_next = 0;           // CVODE's step size at the end of the last physics step (0: let CVODE estimate)
@@ -183,16 +238,22 @@ struct GroundForceIntegrator::Solver {
     std::copy(nv.begin(), nv.begin() + 9 * k, kv.begin());
     const double g2 = g * g;
     // S = I - A D, D block-diagonal: D_j = gamma Kv_j + gamma^2 Kp_j.
-    S.setIdentity(n3, n3);
+    constexpr int kStride = SmallLu::kMax;
+    for (int r = 0; r < n3; ++r) {
+      std::fill(S.begin() + r * kStride, S.begin() + r * kStride + n3, 0.0);
+      S[static_cast<std::size_t>(r * kStride + r)] = 1.0;
+    }
     for (int j = 0; j < k; ++j) {
       double D[9];
       for (int e = 0; e < 9; ++e) D[e] = g * kv[9 * j + e] + g2 * kp[9 * j + e];
       for (int r = 0; r < n3; ++r) {
         const double* row = w.A.data() + r * n3 + 3 * j;
-        for (int c = 0; c < 3; ++c) S(r, 3 * j + c) -= row[0] * D[c] + row[1] * D[3 + c] + row[2] * D[6 + c];
+        double* out = S.data() + r * kStride + 3 * j;
+        for (int c = 0; c < 3; ++c) out[c] -= row[0] * D[c] + row[1] * D[3 + c] + row[2] * D[6 + c];
       }
     }
-    lu.compute(S);
+    // A singular Newton matrix: recoverable, CVODE retries with a smaller step.
+    if (!lu.compute(n3, S.data())) return 1;
     factored = true;
     ++factorisations;
     return 0;
@@ -200,31 +261,29 @@ struct GroundForceIntegrator::Solver {
 
   static int lsSolve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
     auto* self = static_cast<Solver*>(ls->content);
-    if (self->refactorIfNeeded() < 0) return -1;
+    if (const int status = self->refactorIfNeeded(); status != 0) return status;
     Work& w = *self->work;
     const int k = self->k, n3 = 3 * k;
     const double* B = N_VGetArrayPointer(b);
     double* X = N_VGetArrayPointer(x);
     const double g = self->gamma;
     // kpb = Kp b1 (blockwise), rhs = b2 + gamma A kpb.
-    self->kpb.resize(n3);
     for (int j = 0; j < k; ++j) {
       const double* K = &self->kp[9 * j];
       for (int a = 0; a < 3; ++a) {
-        self->kpb(3 * j + a) = K[3 * a] * B[3 * j] + K[3 * a + 1] * B[3 * j + 1] + K[3 * a + 2] * B[3 * j + 2];
+        self->kpb[3 * j + a] = K[3 * a] * B[3 * j] + K[3 * a + 1] * B[3 * j + 1] + K[3 * a + 2] * B[3 * j + 2];
       }
     }
-    self->rhs_y.resize(n3);
     for (int r = 0; r < n3; ++r) {
       const double* row = w.A.data() + r * n3;
       double acc = 0;
-      for (int c = 0; c < n3; ++c) acc += row[c] * self->kpb(c);
-      self->rhs_y(r) = B[n3 + r] + g * acc;
+      for (int c = 0; c < n3; ++c) acc += row[c] * self->kpb[c];
+      self->rhs_y[r] = B[n3 + r] + g * acc;
     }
-    self->kpb = self->lu.solve(self->rhs_y);  // y, reusing the buffer
+    self->lu.solve(self->rhs_y.data(), self->kpb.data());  // y, reusing the buffer
     for (int r = 0; r < n3; ++r) {
-      X[n3 + r] = self->kpb(r);
-      X[r] = B[r] + g * self->kpb(r);
+      X[n3 + r] = self->kpb[r];
+      X[r] = B[r] + g * self->kpb[r];
     }
     return 0;
   }
@@ -240,7 +299,7 @@ struct GroundForceIntegrator::Solver {
   }
 
   Solver(int k_, SUNContext c, Work* work_, const GroundParams& p)
-      : k(k_), ctx(c), S(3 * k_, 3 * k_), lu(3 * k_), rhs_y(3 * k_), kpb(3 * k_), work(work_) {
+      : k(k_), ctx(c), work(work_) {
     // State: positions (3k) and velocities (3k). The step's impulse (3k) is a
     // quadrature: integrated by the same BDF steps from the converged states,
     // but outside the Newton iteration and the error test (it must not shrink
