@@ -32,7 +32,18 @@ LOG_NAME = "hexapod.lcmlog"
 # dropped inside the logger (the kernel's UDP counters show no loss). Real-time
 # priority for the logger keeps it ahead of the burst; without root the
 # completeness check below still catches any loss.
-LOGGER_PREFIX = ["chrt", "-f", "20"] if os.geteuid() == 0 and shutil.which("chrt") else []
+_CAN_CHRT = os.geteuid() == 0 and shutil.which("chrt") is not None
+LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
+# In lock-step the simulator and the controller run SCHED_FIFO too, one step
+# below the logger. At normal priority, under a real-time logger that
+# preempts them on each of the three messages a tick, the whole stack ran 28x
+# real time; as FIFO they are not delayed by anything else on the machine:
+# 31x. (With the logger at their priority or below it ran 38x, but while two
+# lock-step runs shared the machine the logger starved for ~20 ms and lost 70
+# messages of each channel: speed is not worth a hole in the log.) They block
+# every tick waiting for each other, so they cannot starve the machine.
+LOCKSTEP_PREFIX = ["chrt", "-f", "30"] if _CAN_CHRT else []
+LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
 CHANNELS_BY_PROCESS = {
     "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
     "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
@@ -278,15 +289,18 @@ class Run:
         try:
             self.start_logger(url, progress)
             common = ["--mode", args.mode, "--lcm-url", url, "--config", self.out / "config.yaml"]
+            # Real time: the processes ask for their own priorities.
+            prefix = LOCKSTEP_PREFIX if args.mode == "lockstep" else []
             self.processes["simulator"] = Process(
-                "simulator", [simulator, *common, "--duration", self.duration, *self.fault_options()], self.out)
+                "simulator", [*prefix, simulator, *common, "--duration", self.duration, *self.fault_options()],
+                self.out)
             options = ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
             if args.period:
                 options += ["--period", str(args.period)]
             if args.gait_library:
                 options += ["--gait-library", str(args.gait_library)]
             self.controller_options = options
-            ctl = [controller, *common, *options]
+            ctl = [*prefix, controller, *common, *options]
             if args.mode == "realtime":
                 ctl += ["--duration", self.duration]
             if args.controller_netns:
@@ -307,7 +321,8 @@ class Run:
         return ["--drop-targets", self.args.drop_targets, "--drop-seed", self.args.drop_seed]
 
     def start_logger(self, url, progress):
-        logger = Process("logger", [*LOGGER_PREFIX, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
+        prefix = LOCKSTEP_LOGGER_PREFIX if self.args.mode == "lockstep" else LOGGER_PREFIX
+        logger = Process("logger", [*prefix, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
         self.processes["logger"] = logger
         deadline = time.monotonic() + 15.0
         mark = f"start {self.mark_id}"
