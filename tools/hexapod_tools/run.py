@@ -44,6 +44,48 @@ LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
 # every tick waiting for each other, so they cannot starve the machine.
 LOCKSTEP_PREFIX = ["chrt", "-f", "30"] if _CAN_CHRT else []
 LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
+
+
+def device_interrupts_per_cpu(text=None) -> dict:
+    """Device interrupts served per CPU so far, from /proc/interrupts (its
+    numbered lines: the per-CPU timer, IPIs and the like are not devices)."""
+    if text is None:
+        try:
+            text = Path("/proc/interrupts").read_text()
+        except OSError:
+            return {}
+    lines = text.splitlines()
+    if not lines:
+        return {}
+    cpus = [int(w[3:]) for w in lines[0].split() if w.startswith("CPU") and w[3:].isdigit()]
+    counts = dict.fromkeys(cpus, 0)
+    for line in lines[1:]:
+        words = line.split()
+        if not words or not words[0].endswith(":") or not words[0][:-1].isdigit():
+            continue
+        for cpu, word in zip(cpus, words[1:]):
+            if not word.isdigit():
+                break
+            counts[cpu] += int(word)
+    return counts
+
+
+def lockstep_cpus(allowed, irqs):
+    """(the simulator's CPU, the CPU for the controller and the logger), or
+    None with fewer than two CPUs. The simulator's physics is most of a tick,
+    so it gets the CPU that serves the fewest device interrupts to itself; the
+    controller and the logger, which only wake for messages, share another.
+    (Lock-step tripod, 20 s: 31x unpinned, 41x so; logger on the simulator's
+    CPU 39x.)"""
+    allowed = sorted(allowed)
+    if len(allowed) < 2:
+        return None
+    by_quiet = sorted(allowed, key=lambda cpu: (irqs.get(cpu, 0), cpu))
+    return by_quiet[0], by_quiet[1]
+
+
+def pin_prefix(cpu):
+    return ["taskset", "-c", str(cpu)] if cpu is not None and shutil.which("taskset") else []
 CHANNELS_BY_PROCESS = {
     "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
     "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
@@ -284,6 +326,9 @@ class Run:
         say(f"{args.mode}, {self.duration:g} s, {what}, LCM {url} ({where})")
         say(f"run directory {self.out}")
 
+        self.cpus = lockstep_cpus(os.sched_getaffinity(0), device_interrupts_per_cpu()) if args.mode == "lockstep" else None
+        if self.cpus:
+            say(f"CPUs: simulator {self.cpus[0]}, controller and logger {self.cpus[1]}")
         progress = Progress(url, args.quiet)
         failed = []
         try:
@@ -291,8 +336,9 @@ class Run:
             common = ["--mode", args.mode, "--lcm-url", url, "--config", self.out / "config.yaml"]
             # Real time: the processes ask for their own priorities.
             prefix = LOCKSTEP_PREFIX if args.mode == "lockstep" else []
+            sim_cpu, ctl_cpu = self.cpus or (None, None)
             self.processes["simulator"] = Process(
-                "simulator", [*prefix, simulator, *common, "--duration", self.duration, *self.fault_options()],
+                "simulator", [*pin_prefix(sim_cpu), *prefix, simulator, *common, "--duration", self.duration, *self.fault_options()],
                 self.out)
             options = ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
             if args.period:
@@ -300,7 +346,7 @@ class Run:
             if args.gait_library:
                 options += ["--gait-library", str(args.gait_library)]
             self.controller_options = options
-            ctl = [*prefix, controller, *common, *options]
+            ctl = [*pin_prefix(ctl_cpu), *prefix, controller, *common, *options]
             if args.mode == "realtime":
                 ctl += ["--duration", self.duration]
             if args.controller_netns:
@@ -322,6 +368,8 @@ class Run:
 
     def start_logger(self, url, progress):
         prefix = LOCKSTEP_LOGGER_PREFIX if self.args.mode == "lockstep" else LOGGER_PREFIX
+        if self.cpus:
+            prefix = [*pin_prefix(self.cpus[1]), *prefix]
         logger = Process("logger", [*prefix, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
         self.processes["logger"] = logger
         deadline = time.monotonic() + 15.0
