@@ -395,7 +395,9 @@ class Run:
                 if not self.args.quiet:
                     say(progress.line(self.duration))
                 last_print = now
-            if now - last_sample >= 0.5:
+            # Every pass (20 Hz): a lock-step run can be over in half a second,
+            # and the peak (VmHWM) can only be read while the process lives.
+            if now - last_sample >= 0.05:
                 sim.sample_rss()
                 ctl.sample_rss()
                 last_sample = now
