@@ -7,7 +7,6 @@
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -152,7 +151,6 @@ struct GroundForceIntegrator::Work {
   std::array<double, 3 * kMaxFeet> accel{};
   std::array<FootContact, kMaxFeet>* contacts = nullptr;
   std::array<double, 3 * kMaxFeet> f{};        // scratch
-  std::array<double, 9 * kMaxFeet> dfdp{}, dfdv{};  // scratch, 3x3 per active foot
 };
 
 struct GroundForceIntegrator::Solver {
@@ -164,15 +162,20 @@ struct GroundForceIntegrator::Solver {
   std::array<int, kMaxFeet> roots{};
   std::array<int, kMaxFeet> direction{};
 
+  // The ground force on each active foot at state Y (positions, then velocities).
+  static void footForces(const Work& w, const double* Y, double* F) {
+    for (int i = 0; i < w.k; ++i) {
+      forceAndJacobian(*w.params, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + 3 * w.k + 3 * i, F + 3 * i, nullptr,
+                       nullptr);
+    }
+  }
+
   static int rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
     auto* w = static_cast<Work*>(user);
     const double* Y = N_VGetArrayPointer(y);
     double* D = N_VGetArrayPointer(ydot);
     const int n3 = 3 * w->k;
-    for (int i = 0; i < w->k; ++i) {
-      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + n3 + 3 * i,
-                       w->f.data() + 3 * i, nullptr, nullptr);
-    }
+    footForces(*w, Y, w->f.data());
     for (int r = 0; r < n3; ++r) {
       D[r] = Y[n3 + r];
       double a = w->accel[r];
@@ -185,13 +188,7 @@ struct GroundForceIntegrator::Solver {
 
   // The impulse's rate, a quadrature: Q' = F(p, v).
   static int impulseRate(sunrealtype, N_Vector y, N_Vector qdot, void* user) {
-    auto* w = static_cast<Work*>(user);
-    const double* Y = N_VGetArrayPointer(y);
-    double* D = N_VGetArrayPointer(qdot);
-    for (int i = 0; i < w->k; ++i) {
-      forceAndJacobian(*w->params, (*w->contacts)[w->foot[i]], Y + 3 * i, Y + 3 * w->k + 3 * i, D + 3 * i, nullptr,
-                       nullptr);
-    }
+    footForces(*static_cast<const Work*>(user), N_VGetArrayPointer(y), N_VGetArrayPointer(qdot));
     return 0;
   }
 
