@@ -154,10 +154,8 @@ CpuSplit splitCpus(const std::vector<int>& allowed, int requested_loop_cpu, cons
     }
   } else {
     if (std::find(allowed.begin(), allowed.end(), requested_loop_cpu) == allowed.end()) {
-      std::string list;
-      for (int cpu : allowed) list += (list.empty() ? "" : ",") + std::to_string(cpu);
       throw std::invalid_argument("CPU " + std::to_string(requested_loop_cpu) +
-                                  " is not one this process may use (" + list + ")");
+                                  " is not one this process may use (" + cpuList(allowed) + ")");
     }
     if (allowed.size() < 2) return split;  // nothing to keep off it
     split.loop_cpu = requested_loop_cpu;
@@ -166,6 +164,12 @@ CpuSplit splitCpus(const std::vector<int>& allowed, int requested_loop_cpu, cons
     if (cpu != split.loop_cpu) split.others.push_back(cpu);
   }
   return split;
+}
+
+std::string cpuList(const std::vector<int>& cpus) {
+  std::string list;
+  for (int cpu : cpus) list += (list.empty() ? "" : ",") + std::to_string(cpu);
+  return list;
 }
 
 std::vector<long long> deviceInterruptsPerCpu(const std::string& text) {

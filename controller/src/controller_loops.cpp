@@ -83,9 +83,8 @@ int runRealtime(lcm::LCM& lcm, ControllerNode& node, const Config& config, doubl
   const bool split = cpus.loop_cpu >= 0 && setThreadCpus(cpus.others);
   Inbox inbox(lcm, node);
   if (split && setThreadCpus({cpus.loop_cpu})) {
-    std::string others;
-    for (int cpu : cpus.others) others += (others.empty() ? "" : ",") + std::to_string(cpu);
-    std::printf("controller: loop on CPU %d, LCM receive thread on CPU %s\n", cpus.loop_cpu, others.c_str());
+    std::printf("controller: loop on CPU %d, LCM receive thread on CPU %s\n", cpus.loop_cpu,
+                cpuList(cpus.others).c_str());
   } else if (cpus.loop_cpu >= 0) {
     std::printf("controller: could not place the loop on CPU %d; the scheduler places it\n", cpus.loop_cpu);
   }

@@ -114,6 +114,9 @@ CpuSplit splitCpus(const std::vector<int>& allowed, int requested_loop_cpu,
 std::vector<long long> deviceInterruptsPerCpu(const std::string& proc_interrupts);
 std::string readProcInterrupts();  // "" where unreadable
 
+// "0,2,3": for messages.
+std::string cpuList(const std::vector<int>& cpus);
+
 // The CPUs the calling thread may run on (sched_getaffinity).
 std::vector<int> allowedCpus();
 
