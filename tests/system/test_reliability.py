@@ -5,6 +5,7 @@ in a network namespace of its own. Run as a script inside such a namespace,
 this file is also the tests' publisher (`python test_reliability.py MODE URL ...`):
 the test process itself stays outside the namespace.
 """
+import contextlib
 import json
 import os
 import re
@@ -110,6 +111,20 @@ def stop_logger(ns, logger, out_dir):
     logger.stop(signal.SIGINT)
 
 
+@contextlib.contextmanager
+def logged_namespace(out_dir):
+    """A namespace of its own with lcm-logger writing OUT_DIR/hexapod.lcmlog.
+    The body stops its processes; the logger is then closed, and the
+    namespace deleted however the body ends."""
+    ns = namespace_or_skip()
+    try:
+        logger = start_logger(ns, out_dir)
+        yield ns
+        stop_logger(ns, logger, out_dir)
+    finally:
+        ns.delete()
+
+
 def simulator_cmd(*args):
     return [paths.executable("hexapod-simulator"), "--lcm-url", URL, *args]
 
@@ -148,9 +163,7 @@ KILL_AT_S, RESTART_AT_S, END_S = 6.0, 9.0, 16.0
 
 def controller_loss_run():
     out = OUT / "reliability_controller_loss"
-    ns = namespace_or_skip()
-    try:
-        logger = start_logger(ns, out)
+    with logged_namespace(out) as ns:
         sim = Proc(ns, "simulator", out, *simulator_cmd("--mode", "realtime", "--duration", END_S))
         started = time.monotonic()
         ctl = Proc(ns, "controller", out, *controller_cmd("--mode", "realtime", "--gait", "tripod"))
@@ -163,10 +176,7 @@ def controller_loss_run():
         sim.proc.wait(timeout=END_S + 60)
         ctl2.stop()
         sim.stop()
-        stop_logger(ns, logger, out)
-        return out, sim, ctl, ctl2
-    finally:
-        ns.delete()
+    return out, sim, ctl, ctl2
 
 
 def test_controller_killed_mid_walk_then_restarted():
@@ -233,9 +243,7 @@ LOCKSTEP_S = 8.0
 
 def lockstep_run(name, inject):
     out = OUT / name
-    ns = namespace_or_skip()
-    try:
-        logger = start_logger(ns, out)
+    with logged_namespace(out) as ns:
         sim = Proc(ns, "simulator", out, *simulator_cmd("--mode", "lockstep", "--duration", LOCKSTEP_S))
         injector = start_helper(ns, "inject") if inject else None
         if injector:
@@ -249,10 +257,7 @@ def lockstep_run(name, inject):
             injected = json.loads(stdout.strip().splitlines()[-1])
         ctl.stop()
         sim.stop()
-        stop_logger(ns, logger, out)
-        return out, sim, ctl, injected
-    finally:
-        ns.delete()
+    return out, sim, ctl, injected
 
 
 def test_invalid_and_wrong_type_messages_on_a_live_lockstep_run_change_nothing():
@@ -406,7 +411,6 @@ def test_ten_percent_target_loss_still_walks_within_ten_percent_of_the_speed():
 
 def unprivileged_run():
     out = OUT / "reliability_unprivileged"
-    ns = namespace_or_skip()
     nobody = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups"]
     # The checkout may sit where nobody cannot read (a home directory): the
     # executables and the config go into a world-readable folder first.
@@ -419,21 +423,19 @@ def unprivileged_run():
     config.chmod(0o644)
     as_nobody = lambda name, *args: [str(shared / name), "--lcm-url", URL, "--config", str(config), *args]  # noqa: E731
     try:
-        logger = start_logger(ns, out)
-        sim = Proc(ns, "simulator", out, *as_nobody("hexapod-simulator", "--mode", "realtime", "--duration", 6),
-                   prefix=nobody)
-        ctl = Proc(ns, "controller", out,
-                   *as_nobody("hexapod-controller", "--mode", "realtime", "--duration", 5, "--gait", "tripod"),
-                   prefix=nobody)
-        burst = helper(ns, "burst", 20, 2.0)
-        ctl.proc.wait(timeout=120)
-        sim.proc.wait(timeout=120)
-        ctl.stop()
-        sim.stop()
-        stop_logger(ns, logger, out)
+        with logged_namespace(out) as ns:
+            sim = Proc(ns, "simulator", out, *as_nobody("hexapod-simulator", "--mode", "realtime", "--duration", 6),
+                       prefix=nobody)
+            ctl = Proc(ns, "controller", out,
+                       *as_nobody("hexapod-controller", "--mode", "realtime", "--duration", 5, "--gait", "tripod"),
+                       prefix=nobody)
+            burst = helper(ns, "burst", 20, 2.0)
+            ctl.proc.wait(timeout=120)
+            sim.proc.wait(timeout=120)
+            ctl.stop()
+            sim.stop()
         return out, sim, ctl, burst
     finally:
-        ns.delete()
         shutil.rmtree(shared, ignore_errors=True)
 
 
