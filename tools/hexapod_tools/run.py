@@ -311,6 +311,7 @@ class Run:
             self.log_path.unlink()
         self.processes = {}
         self.controller_options = []
+        self.cpus = None  # lock-step: (the simulator's CPU, the controller's and the logger's)
         self.mark_id = f"{os.getpid()}-{time.time_ns()}"
 
     def execute(self) -> int:
