@@ -34,23 +34,13 @@ STATE_FIELDS = ("t", "body_pos", "body_quat", "body_vel", "body_omega", "q", "qd
 
 # ---------------------------------------------------------------- harness
 
-class Namespace:
-    def __init__(self):
-        self.name = netns.unique_name("hexapod-rel")
-        netns.create(self.name)
-
-    def cmd(self, *args):
-        return ["ip", "netns", "exec", self.name, *map(str, args)]
-
-    def delete(self):
-        netns.delete(self.name)
-
-
 def namespace_or_skip():
+    """A private network namespace (netns.Namespace): named as root, rootless otherwise."""
     import pytest
-    if not netns.can_make_namespace():
-        pytest.skip("needs root to make a network namespace")
-    return Namespace()
+    reason = netns.namespace_unavailable()
+    if reason:
+        pytest.skip(reason)
+    return netns.namespace("hexapod-rel")
 
 
 class Proc:
@@ -98,9 +88,9 @@ def start_logger(ns, out_dir):
     log = out_dir / "hexapod.lcmlog"
     if log.exists():
         log.unlink()
-    # Real-time priority for the logger (the tests run as root): on a loaded
+    # Real-time priority for the logger where it can be had (root): on a loaded
     # machine a normal-priority logger drops bursts of a fast lock-step run.
-    prefix = ("chrt", "-f", "20") if shutil.which("chrt") else ()
+    prefix = ("chrt", "-f", "20") if netns.is_root() and shutil.which("chrt") else ()
     logger = Proc(ns, "logger", out_dir, "lcm-logger", "--lcm-url", URL, "-f", log, prefix=prefix)
     helper(ns, "mark", log, f"start {os.getpid()} {time.time_ns()}")
     return logger
@@ -443,6 +433,9 @@ _UNPRIVILEGED = {}
 
 
 def unprivileged():
+    if not netns.is_root():
+        import pytest
+        pytest.skip("needs root: the run starts the simulator and controller as nobody (setpriv --reuid=nobody)")
     if not _UNPRIVILEGED:
         _UNPRIVILEGED["run"] = unprivileged_run()
     return _UNPRIVILEGED["run"]

@@ -59,17 +59,18 @@ def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
 
 @pytest.fixture
 def namespace():
-    if not netns.can_make_namespace():
-        pytest.skip("needs root to make a network namespace")
-    name = netns.unique_name("hexapod-test")
-    netns.create(name)
-    yield name
-    netns.delete(name)
+    """A private network namespace: named as root, rootless otherwise; its
+    processes must be started with namespace.cmd()."""
+    reason = netns.namespace_unavailable()
+    if reason:
+        pytest.skip(reason)
+    with netns.namespace("hexapod-test") as ns:
+        yield ns
 
 
 def start_run_in(namespace, out, *args):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
-    cmd = ["ip", "netns", "exec", namespace, *run_command(out, *args)]
+    cmd = namespace.cmd(*run_command(out, *args))
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
 
 
@@ -94,8 +95,7 @@ def test_a_gait_command_from_python_changes_the_gait(namespace):
                         "--lcm-url", url, "--quiet")
     time.sleep(4.0)
     types = str(paths.build_dir() / "lcmtypes" / "python")
-    subprocess.run(["ip", "netns", "exec", namespace, sys.executable, "-c", PUBLISH_COMMAND, types, url],
-                   check=True, timeout=20)
+    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url), check=True, timeout=20)
     output, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, output
     data = load_log(out)
