@@ -1,6 +1,7 @@
 #include "hexapod/sim/sim_world.hpp"
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross
 
 #include <algorithm>
 #include <cmath>
@@ -17,31 +18,70 @@ namespace hexapod::sim {
 // only) carries through: foot i's Jacobian J_i = [Jb_i, G_i] condenses to
 // E_i = Jb_i - H_i^T W_i on the base (H_i = L^-1 G_i^T), and
 //   J M^-1 J^T = E S^-1 E^T + blockdiag(H_i^T H_i).
+//
+// Every sum of products below is a plain loop in a fixed order, not an Eigen
+// product or decomposition. Eigen's loops over blocks whose alignment is known
+// only at run time (LLT's panels, the triangular solvers, products too large
+// to unroll) peel scalar iterations up to the next packet boundary, and the
+// peeled elements are summed without FMA while the vectorised ones use it. With
+// AVX-512's 64-byte packets and this struct only 32-byte aligned, where the
+// heap put it changed the last bit of the Cholesky factor, and a walking run
+// diverged from there (issue 13; tests/simulator/test_determinism.cpp). Loops
+// over scalars round the same wherever their data lives; Eigen stays for the
+// 3-vector geometry, whose fixed-size expressions are unrolled with no
+// run-time peeling.
 struct SimWorld::Dynamics {
   struct Leg {
-    double l00, l10, l11;           // L, lower triangular
-    double inv00, inv11;            // 1 / L's diagonal
-    Eigen::Matrix<double, 2, 6> W;  // L^-1 M_lb
-    Eigen::Matrix<double, 2, 3> H;  // L^-1 G^T
-    Eigen::Vector2d y;              // L^-1 Q_l
-    Eigen::Vector2d lowerSolve(Eigen::Vector2d v) const {  // L^-1 v
-      v(0) *= inv00;
-      v(1) = (v(1) - l10 * v(0)) * inv11;
-      return v;
-    }
-    Eigen::Vector2d upperSolve(Eigen::Vector2d v) const {  // L^-T v
-      v(1) *= inv11;
-      v(0) = (v(0) - l10 * v(1)) * inv00;
-      return v;
-    }
+    double l00, l10, l11;  // L, lower triangular
+    double inv00, inv11;   // 1 / L's diagonal
+    double W[2][6];        // L^-1 M_lb
+    double H[2][3];        // L^-1 G^T
+    double y[2];           // L^-1 Q_l
   };
   std::array<Leg, kNumLegs> legs;
-  Eigen::LLT<Eigen::Matrix<double, 6, 6>> base;  // S = Ls Ls^T
-  Eigen::Matrix<double, 6, 3 * kNumLegs> Z;      // Ls^-1 E^T
-  Eigen::Matrix<double, 6, 1> z;                 // Ls^-1 (Q_b - sum_l W_l^T y_l)
+  double Ls[6][6];              // S = Ls Ls^T, lower triangle
+  double Z[3 * kNumLegs][6];    // Ls^-1 E^T, one row per foot axis (a column of Ls^-1 E^T)
+  double z[6];                  // Ls^-1 (Q_b - sum_l W_l^T y_l)
 };
 
 namespace {
+
+// S = L L^T in place (lower triangle), S symmetric positive definite.
+void choleskyInPlace(double A[6][6]) {
+  for (int j = 0; j < 6; ++j) {
+    double d = A[j][j];
+    for (int k = 0; k < j; ++k) d -= A[j][k] * A[j][k];
+    A[j][j] = std::sqrt(d);
+    const double inv = 1.0 / A[j][j];
+    for (int i = j + 1; i < 6; ++i) {
+      double v = A[i][j];
+      for (int k = 0; k < j; ++k) v -= A[i][k] * A[j][k];
+      A[i][j] = v * inv;
+    }
+  }
+}
+
+void lowerSolveInPlace(const double L[6][6], double b[6]) {  // L^-1 b
+  for (int i = 0; i < 6; ++i) {
+    double v = b[i];
+    for (int k = 0; k < i; ++k) v -= L[i][k] * b[k];
+    b[i] = v / L[i][i];
+  }
+}
+
+void upperSolveInPlace(const double L[6][6], double b[6]) {  // L^-T b
+  for (int i = 5; i >= 0; --i) {
+    double v = b[i];
+    for (int k = i + 1; k < 6; ++k) v -= L[k][i] * b[k];
+    b[i] = v / L[i][i];
+  }
+}
+
+double dot6(const double a[6], const double b[6]) {
+  double s = 0;
+  for (int k = 0; k < 6; ++k) s += a[k] * b[k];
+  return s;
+}
 
 void initOdeOnce() {
   static std::once_flag once;
@@ -219,15 +259,7 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
 void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
                             GroundProblem& problem) const {
   using Vec3 = Eigen::Vector3d;
-  using Mat3 = Eigen::Matrix3d;
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
-  using Mat6 = Eigen::Matrix<double, 6, 6>;
   auto vec = [](const dReal* p) { return Vec3(p[0], p[1], p[2]); };
-  auto skew = [](const Vec3& r) {
-    Mat3 S;
-    S << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
-    return S;
-  };
   const bool free_base = !options_.fixed_base;
   const Vec3 pb = vec(dBodyGetPosition(body_));
   const Vec3 gravity(0, 0, -model_.gravity_m_per_s2);
@@ -236,11 +268,15 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
   // are kept, not a 6x6 per body.
   double mass = 0;
   Vec3 moment = Vec3::Zero();
-  Mat3 inertia = Mat3::Zero();
+  double inertia[3][3] = {};
   struct Link {
     double m;
-    Vec3 c, r;  // centre (world), and from the base
-    Mat3 Iw;    // inertia about the centre, world axes
+    Vec3 c, r;        // centre (world), and from the base
+    double Iw[3][3];  // inertia about the centre, world axes
+    Vec3 times(const Vec3& a) const {  // Iw a
+      return Vec3(Iw[0][0] * a[0] + Iw[0][1] * a[1] + Iw[0][2] * a[2], Iw[1][0] * a[0] + Iw[1][1] * a[1] + Iw[1][2] * a[2],
+                  Iw[2][0] * a[0] + Iw[2][1] * a[1] + Iw[2][2] * a[2]);
+    }
   };
   auto readBody = [&](dBodyID b) {
     dMass dm;
@@ -249,19 +285,27 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
     l.m = dm.mass;
     l.c = vec(dBodyGetPosition(b));
     l.r = l.c - pb;
-    const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> R(dBodyGetRotation(b));
-    const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> Ib(dm.I);
-    l.Iw.noalias() = R.leftCols<3>() * Ib.leftCols<3>() * R.leftCols<3>().transpose();
+    // ODE's rotation and inertia are 3x4 row-major (a padding column).
+    const dReal* R = dBodyGetRotation(b);
+    double RI[3][3];  // R Ib
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) RI[i][j] = R[4 * i] * dm.I[j] + R[4 * i + 1] * dm.I[4 + j] + R[4 * i + 2] * dm.I[8 + j];
+    const double r2 = l.r.squaredNorm();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        l.Iw[i][j] = RI[i][0] * R[4 * j] + RI[i][1] * R[4 * j + 1] + RI[i][2] * R[4 * j + 2];  // R Ib R^T
+        inertia[i][j] += l.Iw[i][j] + l.m * ((i == j ? r2 : 0.0) - l.r[i] * l.r[j]);
+      }
+    }
     mass += l.m;
     moment += l.m * l.r;
-    inertia += l.Iw + l.m * (l.r.squaredNorm() * Mat3::Identity() - l.r * l.r.transpose());
     return l;
   };
   readBody(body_);
 
   Dynamics& d = *dyn_;
-  Mat6 schur_sum = Mat6::Zero();  // sum_l W_l^T W_l
-  Vec6 r = Vec6::Zero();          // -sum_l W_l^T y_l, Q_b added below
+  double S[6][6] = {};  // M_bb - sum_l W_l^T W_l; the sum first
+  double r[6] = {};     // -sum_l W_l^T y_l, Q_b added below
   const double tip = -0.5 * model_.config.robot.shank.length_m;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const int hip = hipIndex(leg), knee = kneeIndex(leg);
@@ -279,20 +323,24 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
     // Each link's Jacobian has only these joint columns (linear a x (c - o),
     // angular a), so M_ll and M_lb are a few dot products, not J^T W J.
     const Vec3 vth = ah.cross(t.c - oh), vsh = ah.cross(s.c - oh), vsk = ak.cross(s.c - ok);
-    const Vec3 Ith = t.Iw * ah, Ish = s.Iw * ah, Isk = s.Iw * ak;
+    const Vec3 Ith = t.times(ah), Ish = s.times(ah), Isk = s.times(ak);
     const double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + damping_h[hip];
     const double m10 = s.m * vsh.dot(vsk) + ak.dot(Ish);
     const double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + damping_h[knee];
     // Joint rows of M's base coupling, linear then angular; its linear part
     // is also the joint's lever on gravity.
-    Eigen::Matrix<double, 2, 6> Mlb;
-    Mlb.block<1, 3>(0, 0) = (t.m * vth + s.m * vsh).transpose();
-    Mlb.block<1, 3>(0, 3) = (t.m * t.r.cross(vth) + Ith + s.m * s.r.cross(vsh) + Ish).transpose();
-    Mlb.block<1, 3>(1, 0) = (s.m * vsk).transpose();
-    Mlb.block<1, 3>(1, 3) = (s.m * s.r.cross(vsk) + Isk).transpose();
-    const Eigen::Vector2d Ql(Mlb.block<1, 3>(0, 0).dot(gravity) + tau[hip],
-                             Mlb.block<1, 3>(1, 0).dot(gravity) + tau[knee]);  // tau . q-dot is the joint's power
-    if (!free_base) Mlb.setZero();
+    const Vec3 hip_lin = t.m * vth + s.m * vsh, knee_lin = s.m * vsk;
+    const Vec3 hip_ang = t.m * t.r.cross(vth) + Ith + s.m * s.r.cross(vsh) + Ish;
+    const Vec3 knee_ang = s.m * s.r.cross(vsk) + Isk;
+    double Mlb[2][6];
+    for (int a = 0; a < 3; ++a) {
+      Mlb[0][a] = free_base ? hip_lin[a] : 0.0;
+      Mlb[0][3 + a] = free_base ? hip_ang[a] : 0.0;
+      Mlb[1][a] = free_base ? knee_lin[a] : 0.0;
+      Mlb[1][3 + a] = free_base ? knee_ang[a] : 0.0;
+    }
+    const double Ql[2] = {hip_lin.dot(gravity) + tau[hip],  // tau . q-dot is the joint's power
+                          knee_lin.dot(gravity) + tau[knee]};
 
     Dynamics::Leg& L = d.legs[leg];
     L.l00 = std::sqrt(m00);
@@ -300,57 +348,72 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
     L.l10 = m10 * L.inv00;
     L.l11 = std::sqrt(m11 - L.l10 * L.l10);
     L.inv11 = 1.0 / L.l11;
-    L.W.row(0) = Mlb.row(0) * L.inv00;
-    L.W.row(1) = (Mlb.row(1) - L.l10 * L.W.row(0)) * L.inv11;
-    Eigen::Matrix<double, 3, 2> G;  // the foot's joint columns
-    G.col(0) = ah.cross(fv - oh);
-    G.col(1) = ak.cross(fv - ok);
-    L.H.row(0) = G.col(0).transpose() * L.inv00;
-    L.H.row(1) = (G.col(1).transpose() - L.l10 * L.H.row(0)) * L.inv11;
-    L.y = L.lowerSolve(Ql);
-    schur_sum.noalias() += L.W.transpose() * L.W;
-    r.noalias() -= L.W.transpose() * L.y;
-    // E_i^T = Jb_i^T - W^T H with Jb_i = [I, -S(f - pb)].
-    auto Et = d.Z.middleCols<3>(3 * leg);
-    Et.noalias() = -L.W.transpose() * L.H;
-    if (free_base) {
-      Et.topRows<3>() += Mat3::Identity();
-      Et.bottomRows<3>() += skew(fv - pb);
+    const Vec3 g_hip = ah.cross(fv - oh), g_knee = ak.cross(fv - ok);  // the foot's joint columns G
+    for (int c = 0; c < 6; ++c) {
+      L.W[0][c] = Mlb[0][c] * L.inv00;
+      L.W[1][c] = (Mlb[1][c] - L.l10 * L.W[0][c]) * L.inv11;
+    }
+    for (int a = 0; a < 3; ++a) {
+      L.H[0][a] = g_hip[a] * L.inv00;
+      L.H[1][a] = (g_knee[a] - L.l10 * L.H[0][a]) * L.inv11;
+    }
+    L.y[0] = Ql[0] * L.inv00;
+    L.y[1] = (Ql[1] - L.l10 * L.y[0]) * L.inv11;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j <= i; ++j) S[i][j] += L.W[0][i] * L.W[0][j] + L.W[1][i] * L.W[1][j];
+      r[i] -= L.W[0][i] * L.y[0] + L.W[1][i] * L.y[1];
+    }
+    // E_i^T = Jb_i^T - W^T H with Jb_i = [I, -S(f - pb)]; row 3 leg + a of Z
+    // holds column a of E_i^T until the solve below.
+    const Vec3 lever = fv - pb;
+    for (int a = 0; a < 3; ++a) {
+      double* e = d.Z[3 * leg + a];
+      for (int c = 0; c < 6; ++c) e[c] = -(L.W[0][c] * L.H[0][a] + L.W[1][c] * L.H[1][a]);
+      if (free_base) {
+        e[a] += 1.0;
+        // column a of skew(lever): skew(l) e_a = l x e_a
+        const Vec3 col = lever.cross(Vec3::Unit(a));
+        for (int k = 0; k < 3; ++k) e[3 + k] += col[k];
+      }
     }
   }
-  Mat6 S;
   if (free_base) {
-    S.topLeftCorner<3, 3>() = mass * Mat3::Identity();
-    S.topRightCorner<3, 3>() = -skew(moment);
-    S.bottomLeftCorner<3, 3>() = skew(moment);
-    S.bottomRightCorner<3, 3>() = inertia;
-    S -= schur_sum;
-    r.head<3>() += mass * gravity;
-    r.tail<3>() += moment.cross(gravity);
+    // S = M_bb - sum (lower triangle); skew(moment) fills the off-diagonal block.
+    const double sk[3][3] = {{0, -moment.z(), moment.y()}, {moment.z(), 0, -moment.x()}, {-moment.y(), moment.x(), 0}};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j <= i; ++j) d.Ls[i][j] = (i == j ? mass : 0.0) - S[i][j];
+      for (int j = 0; j < 3; ++j) d.Ls[3 + i][j] = sk[i][j] - S[3 + i][j];
+      for (int j = 0; j <= i; ++j) d.Ls[3 + i][3 + j] = inertia[i][j] - S[3 + i][3 + j];
+    }
+    const Vec3 gm = moment.cross(gravity);
+    for (int a = 0; a < 3; ++a) {
+      r[a] += mass * gravity[a];
+      r[3 + a] += gm[a];
+    }
   } else {
-    S.setIdentity();  // the welded base: W, E and r are all zero, so S only needs to be regular
+    // The welded base: W, E and r are all zero, so S only needs to be regular.
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j <= i; ++j) d.Ls[i][j] = i == j ? 1.0 : 0.0;
   }
-  d.base.compute(S);
-  d.base.matrixL().solveInPlace(d.Z);
-  d.z = d.base.matrixL().solve(r);
+  choleskyInPlace(d.Ls);
+  for (auto& e : d.Z) lowerSolveInPlace(d.Ls, e);
+  for (int i = 0; i < 6; ++i) d.z[i] = r[i];
+  lowerSolveInPlace(d.Ls, d.z);
 
-  // Only the upper triangle of Z^T Z is used, mirrored, so that A is exactly
-  // symmetric whatever order the vectorised product sums in.
-  const Eigen::Matrix<double, 3 * kNumLegs, 3 * kNumLegs> ZZ = d.Z.transpose().lazyProduct(d.Z);
-  const Eigen::Matrix<double, 3 * kNumLegs, 1> a = d.Z.transpose() * d.z;
+  // A = Z^T Z + blockdiag(H^T H), filled from its upper triangle so that it is
+  // exactly symmetric.
   problem.num_feet = kNumLegs;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const Dynamics::Leg& L = d.legs[leg];
-    const Mat3 own = L.H.transpose() * L.H;
-    const Vec3 own_a = L.H.transpose() * L.y;
     for (int u = 0; u < 3; ++u) {
       const int i = 3 * leg + u;
-      problem.accel_ext[i] = a(i) + own_a(u);  // free acceleration (velocity terms neglected)
+      // free acceleration (velocity terms neglected)
+      problem.accel_ext[i] = dot6(d.Z[i], d.z) + (L.H[0][u] * L.y[0] + L.H[1][u] * L.y[1]);
       for (int v = u; v < 3; ++v) {
         const int j = 3 * leg + v;
-        problem.A(i, j) = problem.A(j, i) = ZZ(i, j) + own(u, v);
+        problem.A(i, j) = problem.A(j, i) = dot6(d.Z[i], d.Z[j]) + (L.H[0][u] * L.H[0][v] + L.H[1][u] * L.H[1][v]);
       }
-      for (int j = 3 * leg + 3; j < 3 * kNumLegs; ++j) problem.A(i, j) = problem.A(j, i) = ZZ(i, j);
+      for (int j = 3 * leg + 3; j < 3 * kNumLegs; ++j) problem.A(i, j) = problem.A(j, i) = dot6(d.Z[i], d.Z[j]);
     }
   }
 }
@@ -361,18 +424,24 @@ void SimWorld::jointAccelerations(const std::array<double, 3 * kMaxFeet>& foot_f
   // from its own block, qdd_l = M_ll^-1 (Q_l + G^T F_l - M_lb qdd_b)
   // = L^-T (y + H F_l - W qdd_b).
   const Dynamics& d = *dyn_;
-  const Eigen::Map<const Eigen::Matrix<double, 3 * kMaxFeet, 1>> F(foot_forces.data());
-  Eigen::Matrix<double, 6, 1> xb = d.z;
-  xb.noalias() += d.Z * F;
-  d.base.matrixU().solveInPlace(xb);
+  double xb[6];
+  for (int c = 0; c < 6; ++c) xb[c] = d.z[c];
+  for (int i = 0; i < 3 * kNumLegs; ++i)
+    for (int c = 0; c < 6; ++c) xb[c] += d.Z[i][c] * foot_forces[i];
+  upperSolveInPlace(d.Ls, xb);
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const Dynamics::Leg& L = d.legs[leg];
-    Eigen::Vector2d v = L.y;
-    v.noalias() += L.H * F.segment<3>(3 * leg);
-    v.noalias() -= L.W * xb;
-    const Eigen::Vector2d x = L.upperSolve(v);
-    qdd[hipIndex(leg)] = x(0);
-    qdd[kneeIndex(leg)] = x(1);
+    const double* F = &foot_forces[3 * leg];
+    double v[2];
+    for (int row = 0; row < 2; ++row) {
+      v[row] = L.y[row] + (L.H[row][0] * F[0] + L.H[row][1] * F[1] + L.H[row][2] * F[2]);
+      for (int c = 0; c < 6; ++c) v[row] -= L.W[row][c] * xb[c];
+    }
+    // L^-T v
+    const double x1 = v[1] * L.inv11;
+    const double x0 = (v[0] - L.l10 * x1) * L.inv00;
+    qdd[hipIndex(leg)] = x0;
+    qdd[kneeIndex(leg)] = x1;
   }
 }
 

@@ -16,6 +16,13 @@ add_executable(test_simulator_lcm
 target_link_libraries(test_simulator_lcm PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)
 
+# Bit-for-bit repeatability, also with the heap and the stack shifted.
+add_executable(test_simulator_determinism
+  test_determinism.cpp)
+target_include_directories(test_simulator_determinism PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_simulator_determinism PRIVATE hexapod_sim GTest::gtest_main)
+gtest_discover_tests(test_simulator_determinism PROPERTIES LABELS integration)
+
 # The structured mobility against a dense computation from ODE's state.
 add_executable(test_simulator_mobility
   test_foot_mobility.cpp)

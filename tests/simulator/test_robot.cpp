@@ -1,7 +1,7 @@
 // The thesis robot in ODE: the model matches the shared kinematics; it stands
 // on the CVODE ground force with the right load and penetration; ODE's own soft
-// contact with the same k and b agrees; PD tracking meets its spec; lock-step
-// stepping is bit-for-bit repeatable.
+// contact with the same k and b agrees; PD tracking meets its spec.
+// (Bit-for-bit repeatability: test_determinism.cpp.)
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -208,39 +208,6 @@ TEST(JointControl, HipStepResponseMeetsTheSpec) {
   EXPECT_LE(peak - 1, 0.15);
   EXPECT_LE(t_settle, 0.25);
   EXPECT_LE(ss_err, 0.01);
-}
-
-// The same input sequence twice: every state bit-identical.
-TEST(Determinism, TwoRunsWithTheSameTargetsAreBitIdentical) {
-  const Config cfg = defaultConfig();
-  const SimModel model = SimModel::fromConfig(cfg);
-  auto run = [&](std::vector<robot_state_t>& out) {
-    Simulation sim(model);
-    for (int k = 0; k < 100; ++k) {
-      std::array<double, kNumJoints> q = model.stand_q, qd{};
-      const double t = k * model.control_period_s;
-      for (int leg = 0; leg < kNumLegs; ++leg) {
-        const double ph = 2 * M_PI * t + (leg % 2) * M_PI;
-        q[hipIndex(leg)] += 0.2 * std::sin(ph);
-        qd[hipIndex(leg)] = 0.2 * 2 * M_PI * std::cos(ph);
-      }
-      sim.setTargets(q, qd);
-      sim.advance(model.steps_per_control);
-      robot_state_t s{};
-      sim.snapshot(s);
-      out.push_back(s);
-    }
-  };
-  std::vector<robot_state_t> a, b;
-  run(a);
-  run(b);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(0, std::memcmp(a[i].body_pos, b[i].body_pos, sizeof a[i].body_pos)) << i;
-    EXPECT_EQ(0, std::memcmp(a[i].q, b[i].q, sizeof a[i].q)) << i;
-    EXPECT_EQ(0, std::memcmp(a[i].grf, b[i].grf, sizeof a[i].grf)) << i;
-    EXPECT_EQ(0, std::memcmp(a[i].body_quat, b[i].body_quat, sizeof a[i].body_quat)) << i;
-  }
 }
 
 }  // namespace
