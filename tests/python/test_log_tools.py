@@ -280,17 +280,85 @@ def test_animate_writes_an_mp4_when_ffmpeg_is_installed(run_dir, tmp_path):
     assert out.read_bytes()[4:8] == b"ftyp"
 
 
-def test_tools_handle_a_log_of_garbage_without_a_traceback(tmp_path):
-    junk = tmp_path / "junk.lcmlog"
-    junk.write_bytes(bytes(range(256)) * 20)
-    rep = tool("report", junk, "--out", tmp_path / "rep")
-    assert rep.returncode == 0 and "partial" in rep.stdout
-    assert json.loads((tmp_path / "rep" / "summary.json").read_text())["metrics"]["samples"] == 0
-    exp = tool("export", junk, "--format", "npz", "--out", tmp_path / "j.npz")
-    assert exp.returncode == 0, exp.stderr
-    with np.load(tmp_path / "j.npz") as z:
-        assert len(z["HEXAPOD_STATE"]) == 0 and "body_pos_x_m" in z["HEXAPOD_STATE"].dtype.names
-    ani = tool("animate", junk, "--out", tmp_path / "j.gif")
-    assert ani.returncode == 1 and "no states to draw" in ani.stderr
-    for r in (rep, exp, ani):
-        assert "Traceback" not in r.stderr
+# ---------------------------------------------------------------- files that are not logs
+
+def fake_controller(directory, marker):
+    """A hexapod-controller that leaves `marker` behind if anything starts it."""
+    fake = directory / "bin" / "hexapod-controller"
+    fake.parent.mkdir(parents=True)
+    fake.write_text(f'#!/bin/sh\necho "$*" >> {marker}\n'
+                    'if [ "$1" = --help ]; then echo "  --check-log LOG"; exit 0; fi\necho "check: OK"; exit 0\n')
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    return directory
+
+
+# Each tool's command line, with what it would write; the log goes first.
+LOG_TOOLS = {
+    "report": lambda log, out: (["report", log, "--out", out / "rep"], out / "rep" / "summary.json"),
+    "export": lambda log, out: (["export", log, "--format", "npz", "--out", out / "x.npz"], out / "x.npz"),
+    "animate": lambda log, out: (["animate", log, "--out", out / "x.gif", "--start", "1", "--end", "1.2",
+                                  "--every", "10"], out / "x.gif"),
+    "replay": lambda log, out: (["replay", log, "--lcm-url", "memq://", "--speed", "0"], None),
+    "replay --check": lambda log, out: (["replay", log, "--check"], out / "controller-started"),
+}
+
+
+@pytest.fixture(scope="module")
+def not_logs(run_dir, tmp_path_factory):
+    """{name: (file, what its message must contain)}."""
+    d = tmp_path_factory.mktemp("not-logs")
+    valid = (run_dir[0] / "hexapod.lcmlog").read_bytes()
+    files = {
+        "random 3 kB": (np.random.default_rng(13).bytes(3072), "holds no LCM events"),
+        "empty": (b"", "holds no LCM events"),
+        "text": (b"tripod 10 s, ripple 10 s: walked 2.1 m\n" * 80, "holds no LCM events"),
+        "log, then garbage": (valid + np.random.default_rng(8).bytes(3072), None),
+    }
+    out = {}
+    for name, (raw, expect) in files.items():
+        path = d / (name.replace(" ", "-").replace(",", "") + ".lcmlog")
+        path.write_bytes(raw)
+        if name == "log, then garbage":
+            expect = f"from byte {len(valid)} of {len(raw)} on: the LCM framing breaks"
+        out[name] = (path, expect)
+    return out
+
+
+@pytest.mark.parametrize("what", ["random 3 kB", "empty", "text", "log, then garbage"])
+@pytest.mark.parametrize("name", LOG_TOOLS)
+def test_every_log_tool_refuses_a_file_that_is_not_an_lcm_log_with_exit_2(not_logs, tmp_path, name, what):
+    path, expect = not_logs[what]
+    args, written = LOG_TOOLS[name](path, tmp_path)
+    result = tool(*args, env={"HEXAPOD_BUILD_DIR": str(fake_controller(tmp_path, tmp_path / "controller-started"))}
+                  if name == "replay --check" else None)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert f"{name.split()[0]}: error: {path}" in result.stderr and expect in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr
+    assert written is None or not written.exists()        # refused before any output (or the controller)
+
+
+@pytest.mark.parametrize("name", ["report", "export", "animate", "replay"])
+def test_every_log_tool_still_uses_a_log_cut_short_and_says_so(run_dir, tmp_path, name):
+    d, _ = run_dir
+    cut = synthetic.copy_truncated(d / "hexapod.lcmlog", tmp_path / "cut.lcmlog",
+                                   (d / "hexapod.lcmlog").stat().st_size // 2 + 11)
+    args, written = LOG_TOOLS[name](cut, tmp_path)
+    result = tool(*args)
+    assert result.returncode == 0, result.stderr
+    assert "the log is partial (truncated after event" in result.stdout + result.stderr
+    assert written is None or written.exists()
+
+
+def test_replay_publishes_nothing_of_a_log_that_turns_to_garbage(run_dir, tmp_path):
+    d, _ = run_dir
+    bad = tmp_path / "bad.lcmlog"
+    bad.write_bytes((d / "hexapod.lcmlog").read_bytes() + b"not an event\n" * 10)
+    published = []
+
+    class Recorder:
+        def publish(self, channel, data):
+            published.append(channel)
+
+    with pytest.raises(logread.NotALogError, match="framing breaks"):
+        replay.publish_log(bad, Recorder(), speed=0)
+    assert published == []

@@ -107,12 +107,99 @@ def test_a_corrupt_length_is_skipped_to_the_next_event_and_reported(log, tmp_pat
     assert data.events == len(offsets) - 1          # only the damaged event is lost
 
 
-def test_a_file_of_garbage_gives_a_message_not_an_exception(tmp_path):
-    junk = tmp_path / "junk.lcmlog"
-    junk.write_bytes(bytes(range(256)) * 40)
-    data = logread.read_log(junk, progress=False)
-    assert data.partial and len(data.state) == 0
-    assert data.error == f"corrupt or truncated after event 0 at byte 0 of {256 * 40}"
+# ---------------------------------------------------------------- what is not a log
+
+READERS = {
+    "read_log": lambda path: logread.read_log(path, progress=False),
+    "check": lambda path: logread.check(path),
+    "iterate": lambda path: list(logread.EventReader(path)),
+}
+
+
+@pytest.mark.parametrize("reader", READERS)
+@pytest.mark.parametrize("size", [1, 3, 5, 31, 1000, 3072, 65536])
+def test_random_bytes_are_refused_as_holding_no_lcm_events(tmp_path, reader, size):
+    junk = tmp_path / "random.lcmlog"
+    junk.write_bytes(np.random.default_rng(1300 + size).bytes(size))
+    with pytest.raises(logread.NotALogError, match="holds no LCM events") as err:
+        READERS[reader](junk)
+    assert str(junk) in str(err.value)
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_random_bytes_behind_a_sync_word_are_refused_with_the_byte_where_framing_breaks(tmp_path, reader):
+    junk = tmp_path / "sync-then-random.lcmlog"
+    junk.write_bytes(logread._SYNC_BYTES + np.random.default_rng(13).bytes(3072))
+    with pytest.raises(logread.NotALogError, match="holds no LCM events") as err:
+        READERS[reader](junk)
+    assert f"framing breaks at byte 0 of {3072 + 4}" in str(err.value)
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_an_empty_file_is_refused(tmp_path, reader):
+    empty = tmp_path / "empty.lcmlog"
+    empty.write_bytes(b"")
+    with pytest.raises(logread.NotALogError, match="empty.*holds no LCM events"):
+        READERS[reader](empty)
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_a_text_file_is_refused_naming_its_first_bytes(tmp_path, reader):
+    text = tmp_path / "notes.txt"
+    text.write_text("run 12: tripod, 10 s, walked 1.2 m\n" * 50)
+    with pytest.raises(logread.NotALogError, match="holds no LCM events") as err:
+        READERS[reader](text)
+    assert b"run ".hex(" ") in str(err.value)
+
+
+@pytest.mark.parametrize("reader", READERS)
+@pytest.mark.parametrize("tail", ["random", "text", "sync word, then junk"])
+def test_a_log_that_turns_to_garbage_is_refused_at_the_byte_where_its_framing_breaks(log, tmp_path, reader, tail):
+    path, _ = log
+    valid = path.read_bytes()
+    junk = {"random": np.random.default_rng(7).bytes(3072),
+            "text": b"this is not an event\n" * 100,
+            # A sync word with a channel length of 0 announces no event: junk, not a cut.
+            "sync word, then junk": logread._SYNC_BYTES + bytes(40) + b"junk" * 50}[tail]
+    bad = tmp_path / "garbage-tail.lcmlog"
+    bad.write_bytes(valid + junk)
+    with pytest.raises(logread.NotALogError) as err:
+        READERS[reader](bad)
+    message = str(err.value)
+    assert f"byte {len(valid)} of {len(valid) + len(junk)}" in message
+    assert f"after event {len(event_offsets(path))}" in message
+
+
+@pytest.mark.parametrize("into", [2, 10, 37])      # inside the sync word, the header, the channel name
+def test_a_log_cut_anywhere_inside_an_event_is_partial_not_refused(log, tmp_path, into):
+    path, _ = log
+    offsets = event_offsets(path)
+    k = len(offsets) - 5
+    short = synthetic.copy_truncated(path, tmp_path / "cut.lcmlog", offsets[k] + into)
+    assert logread.check(short).events == k
+    data = logread.read_log(short, progress=False)
+    assert data.events == k and data.error == f"truncated after event {k} at byte {offsets[k]} of {offsets[k] + into}"
+
+
+def test_a_log_cut_inside_its_first_event_is_refused(log, tmp_path):
+    path, _ = log
+    short = synthetic.copy_truncated(path, tmp_path / "cut.lcmlog", event_offsets(path)[1] - 3)
+    with pytest.raises(logread.NotALogError, match="holds no LCM events.*inside its first event"):
+        logread.read_log(short, progress=False)
+
+
+def test_check_walks_the_same_events_as_the_reader(log, tmp_path):
+    path, _ = log
+    offsets = event_offsets(path)
+    raw = bytearray(path.read_bytes())
+    struct.pack_into(">I", raw, offsets[50] + 24, 0x7FFFFFF0)
+    bad = tmp_path / "bad.lcmlog"
+    bad.write_bytes(bytes(raw))
+    for p in (path, bad):
+        scanned = logread.check(p)
+        reader = logread.EventReader(p)
+        assert scanned.events == len(list(reader)) == reader.events
+        assert scanned.problems == reader.problems
 
 
 def test_a_missing_log_raises_log_error(tmp_path):

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from . import logread, metrics
-from .cli import command_main
 from .progress import Progress, add_argument as add_progress_argument, resolve
 
 describe = "Draw the robot (body, legs, feet, ground forces) from a log into a GIF or an MP4."
@@ -206,4 +205,4 @@ def run(args) -> int:
     return 0
 
 
-main = command_main("animate", run)
+main = logread.command_main("animate", run)

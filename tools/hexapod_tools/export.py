@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from . import logread, schema
-from .cli import command_main
 from .progress import Progress, add_argument as add_progress_argument, resolve
 
 describe = "Write a log's channels as tables (CSV files in a directory, or one NPZ), units in column names."
@@ -148,4 +147,4 @@ def run(args) -> int:
     return 0
 
 
-main = command_main("export", run)
+main = logread.command_main("export", run)

@@ -15,17 +15,32 @@ the read got, a corrupt stretch is skipped to the next valid event and
 reported, and everything read before is kept. Messages are decoded with the
 generated LCM types' fingerprints; fixed-size types are decoded in bulk with
 numpy, from the layout in lcmtypes/*.lcm (tests check both paths agree).
+
+What is a log (every tool reads through here, so they all apply one rule):
+- refused (NotALogError, exit 2 from every tool): an empty file; a file whose
+  first bytes are not an event header's sync word 0xEDA1DA01; a file that
+  yields no event; a file whose framing breaks at some byte with no valid
+  event after it, unless the break is a cut (below). The message gives the
+  byte offset of the break and how many events precede it.
+- kept, with `partial` and a problem naming the byte offsets: a log that
+  ends inside an event (the break starts with a sync word, or a piece of
+  one, and the event it announces runs past the end of the file: how a log
+  ends when its logger is killed or its disk fills), and a corrupt stretch
+  followed by valid events (skipped to the next event).
+A refused file is not reported as "0 events": junk read as an empty run
+would look like a run in which nothing was logged.
 """
 import mmap
 import os
 import re
 import struct
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import paths, schema
+from . import cli, paths, schema
 from .progress import Progress, resolve
 
 SYNC = 0xEDA1DA01
@@ -36,7 +51,15 @@ _SYNC_BYTES = struct.pack(">I", SYNC)
 
 
 class LogError(Exception):
-    """A log that cannot be read at all (missing, not a file, empty of events)."""
+    """A log that cannot be read at all (missing, not a file)."""
+
+
+class NotALogError(LogError):
+    """The file is there but is not an LCM log (see the module's rule): bad input."""
+
+
+# Bad input, as argparse and a bad config file exit; a missing file stays a plain error (1).
+EXIT_NOT_A_LOG = 2
 
 
 @dataclass
@@ -65,19 +88,30 @@ class EventReader:
         if not self.path.is_file():
             raise LogError(f"{self.path}: not a file")
         self.size = self.path.stat().st_size
+        # The cheap refusals come first, so that a tool fails before it starts any work.
+        if self.size == 0:
+            raise NotALogError(f"{self.path}: the file is empty: it holds no LCM events")
+        with open(self.path, "rb") as f:
+            head = f.read(4)
+        if head != _SYNC_BYTES[:len(head)]:
+            raise NotALogError(
+                f"{self.path}: not an LCM log: it holds no LCM events (it starts with bytes {head.hex(' ')}, "
+                f"not the sync word {_SYNC_BYTES.hex(' ')} of an LCM event header)")
         self.events = 0
         self.offset = 0
         self.problems = []
         self.truncated = False
-        self._progress = Progress(self.size, label or f"read {self.path.name}", enabled=resolve(progress))
+        self._progress_enabled = resolve(progress)
+        self._label = label or f"read {self.path.name}"
 
     @property
     def partial(self) -> bool:
         return bool(self.problems)
 
-    def _valid_header(self, buf, pos):
+    def _valid_header(self, buf, pos, lookahead=True):
         """(channel length, data length, eventnum, timestamp) if a plausible event starts at pos,
-        "short" if the file ends inside it, None if the bytes are not an event header."""
+        "short" if the file ends inside it, None if the bytes are not an event header.
+        lookahead=False does not ask for a sync word right after the event."""
         if pos + HEADER_SIZE > self.size:
             return "short"
         sync, num, ts, clen, dlen = _HEADER.unpack_from(buf, pos)
@@ -88,7 +122,7 @@ class EventReader:
             return "short"
         # The next event must start right after this one (or the file must end there);
         # this catches a corrupt length that still fits inside the file.
-        if end + 4 <= self.size and buf[end:end + 4] != _SYNC_BYTES:
+        if lookahead and end + 4 <= self.size and buf[end:end + 4] != _SYNC_BYTES:
             return None
         return clen, dlen, num, ts
 
@@ -103,43 +137,110 @@ class EventReader:
                 return found
             search = found + 1
 
+    def _is_cut(self, buf, pos, header):
+        """Whether the bytes from pos to the end are the start of an event cut short by the end
+        of the file, rather than bytes that are no event at all."""
+        rest = self.size - pos
+        if rest < 4:
+            return buf[pos:self.size] == _SYNC_BYTES[:rest]
+        return header == "short" and buf[pos:pos + 4] == _SYNC_BYTES
+
+    def _refuse(self, what):
+        raise NotALogError(f"{self.path}: not an LCM log: it holds no LCM events ({what})")
+
     def __iter__(self):
-        if self.size == 0:
-            self._progress.close()
-            return
-        with open(self.path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
-            pos = 0
-            while pos < self.size:
-                header = self._valid_header(buf, pos)
-                if not isinstance(header, tuple):
-                    # A valid event further on means these bytes are damaged; none means the log
-                    # ends here: cut short inside an event (it starts with a sync word) or junk.
-                    nxt = self._resync(buf, pos)
-                    if nxt is None:
-                        self.truncated = True
-                        starts_event = buf[pos:pos + 4] == _SYNC_BYTES
-                        what = "truncated" if header == "short" and starts_event else "corrupt or truncated"
-                        self.problems.append(f"{what} after event {self.events} at byte {pos} of {self.size}")
-                        break
+        return self._read(events=True)
+
+    def scan(self):
+        """Walks the framing without copying any message; raises NotALogError as iteration
+        would. Returns self, with `events`, `problems` and `partial` filled in."""
+        for _ in self._read(events=False):
+            pass
+        return self
+
+    def _read(self, events):
+        self.events, self.offset, self.problems, self.truncated = 0, 0, [], False
+        progress = Progress(self.size, self._label, enabled=self._progress_enabled and events)
+        try:
+            with open(self.path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+                yield from self._frames(buf, events, progress)
+        finally:
+            progress.close()
+
+    def _at_the_end(self, buf, pos, header):
+        """No valid event follows pos: the last event's header (to keep it), or None for a cut
+        (recorded as a problem); raises NotALogError when the rest is not a log."""
+        # A header whose only fault is what follows it is then the last event before junk:
+        # the break is at its end, and the event is kept.
+        if header is None:
+            last = self._valid_header(buf, pos, lookahead=False)
+            if isinstance(last, tuple):
+                return last
+        if not self._is_cut(buf, pos, header):
+            if self.events == 0:
+                self._refuse(f"the LCM framing breaks at byte {pos} of {self.size}, and no valid event header follows")
+            raise NotALogError(
+                f"{self.path}: not an LCM log from byte {pos} of {self.size} on: the LCM framing breaks there, "
+                f"after event {self.events}, and no valid event follows (the first {pos} bytes hold "
+                f"{self.events} events: `head -c {pos}` keeps them)")
+        if self.events == 0:
+            self._refuse(f"it ends inside its first event, at byte {self.size}")
+        self.truncated = True
+        self.problems.append(f"truncated after event {self.events} at byte {pos} of {self.size}")
+        return None
+
+    def _frames(self, buf, events, progress):
+        pos = 0
+        while pos < self.size:
+            header = self._valid_header(buf, pos)
+            if not isinstance(header, tuple):
+                # A valid event further on means these bytes are damaged; none means the log
+                # ends here: cut short inside an event, or not a log from here on.
+                nxt = self._resync(buf, pos)
+                if nxt is not None:
                     self.problems.append(f"corrupt bytes {pos}..{nxt} skipped after event {self.events}")
                     pos = nxt
                     continue
-                clen, dlen, num, ts = header
-                start = pos + HEADER_SIZE
+                header = self._at_the_end(buf, pos, header)
+                if header is None:
+                    break
+            clen, dlen, num, ts = header
+            start = pos + HEADER_SIZE
+            if events:
                 try:
                     channel = bytes(buf[start:start + clen]).decode("utf-8")
                 except UnicodeDecodeError:
                     channel = bytes(buf[start:start + clen]).decode("utf-8", "replace")
                 data = bytes(buf[start + clen:start + clen + dlen])
                 yield Event(num, ts, channel, data, pos)
-                pos = start + clen + dlen
-                self.events += 1
-                self.offset = pos
-                if self.events % 2000 == 0:
-                    self._progress.update(pos)
+            else:
+                yield None
+            pos = start + clen + dlen
+            self.events += 1
             self.offset = pos
-        self._progress.update(self.offset)
-        self._progress.close()
+            if self.events % 2000 == 0:
+                progress.update(pos)
+        self.offset = pos
+        progress.update(self.offset)
+
+
+def check(path) -> EventReader:
+    """Applies the module's rule to a log without decoding it (for tools that hand the file to
+    another program, or must refuse it before they publish anything). Raises NotALogError;
+    returns the reader, whose `problems` say whether the log is partial."""
+    return EventReader(path, progress=False).scan()
+
+
+def command_main(name, run):
+    """cli.command_main for a log tool: a file that is not an LCM log is bad input, exit 2,
+    with the reader's message naming the problem."""
+    def guarded(args):
+        try:
+            return run(args)
+        except NotALogError as err:
+            print(f"{name}: error: {err}", file=sys.stderr)
+            return EXIT_NOT_A_LOG
+    return cli.command_main(name, guarded)
 
 
 class Channel:
@@ -263,7 +364,8 @@ def read_log(path, progress=True, bulk=True) -> LogData:
     forces it, False/"never" turns it off. bulk=False decodes message by
     message with the generated types (slow; for tests). A truncated or corrupt
     log gives `partial` and `error` and keeps every event read before the cut.
-    Raises LogError only when the file cannot be opened at all.
+    Raises LogError when the file cannot be opened, NotALogError when it is
+    not an LCM log (the module's rule).
     """
     reader = EventReader(path, progress=progress)
     payloads = {name: [] for name in schema.CHANNELS}

@@ -7,6 +7,9 @@ by --speed (0: as fast as possible), filtered by a regex that must match the
 whole channel name. `--check` runs `hexapod-controller --check-log LOG` (the
 controller re-runs the logged states in lock-step and compares its targets
 with the logged ones bit for bit) and passes its output and exit code on.
+
+A file that is not an LCM log is refused (exit 2) before anything is
+published or the controller is started (logread's rule).
 """
 import json
 import subprocess
@@ -16,7 +19,6 @@ from pathlib import Path
 
 
 from . import logread, paths
-from .cli import command_main
 from .progress import Progress, add_argument as add_progress_argument, resolve
 
 describe = "Republish a log onto an LCM URL at a chosen speed; --check re-runs the controller on it."
@@ -43,6 +45,9 @@ def publish_log(log, lc, speed=1.0, channels=None, progress=False, sleep=time.sl
     if speed < 0:
         raise ValueError("--speed must be >= 0")
     keep = logread.channel_filter(channels)
+    # Framing is checked to the end first: a subscriber cannot take back what was published
+    # before the reader finds that the rest of the file is not a log.
+    logread.check(log)
     reader = logread.EventReader(log, progress=progress, label="replay")
     counts = {}
     first_ts = start = None
@@ -86,11 +91,15 @@ def check_log(log, config=None) -> int:
     log = logread.log_path(log)
     if not log.is_file():
         raise logread.LogError(f"{log}: no such log")
+    # The controller's own reader (lcm 1.3.1) reads junk as a log without events.
+    reader = logread.check(log)
     exe = paths.executable("hexapod-controller")
     if not controller_supports_check(exe):
         print(f"replay: error: {exe} has no --check-log option (rebuild the controller: tools/hexapod build)",
               file=sys.stderr)
         return 1
+    if reader.partial:
+        print(f"replay: warning: the log is partial ({'; '.join(reader.problems)})", flush=True)
     config = config or logread.run_config_path(log)
     cmd = [str(exe), "--check-log", str(log), "--config", str(config), *run_controller_options(log)]
     print("replay: " + " ".join(cmd), flush=True)
@@ -115,4 +124,4 @@ def run(args) -> int:
     return 0
 
 
-main = command_main("replay", run)
+main = logread.command_main("replay", run)

@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from . import logread, metrics
-from .cli import command_main
 
 describe = "Figures (PNG) and a summary (summary.json, summary.md) of a log's gait, body, forces and timing."
 
@@ -446,4 +445,4 @@ def run(args) -> int:
     return 0
 
 
-main = command_main("report", run)
+main = logread.command_main("report", run)
