@@ -101,9 +101,14 @@ TEST(RobotModel, StartsStandingWithTheFeetOnTheGround) {
 }
 
 TEST(RobotModel, MobilityOfAFreeFootIsTheInverseOfItsMass) {
-  // With the body welded and the knee straight down, a vertical force on the
-  // foot meets the whole leg rigidly along its axis: zero vertical mobility;
-  // horizontally the leg swings about the hip, 1 / (I_hip / L^2).
+  // Body welded, every joint at 0 (both links straight down). The hinges turn
+  // about y, so a foot cannot move along y, and at the straight knee it cannot
+  // move along z either (both links' lever arms are vertical): zero mobility.
+  // Along x the foot is the tip of a two-link pendulum, and its mobility is
+  // the inverse of its effective mass, G M^-1 G^T, from the closed-form 2x2
+  // joint mass matrix of two uniform boxes (centres at mid-length, inertia
+  // m (w^2 + l^2) / 12 about the hinge axis) and the foot's joint columns
+  // G = (l1 + l2, l2). No foot moves under a force on another (welded base).
   const Config cfg = defaultConfig();
   const SimModel model = SimModel::fromConfig(cfg);
   WorldOptions opt;
@@ -112,14 +117,34 @@ TEST(RobotModel, MobilityOfAFreeFootIsTheInverseOfItsMass) {
   world.setPose(1.0, {});
   GroundProblem p;
   world.footMobility({}, p);
-  const double l = cfg.robot.thigh.length_m, m = cfg.robot.thigh.mass_kg;
-  const double w = cfg.robot.thigh.width_m;
-  // Thigh and shank as boxes about the hip; the knee is free, so the shank
-  // also turns about the knee: the x mobility is that of the two-link chain.
-  EXPECT_NEAR(p.A(2, 2), 0.0, 1e-9);
-  EXPECT_GT(p.A(0, 0), 1.0 / (2 * m));  // lighter than the leg's mass: it swings
-  (void)l;
-  (void)w;
+
+  const BoxLink& thigh = cfg.robot.thigh;
+  const BoxLink& shank = cfg.robot.shank;
+  const double l1 = thigh.length_m, l2 = shank.length_m, c1 = 0.5 * l1, c2 = 0.5 * l2;
+  const double i1 = thigh.mass_kg * (thigh.width_m * thigh.width_m + l1 * l1) / 12;
+  const double i2 = shank.mass_kg * (shank.width_m * shank.width_m + l2 * l2) / 12;
+  const double m11 = i1 + thigh.mass_kg * c1 * c1 + i2 + shank.mass_kg * (l1 + c2) * (l1 + c2);
+  const double m12 = i2 + shank.mass_kg * c2 * (l1 + c2);
+  const double m22 = i2 + shank.mass_kg * c2 * c2;
+  const double g1 = l1 + l2, g2 = l2;
+  const double det = m11 * m22 - m12 * m12;
+  const double mobility_x = (g1 * g1 * m22 - 2 * g1 * g2 * m12 + g2 * g2 * m11) / det;  // G M^-1 G^T
+  std::printf("free foot, straight leg: x mobility %.9g 1/kg (closed form %.9g, effective mass %.4g kg)\n",
+              p.A(0, 0), mobility_x, 1 / mobility_x);
+
+  ASSERT_EQ(p.num_feet, kNumLegs);
+  const double scale = mobility_x;  // the largest entry: the zeros are judged against it
+  for (int i = 0; i < kNumLegs; ++i) {
+    for (int j = 0; j < kNumLegs; ++j) {
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+          const double expected = (i == j && a == 0 && b == 0) ? mobility_x : 0.0;
+          EXPECT_NEAR(p.A(3 * i + a, 3 * j + b), expected, 1e-9 * scale)
+              << "foot " << i << " axis " << a << " per force on foot " << j << " axis " << b;
+        }
+      }
+    }
+  }
 }
 
 TEST(RobotStanding, SettlesWithWeightOnTheFeetAndPenetrationLoadOverKy) {
