@@ -1,9 +1,11 @@
 // ELANFIS (section 3.2) and the LWR baseline, on the gaits' forcing terms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "hexapod/motion/elanfis.hpp"
 #include "hexapod/motion/lwr.hpp"
@@ -102,17 +104,60 @@ TEST(Elanfis, PremiseDrawIsSeededAndStaysInItsDocumentedRanges) {
   }
 }
 
-TEST(Elanfis, BestOfSeveralDrawsIsNoWorseThanTheFirstDraw) {
+// Held-out RMS of a model, sample by sample through the real-time path: the
+// test's own measure, not the fit's report.
+double validationRms(const FunctionApproximator& f, const ForcingTrainingData& data) {
+  double sum = 0;
+  for (Eigen::Index k = 0; k < data.validation_phase.size(); ++k) {
+    const double e = f.predictRealTime(data.validation_phase[k]) - data.validation_target[k];
+    sum += e * e;
+  }
+  return std::sqrt(sum / static_cast<double>(data.validation_phase.size()));
+}
+
+TEST(Elanfis, BestOfSeveralDrawsKeepsTheDrawWithTheLeastValidationError) {
+  // Section 3.2: the premise is drawn, never trained, so the fit draws several
+  // premises (seeds seed .. seed + draws - 1) and keeps the one with the least
+  // held-out error. Each draw is fitted here on its own (draws = 1) and scored
+  // by the test; the 8-draw fit must keep exactly the draw that scores best,
+  // which is not the first one here (or the test could not tell "best of 8"
+  // from "the first"), and so be no worse than any draw, the first included.
   const Config& config = defaultConfig();
   const ForcingTrainingData data = forcingTrainingData(config, Gait::Wave, kKnee);
+  ASSERT_GT(data.validation_phase.size(), 0);
+  constexpr std::uint32_t kSeed = 5;
+  constexpr int kDraws = 8;
   ElanfisParams one = config.elanfis;
   one.draws = 1;
+  std::vector<Elanfis> singles;
+  std::vector<double> errors;
+  for (int d = 0; d < kDraws; ++d) {
+    singles.push_back(Elanfis::fit(one, kSeed + d, data.phase, data.target, data.validation_phase,
+                                   data.validation_target));
+    errors.push_back(validationRms(singles.back(), data));
+  }
+  const auto [lo, hi] = std::minmax_element(errors.begin(), errors.end());
+  const int best = static_cast<int>(lo - errors.begin());
+  std::vector<double> sorted = errors;
+  std::sort(sorted.begin(), sorted.end());
+  std::cout << "[ wave knee, 8 draws: validation RMS first " << errors[0] << ", best " << *lo << " (draw " << best
+            << "), median " << 0.5 * (sorted[3] + sorted[4]) << ", worst " << *hi << " ]\n";
+  // The draws differ by far more than rounding: the choice matters.
+  ASSERT_GT(*hi, 1.01 * *lo);
+  ASSERT_NE(best, 0) << "the first draw is the best: this seed cannot tell best-of-8 from first-of-8";
+
   ElanfisParams many = config.elanfis;
-  many.draws = 8;
-  ElanfisFitReport r1, r8;
-  Elanfis::fit(one, 5, data.phase, data.target, data.validation_phase, data.validation_target, &r1);
-  Elanfis::fit(many, 5, data.phase, data.target, data.validation_phase, data.validation_target, &r8);
-  EXPECT_LE(r8.validation_rms, r1.validation_rms);
+  many.draws = kDraws;
+  ElanfisFitReport r8;
+  const Elanfis kept = Elanfis::fit(many, kSeed, data.phase, data.target, data.validation_phase,
+                                    data.validation_target, &r8);
+  EXPECT_EQ(r8.chosen_draw, best);
+  EXPECT_TRUE(kept.sharesPremiseWith(singles[best]));
+  EXPECT_FALSE(kept.sharesPremiseWith(singles[0]));
+  const double kept_error = validationRms(kept, data);
+  EXPECT_NEAR(kept_error, *lo, 1e-9 * *lo);
+  EXPECT_NEAR(r8.validation_rms, kept_error, 1e-9 * kept_error);  // the report is the model's own error
+  for (int d = 0; d < kDraws; ++d) EXPECT_LE(kept_error, errors[d] * (1 + 1e-12)) << "draw " << d;
 }
 
 TEST(Elanfis, SaveAndLoadRoundTripGivesTheSamePredictions) {
