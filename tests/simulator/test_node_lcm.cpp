@@ -4,6 +4,7 @@
 // real-time watchdog.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <thread>
@@ -166,20 +167,61 @@ TEST(LockstepLcm, InvalidAndWrongTypeMessagesAreCountedAndNeverApplied) {
 }
 
 TEST(LockstepLcm, RepublishesTheStateWhileNoTargetArrives) {
+  // No controller: the node must publish its first state again, same t and a
+  // new seq, about every lockstepRepublishS() of wall time, and never advance.
+  // The test stops the node on the second re-publish it receives rather than
+  // after a fixed sleep, so how fast a loaded machine runs does not change the
+  // count; only the spacing is wall time, and it is checked as a lower bound
+  // (the node must not re-publish sooner), which load can only lengthen.
   const SimModel model = defaultModel();
   lcm::LCM lcm("memq://");
   SimulatorNode node(model, lcm);
   std::atomic<bool> stop{false};
+  std::vector<robot_state_t> seen;
+  constexpr int kRepublishes = 2;
+  struct Watcher {
+    std::vector<robot_state_t>& seen;
+    std::atomic<bool>& stop;
+    void onState(const lcm::ReceiveBuffer*, const std::string&, const robot_state_t* s) {
+      seen.push_back(*s);
+      if (static_cast<int>(seen.size()) == 1 + kRepublishes) stop.store(true);
+    }
+  } watcher{seen, stop};
+  lcm::Subscription* sub = lcm.subscribe(kStateChannel, &Watcher::onState, &watcher);
+  // A safety net only: with no re-publish at all the test must end, and fail.
+  // 10 s is 50 x the two re-publish intervals it waits for.
   std::thread stopper([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(350));
+    for (int i = 0; i < 1000 && !stop.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     stop.store(true);
   });
   node.runLockstep(1.0, stop);
   stopper.join();
+  while (lcm.handleTimeout(0) > 0) {  // the state published as the node stopped, if any
+  }
+  lcm.unsubscribe(sub);
+
   EXPECT_EQ(node.simulation().time(), 0.0);  // no target: no progress
-  EXPECT_GE(node.counters().states_republished, 2);
-  EXPECT_LE(node.counters().states_republished, 4);
   EXPECT_EQ(node.watchdogState(), WatchdogState::Waiting);
+  // At least the two it waited for; one more if the node was kept off the CPU
+  // for a whole interval between the stop and its next look at it.
+  ASSERT_GE(static_cast<int>(seen.size()), 1 + kRepublishes) << "the first state and two re-publishes";
+  EXPECT_EQ(node.counters().states_republished, static_cast<int64_t>(seen.size()) - 1);
+  const double interval = node.lockstepRepublishS();
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].seq, static_cast<int64_t>(i));
+    EXPECT_EQ(seen[i].t, 0.0);
+    EXPECT_TRUE(!std::memcmp(seen[i].body_pos, seen[0].body_pos, sizeof seen[0].body_pos) &&
+                !std::memcmp(seen[i].q, seen[0].q, sizeof seen[0].q))
+        << "re-publish " << i << " is not the same state";
+    if (i > 0) {
+      // The node's own publish stamps (utime), not when this handler ran: a
+      // handler delayed by load would shorten the next gap. 1 ms of slack for
+      // utime being CLOCK_REALTIME where the node times the interval on
+      // CLOCK_MONOTONIC.
+      const double gap = 1e-6 * static_cast<double>(seen[i].utime - seen[i - 1].utime);
+      EXPECT_GE(gap, interval - 1e-3) << "re-publish " << i << " came too soon";
+    }
+  }
 }
 
 TEST(RealtimeLcm, WatchdogHoldsThenRampsToStandWhenTargetsStop) {
