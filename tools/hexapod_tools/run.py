@@ -46,6 +46,27 @@ LOCKSTEP_PREFIX = ["chrt", "-f", "30"] if _CAN_CHRT else []
 LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
 
 
+def build_info(exe, timeout_s=30.0):
+    """What `exe --build-info` says about the build it is: the one JSON object it prints, e.g.
+    {"isa": "x86-64-v3", "march": "x86-64-v3", "compiler": ..., "build_type": ..., "flags": ...}
+    ("isa" is "native" and "march" the CPU GCC resolved for a -march=native build). None when
+    the executable does not answer with one (built before the flag existed): unknown, not an error."""
+    try:
+        out = subprocess.run([str(exe), "--build-info"], capture_output=True, text=True, timeout=timeout_s)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    if out.returncode != 0:
+        return None
+    for line in out.stdout.splitlines():
+        if line.strip().startswith("{"):
+            try:
+                info = json.loads(line)
+            except ValueError:
+                return None
+            return info if isinstance(info, dict) else None
+    return None
+
+
 def device_interrupts_per_cpu(text=None) -> dict:
     """Device interrupts served per CPU so far, from /proc/interrupts (its
     numbered lines: the per-CPU timer, IPIs and the like are not devices)."""
@@ -311,6 +332,7 @@ class Run:
             self.log_path.unlink()
         self.processes = {}
         self.controller_options = []
+        self.builds = {}
         self.cpus = None  # lock-step: (the simulator's CPU, the controller's and the logger's)
         self.mark_id = f"{os.getpid()}-{time.time_ns()}"
 
@@ -321,6 +343,8 @@ class Run:
         shutil.copyfile(args.config, self.out / "config.yaml")
         simulator = paths.executable("hexapod-simulator")
         controller = paths.executable("hexapod-controller")
+        # Asked before the run, so the record is of the binaries that ran.
+        self.builds = {"controller": build_info(controller), "simulator": build_info(simulator)}
         url = args.lcm_url
         where = f"network namespace {args.netns}" if args.netns else "this host"
         what = f"schedule {self.schedule}" if self.schedule else f"gait {args.gait}"
@@ -490,6 +514,8 @@ class Run:
             "failures": failed,
             # What replay --check needs to re-run the controller as it ran here.
             "controller_options": self.controller_options,
+            # replay --check compares the controller's with its own: the replay rule depends on it.
+            "build": self.builds,
             "processes": {
                 name: {"exit": p.describe_exit(), "peak_rss_kb": p.peak_hwm_kb, "ru_maxrss_kb": p.peak_rss_kb,
                        "rss_samples_kb": p.rss_samples}
