@@ -211,7 +211,7 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
       node.onGaitCommand(event->data, static_cast<uint32_t>(event->datalen),
                          static_cast<double>(event->timestamp) * 1e-6);
     } else if (std::strcmp(channel, channels::kJointTargets) == 0) {
-      joint_targets_t logged;
+      joint_targets_t logged{};  // value-initialised: GCC 12 cannot see that decode fills it
       if (logged.decode(event->data, 0, event->datalen) != event->datalen) continue;
       if (compared > 0 && logged.t == last_logged_t) continue;  // a re-send, not a tick
       last_logged_t = logged.t;

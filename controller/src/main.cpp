@@ -8,6 +8,7 @@
 #include <string>
 
 #include "controller_loops.hpp"
+#include "hexapod/build_info.hpp"
 #include "hexapod/periodic_loop.hpp"
 #include "hexapod/motion/gait_library.hpp"
 
@@ -35,6 +36,7 @@ Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.
                              gait's limit cycle; the coupling then pulls them in (Fig 4.5)
   --check-log LOG            feed a lock-step log's states to a fresh controller and compare
                              its targets with the logged ones bit for bit; exit 1 on a difference
+  --build-info               print the instruction level and flags of this build (JSON), then exit
   --help                     this text
 
 Channels: publishes HEXAPOD_JOINT_TARGETS and HEXAPOD_CPG every tick and
@@ -74,6 +76,10 @@ Arguments parseArguments(int argc, char** argv) {
     const std::string flag = argv[i];
     if (flag == "--help" || flag == "-h") {
       std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (flag == "--build-info") {
+      std::printf("%s\n", hexapod::buildInfoJson().c_str());
       std::exit(0);
     }
     if (i + 1 >= argc) badUsage("unknown option or missing value: " + flag);

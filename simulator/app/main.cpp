@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 
+#include "hexapod/build_info.hpp"
 #include "hexapod/sim/cli.hpp"
 
 namespace {
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   std::string error;
   switch (sim::parseCommandLine(argc, argv, opt, error)) {
     case sim::CliResult::Help: std::fputs(sim::usage(), stdout); return 0;
+    case sim::CliResult::BuildInfo: std::printf("%s\n", buildInfoJson().c_str()); return 0;
     case sim::CliResult::Error: std::fprintf(stderr, "hexapod-simulator: %s\n%s", error.c_str(), sim::usage()); return 2;
     case sim::CliResult::Run: break;
   }

@@ -7,7 +7,7 @@ namespace hexapod::sim {
 
 const char* usage() {
   return "usage: hexapod-simulator [--config FILE] [--lcm-url URL] [--mode lockstep|realtime]\n"
-         "                         [--duration S] [--drop-targets FRACTION] [--drop-seed N] [--help]\n"
+         "                         [--duration S] [--drop-targets FRACTION] [--drop-seed N] [--build-info] [--help]\n"
          "  --config FILE   config file (default: the shipped config/hexapod.yaml)\n"
          "  --lcm-url URL   LCM provider URL (default: LCM's default)\n"
          "  --mode M        lockstep (default): one control period per target; realtime: wall clock\n"
@@ -17,7 +17,8 @@ const char* usage() {
          "                  receipt, as if lost on the wire; chosen per target tick from --drop-seed,\n"
          "                  so a lock-step run stays deterministic. In lock-step a dropped tick still\n"
          "                  advances one control period on the previous segment (no stall, no re-send)\n"
-         "  --drop-seed N   seed of the drop choice (default 0)\n";
+         "  --drop-seed N   seed of the drop choice (default 0)\n"
+         "  --build-info    print the instruction level and flags of this build (JSON), then exit\n";
 }
 
 CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, std::string& error) {
@@ -26,6 +27,7 @@ CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, s
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return CliResult::Help;
+    if (a == "--build-info") return CliResult::BuildInfo;
     if (i + 1 >= argc) {
       error = a == "--config" || a == "--lcm-url" || a == "--mode" || a == "--duration" ||
                       a == "--drop-targets" || a == "--drop-seed"

@@ -7,6 +7,7 @@
 #include <exception>
 #include <string>
 
+#include "hexapod/build_info.hpp"
 #include "hexapod/motion/gait_library.hpp"
 
 namespace {
@@ -20,6 +21,7 @@ void printUsage(std::FILE* out) {
                "  wave from the config and writes the gait library text file.\n"
                "  --config FILE  config file (default: %s)\n"
                "  --out FILE     where to write the gait library\n"
+               "  --build-info   print the instruction level and flags of this build (JSON)\n"
                "  --help         this text\n"
                "Prints the fit RMS per gait and joint. Exit 0 on success, 2 on bad input.\n",
                hexapod::defaultConfigPath().c_str());
@@ -40,6 +42,10 @@ int main(int argc, char** argv) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
       printUsage(stdout);
+      return 0;
+    }
+    if (arg == "--build-info") {
+      std::printf("%s\n", hexapod::buildInfoJson().c_str());
       return 0;
     }
     if (arg == "--config" || arg == "--out") {

@@ -15,7 +15,7 @@ struct CliOptions {
   FaultInjection faults;    // --drop-targets, --drop-seed
 };
 
-enum class CliResult { Run, Help, Error };
+enum class CliResult { Run, Help, BuildInfo, Error };
 
 const char* usage();
 // On Error, `error` says what was wrong.
