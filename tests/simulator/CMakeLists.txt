@@ -22,6 +22,28 @@ add_executable(test_simulator_determinism
 target_include_directories(test_simulator_determinism PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_simulator_determinism PRIVATE hexapod_sim GTest::gtest_main)
 gtest_discover_tests(test_simulator_determinism PROPERTIES LABELS integration)
+# Both determinism tests again from other working directories and with a
+# larger environment: each moves the stack, and on the AVX-512 machine of
+# issue 13 that alone made them fail (from the clone's root, not from the
+# test's own build folder).
+string(REPEAT "x" 333 _padding)
+foreach(where source_root filesystem_root build_root padded_environment)
+  set(_dir ${CMAKE_BINARY_DIR})
+  set(_env "")
+  if(where STREQUAL "source_root")
+    set(_dir ${PROJECT_SOURCE_DIR})
+  elseif(where STREQUAL "filesystem_root")
+    set(_dir /)
+  elseif(where STREQUAL "padded_environment")
+    set(_env "HEXAPOD_LAYOUT_PADDING=${_padding}")
+  endif()
+  add_test(NAME Determinism.from_${where} COMMAND test_simulator_determinism WORKING_DIRECTORY ${_dir})
+  add_test(NAME LockstepLcm.determinism_from_${where}
+           COMMAND test_simulator_lcm --gtest_filter=LockstepLcm.TwoRunsWithTheSameInputsAreBitIdentical
+           WORKING_DIRECTORY ${_dir})
+  set_tests_properties(Determinism.from_${where} LockstepLcm.determinism_from_${where} PROPERTIES
+                       LABELS integration ENVIRONMENT "${_env}")
+endforeach()
 
 # The structured mobility against a dense computation from ODE's state.
 add_executable(test_simulator_mobility

@@ -40,3 +40,6 @@ hexapod_system_test(walking_each_gait_20s test_walking.py TestEachGait integrati
 hexapod_system_test(walking_transitions test_walking.py TestTransitions integration)
 hexapod_system_test(walking_speed_from_period test_walking.py test_doubling_the_period_halves_the_speed integration)
 hexapod_system_test(walking_convergence_from_random_phases test_walking.py test_lags_converge_from_random_phases integration)
+# Issue 13: a second clone at another path, default preset: the same run bit for
+# bit, and replay --check across the two builds.
+hexapod_system_test(two_builds_same_run test_two_builds.py "" integration)
