@@ -6,8 +6,10 @@ add_executable(motion_test
   dmp_test.cpp
   cpg_test.cpp
   gait_library_test.cpp
-  controller_test.cpp)
+  controller_test.cpp
+  determinism_test.cpp)
 target_link_libraries(motion_test PRIVATE hexapod_motion GTest::gtest_main)
+target_include_directories(motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(motion_test PRIVATE HEXAPOD_TRAIN_EXE="$<TARGET_FILE:hexapod-train>")
 add_dependencies(motion_test hexapod-train)
 gtest_discover_tests(motion_test PROPERTIES LABELS unit)
