@@ -29,6 +29,12 @@ add_library(hexapod_lcmtypes INTERFACE)
 add_dependencies(hexapod_lcmtypes hexapod_lcmtypes_gen)
 target_include_directories(hexapod_lcmtypes INTERFACE ${LCMTYPES_OUT}/cpp)
 target_link_libraries(hexapod_lcmtypes INTERFACE PkgConfig::LCM)
+# lcm-gen's decoders store each double through an int64_t pointer
+# (lcm_coretypes.h, __double_decode_array), which strict aliasing allows GCC
+# to ignore. At -O3 it did: a value-initialised joint_targets_t read back the
+# zeros it was initialised with, and `--check-log` compared 1 target of 201
+# (issue 13). Every user of the generated types turns the assumption off.
+target_compile_options(hexapod_lcmtypes INTERFACE -fno-strict-aliasing)
 
 set(HEXAPOD_TYPES_JAR ${LCMTYPES_OUT}/hexapod_types.jar)
 add_custom_command(

@@ -27,6 +27,41 @@ TEST(LcmTypes, SharedVectorRoundTripsThroughBytes) {
   EXPECT_EQ(encode(got), bytes);
 }
 
+// lcm-gen's decoders write each double through an int64_t pointer
+// (lcm_coretypes.h), which strict aliasing lets GCC ignore: with -O3 it read
+// a value-initialised message's doubles back as the zeros it had put there,
+// and `replay --check` compared one target of 201 (issue 13). The types'
+// target builds every user with -fno-strict-aliasing; this fails without it.
+// The pattern of checkLog: a fresh, zeroed message per event, its time
+// compared with the previous one's.
+int distinctTimes(const std::vector<std::vector<unsigned char>>& events) {
+  int distinct = 0;
+  double last_t = -1;
+  for (const auto& bytes : events) {
+    joint_targets_t received{};
+    if (received.decode(bytes.data(), 0, static_cast<int>(bytes.size())) != static_cast<int>(bytes.size())) continue;
+    if (received.t == last_t) continue;
+    last_t = received.t;
+    ++distinct;
+  }
+  return distinct;
+}
+
+TEST(LcmTypes, DecodingIntoAZeroedMessageOverwritesItsDoubles) {
+  std::vector<std::vector<unsigned char>> events;
+  joint_targets_t sent = vectorJointTargets();
+  for (int k = 0; k < 5; ++k) {
+    sent.t = 0.01 * (k + 1);
+    events.push_back(encode(sent));
+  }
+  EXPECT_EQ(distinctTimes(events), 5);
+  joint_targets_t received{};
+  ASSERT_EQ(received.decode(events.back().data(), 0, static_cast<int>(events.back().size())),
+            static_cast<int>(events.back().size()));
+  EXPECT_EQ(received.t, sent.t);
+  for (int j = 0; j < 12; ++j) EXPECT_EQ(received.q[j], sent.q[j]) << j;
+}
+
 TEST(LcmTypes, DecodingBytesAsAnotherTypeFailsCleanly) {
   const auto targets = encode(vectorJointTargets());
   const auto state = encode(vectorRobotState());
