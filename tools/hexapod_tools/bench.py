@@ -28,6 +28,10 @@ def add_arguments(parser):
                         help="where to write the table (default docs/benchmarks.md; with --only, nowhere "
                              "unless given, so a partial run does not replace the full table)")
     parser.add_argument("--only", help="regex: run only the rows whose key matches")
+    parser.add_argument("--compare", metavar="PRESET_OR_BUILD_DIR",
+                        help="also run the compute-bound rows (tick, train, sim, stack) with another build, "
+                             "e.g. native (build/native: tools/hexapod build --preset native), and write "
+                             "both side by side")
 
 
 def say(msg):
@@ -57,6 +61,32 @@ def google_benchmark(binary, filter_regex, repetitions, extra=()):
     return rows, " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd))
 
 
+def build_info(build_dir=None) -> dict:
+    """The instruction level and flags a build's controller reports (--build-info)."""
+    exe = (Path(build_dir) / "bin" if build_dir else paths.bin_dir()) / "hexapod-controller"
+    try:
+        out = subprocess.run([str(exe), "--build-info"], capture_output=True, text=True, timeout=10)
+        return json.loads(out.stdout.strip().splitlines()[-1])
+    except (OSError, ValueError, IndexError, subprocess.TimeoutExpired):
+        return {}
+
+
+def describe_build(info: dict) -> str:
+    if not info:
+        return "unknown build (no --build-info)"
+    march = info["march"] if info["march"] == info["isa"] else f"{info['isa']} ({info['march']})"
+    return f"{march}, {info['compiler']}, `{info['flags']}`"
+
+
+def compare_build_dir(name: str) -> Path:
+    path = Path(name)
+    if not path.is_dir():
+        path = paths.ROOT / "build" / name
+    if not (path / "bin" / "hexapod-controller").exists():
+        raise SystemExit(f"bench: --compare {name}: no build at {path} (build it: tools/hexapod build --preset {name})")
+    return path
+
+
 def to_ns(row):
     scale = {"ns": 1, "us": 1e3, "ms": 1e6, "s": 1e9}[row["time_unit"]]
     return row["real_time"] * scale
@@ -69,6 +99,8 @@ class Bench:
         self.only = re.compile(args.only) if args.only else None
         self.rows = []  # (key, what, goal, measured, verdict, command)
         self.notes = []
+        self.build = build_info()
+        self.compared = None  # (build info, Bench) of --compare
 
     def wanted(self, key):
         return self.only is None or self.only.search(key)
@@ -233,12 +265,27 @@ class Bench:
             "",
             "## Figures against the goals",
             "",
+            f"Build: {describe_build(self.build)}. Every figure in this table is of that build; "
+            "real-time factors are simulated time over wall-clock time.",
+            "",
             "| what | goal | measured | verdict | command |",
             "|---|---|---|---|---|",
         ]
         for _, what, goal, measured, verdict, cmd in self.rows:
             cell = cmd.replace("|", "\\|")  # a pipe would end the table cell
             lines.append(f"| {what} | {goal} | {measured} | {verdict} | `{cell}` |")
+        if self.compared:
+            info, other = self.compared
+            theirs = {key: measured for key, _, _, measured, _, _ in other.rows}
+            lines += ["", f"## The default level against {info.get('isa', 'another build')}", "",
+                      "The compute-bound rows again, in the same invocation, with a second build of the same "
+                      "commit. Logs replay bit for bit only between builds of one level (docs/determinism.md).",
+                      "", f"- left: {describe_build(self.build)}", f"- right: {describe_build(info)}", "",
+                      "| what | left | right |", "|---|---|---|"]
+            for key, what, _, measured, _, _ in self.rows:
+                if key in theirs:
+                    lines.append(f"| {what} | {measured} | {theirs[key]} |")
+            self.notes += other.notes
         if self.notes:
             lines += ["", "## Notes", ""] + [f"```\n{n}\n```" for n in self.notes]
         path.write_text("\n".join(lines) + "\n")
@@ -279,6 +326,26 @@ def main(args) -> int:
             except (subprocess.CalledProcessError, OSError, ValueError, SystemExit) as err:
                 bench.notes.append(f"{key} failed: {err}")
                 say(f"{key} failed: {err}")
+    if args.compare:
+        other_dir = compare_build_dir(args.compare)
+        saved = os.environ.get("HEXAPOD_BUILD_DIR")
+        os.environ["HEXAPOD_BUILD_DIR"] = str(other_dir)
+        try:
+            other = Bench(args)
+            say(f"the same compute-bound rows with {describe_build(other.build)}")
+            for key, step in steps[:4]:
+                if other.wanted(key):
+                    say(f"running {key} ({args.compare}) ...")
+                    try:
+                        step.__func__(other)
+                    except (subprocess.CalledProcessError, OSError, ValueError, SystemExit) as err:
+                        other.notes.append(f"{key} ({args.compare}) failed: {err}")
+            bench.compared = (other.build, other)
+        finally:
+            if saved is None:
+                os.environ.pop("HEXAPOD_BUILD_DIR")
+            else:
+                os.environ["HEXAPOD_BUILD_DIR"] = saved
     out = args.out or (None if args.only else paths.ROOT / "docs" / "benchmarks.md")
     if out:
         bench.write(out)
