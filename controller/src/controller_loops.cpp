@@ -232,9 +232,13 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
             joint = j;
           }
         }
-        std::printf("check: FAIL: first difference at tick seq %lld (t = %.6f s), joint %d: logged q %.17g, re-run q %.17g\n",
-                    static_cast<long long>(logged.seq), logged.t, joint,
-                    joint >= 0 ? logged.q[joint] : 0.0, joint >= 0 ? mine.q[joint] : 0.0);
+        // Both fields of the joint: a difference in the last bit of qd alone
+        // would otherwise print two equal angles.
+        std::printf("check: FAIL: first difference at tick seq %lld (t = %.6f s), joint %d: logged q %.17g qd %.17g, "
+                    "re-run q %.17g qd %.17g\n",
+                    static_cast<long long>(logged.seq), logged.t, joint, joint >= 0 ? logged.q[joint] : 0.0,
+                    joint >= 0 ? logged.qd[joint] : 0.0, joint >= 0 ? mine.q[joint] : 0.0,
+                    joint >= 0 ? mine.qd[joint] : 0.0);
         return 1;
       }
       ++compared;
