@@ -1,7 +1,13 @@
 # Whole-system tests: real processes (logger, simulator, controller) talking
-# over LCM in a network namespace each test makes for itself, driven through
+# over LCM in a network namespace each test makes for itself (named as root,
+# rootless otherwise: tools/hexapod_tools/netns.py), driven through
 # `tools/hexapod run`. They run under ctest with the project's Python.
 set(HEXAPOD_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python of the tools' virtual environment")
+# pytest exits 0 when everything it selected was skipped (no root, no multicast
+# route, a tool missing); tests/system/conftest.py then exits with this code
+# instead, so that ctest reports the test as skipped, not passed. 77 is the
+# automake convention for a skipped test.
+set(HEXAPOD_SYSTEM_TEST_SKIP_CODE 77)
 
 # `selector` picks one test (or class) in `file`; "" runs the whole file.
 function(hexapod_system_test name file selector labels)
@@ -10,20 +16,28 @@ function(hexapod_system_test name file selector labels)
     set(target ${target}::${selector})
   endif()
   add_test(NAME system.${name}
-    COMMAND ${HEXAPOD_PYTHON} -m pytest -q -p no:cacheprovider ${target})
+    COMMAND ${HEXAPOD_PYTHON} -m pytest -q -rs -p no:cacheprovider ${target})
   # Real-time runs measure timing: they run alone, not beside other tests.
   if("realtime" IN_LIST labels)
     set_tests_properties(system.${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
+  # Label sched_fifo: the test's bounds are a claim about real-time priority,
+  # which a process without it cannot meet on a busy machine; conftest.py skips
+  # it where SCHED_FIFO cannot be had (no root, no RLIMIT_RTPRIO).
+  set(needs "")
+  if("sched_fifo" IN_LIST labels)
+    set(needs sched_fifo)
+  endif()
   set_tests_properties(system.${name} PROPERTIES
     LABELS "${labels}"
-    ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs"
+    ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs;HEXAPOD_SKIP_EXIT_CODE=${HEXAPOD_SYSTEM_TEST_SKIP_CODE};HEXAPOD_TEST_NEEDS=${needs}"
+    SKIP_RETURN_CODE ${HEXAPOD_SYSTEM_TEST_SKIP_CODE}
     TIMEOUT 300)
 endfunction()
 
 hexapod_system_test(lockstep_tripod_10s test_run.py test_lockstep_tripod_walks_forward_with_a_complete_log integration)
 hexapod_system_test(realtime_100hz test_run.py test_realtime_overruns_stay_under_one_percent[100] "integration;realtime")
-hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime")
+hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime;sched_fifo")
 hexapod_system_test(gait_command_from_python test_run.py test_a_gait_command_from_python_changes_the_gait integration)
 hexapod_system_test(controller_sigkill test_run.py test_a_killed_controller_fails_the_run_and_keeps_the_log integration)
 hexapod_system_test(bad_inputs test_bad_inputs.py "" integration)

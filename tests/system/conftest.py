@@ -1,0 +1,99 @@
+"""Skips reach ctest's summary.
+
+ctest runs each system test as one pytest selection (tests/system/CMakeLists.txt),
+and pytest exits 0 when what it selected was skipped, so ctest would say
+"Passed" for a test that never ran. Under ctest (HEXAPOD_SKIP_EXIT_CODE set,
+with the same value as the test's SKIP_RETURN_CODE) a selection that skipped
+exits with that code instead, and ctest reports the test as skipped.
+
+A selection of which only part was skipped also exits with the skip code
+when nothing failed: "Passed" must mean that everything the ctest test stands
+for ran and passed. `-rs` prints which tests were skipped and why, and the
+line below says how many of the selection ran. A failure always wins: the exit
+code stays pytest's own.
+
+Run by hand, without the variable, pytest's exit codes are unchanged.
+
+HEXAPOD_TEST_NEEDS (from the ctest test's labels) names what a selection needs
+beyond a network namespace, which the tests decide for themselves:
+- sched_fifo: real-time priority for the simulator and the controller. Its
+  selection is skipped where they would be refused it.
+"""
+import os
+import resource
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+
+from hexapod_tools import netns  # noqa: E402
+
+_outcomes = {}  # nodeid -> "passed" | "failed" | "skipped", the worst of its phases
+
+
+def _skip_exit_code():
+    value = os.environ.get("HEXAPOD_SKIP_EXIT_CODE")
+    return int(value) if value else None
+
+
+def sched_fifo_unavailable() -> str:
+    """"" if the processes can run SCHED_FIFO at any priority they ask for, else why not."""
+    if netns.is_root():
+        return ""
+    soft, _ = resource.getrlimit(resource.RLIMIT_RTPRIO)
+    wanted = os.sched_get_priority_max(os.SCHED_FIFO)
+    if soft == resource.RLIM_INFINITY or soft >= wanted:
+        return ""
+    return (f"needs SCHED_FIFO for the simulator and controller (root, or an RLIMIT_RTPRIO of {wanted}; "
+            f"this user's is {soft}): its timing bounds are those of real-time priority")
+
+
+def pytest_collection_modifyitems(config, items):
+    needs = set(filter(None, os.environ.get("HEXAPOD_TEST_NEEDS", "").split(",")))
+    unknown = needs - {"sched_fifo"}
+    if unknown:
+        raise pytest.UsageError(f"HEXAPOD_TEST_NEEDS: unknown {sorted(unknown)}")
+    reason = sched_fifo_unavailable() if "sched_fifo" in needs else ""
+    if reason:
+        for item in items:
+            item.add_marker(pytest.mark.skip(reason=reason))
+
+
+def pytest_runtest_logreport(report):
+    # A skip comes in setup (a fixture) or in call; a failure in any phase,
+    # teardown included, makes the test failed.
+    if report.failed:
+        _outcomes[report.nodeid] = "failed"
+    elif report.skipped and _outcomes.get(report.nodeid) != "failed":
+        _outcomes[report.nodeid] = "skipped"
+    elif report.when == "call" and report.passed:
+        _outcomes.setdefault(report.nodeid, "passed")
+
+
+def _counts():
+    values = list(_outcomes.values())
+    return {k: values.count(k) for k in ("passed", "failed", "skipped")}
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    code = _skip_exit_code()
+    if code is None or exitstatus != pytest.ExitCode.OK:
+        return
+    counts = _counts()
+    if counts["skipped"] and not counts["failed"]:
+        session.exitstatus = code
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    code = _skip_exit_code()
+    counts = _counts()
+    # exitstatus is pytest's own or, depending on the hook order, already ours.
+    if code is None or not counts["skipped"] or counts["failed"] or exitstatus not in (pytest.ExitCode.OK, code):
+        return
+    total = sum(counts.values())
+    terminalreporter.write_line(
+        f"hexapod: {counts['skipped']} of {total} selected tests skipped ({counts['passed']} passed): "
+        f"exit code {code}, which ctest reports as skipped")
