@@ -9,7 +9,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 
-from hexapod_tools import paths  # noqa: E402
+from hexapod_tools import netns, paths  # noqa: E402
 
 paths.use_generated_types()
 
@@ -36,9 +36,23 @@ def run_command(out_dir: Path, *args) -> list:
 
 
 def run(out_dir: Path, *args, timeout=240) -> subprocess.CompletedProcess:
+    """`tools/hexapod run` on a network private to it. As root the run makes its
+    own namespace. Without root it would use a random host port, which needs a
+    multicast route and may meet another test's run; so it runs in a rootless
+    namespace where there is one, else on the host, else the test is skipped."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
-    return subprocess.run(run_command(out_dir, *args), capture_output=True, text=True,
-                          timeout=timeout, env=env)
+    command = run_command(out_dir, *args)
+    if netns.can_make_namespace() or "--lcm-url" in command:
+        return subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env)
+    unavailable = netns.namespace_unavailable()
+    if not unavailable:
+        with netns.namespace("hexapod-sys") as ns:
+            return subprocess.run(ns.cmd(*command, "--lcm-url", netns.PRIVATE_URL), capture_output=True,
+                                  text=True, timeout=timeout, env=env)
+    if not netns.has_multicast_route():
+        import pytest
+        pytest.skip(f"no multicast route on this host, and {unavailable}")
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env)
 
 
 def load_log(out_dir: Path):

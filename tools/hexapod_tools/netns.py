@@ -113,21 +113,25 @@ class RootlessNamespace(Namespace):
     by it. Entering needs the holder's pid; `--preserve-credentials` keeps the
     caller's uid and groups, and exec drops the namespace's capabilities."""
 
-    def __init__(self, prefix: str = "hexapod"):
+    def __init__(self, prefix: str = "hexapod", script: str = _HOLDER_SCRIPT):
+        """`script` (sh) sets the namespace up, prints a line starting with
+        "ready" and then reads its stdin; the rest of that line is kept in
+        `ready_words` (a script that makes more namespaces names their holders)."""
         self.name = unique_name(prefix)
         self.holder = subprocess.Popen(
-            ["unshare", "--user", "--map-current-user", "--keep-caps", "--net", "sh", "-c", _HOLDER_SCRIPT],
+            ["unshare", "--user", "--map-current-user", "--keep-caps", "--net", "sh", "-c", script],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        if self.holder.stdout.readline().strip() != "ready":
+        words = self.holder.stdout.readline().split()
+        if words[:1] != ["ready"]:
             self.holder.stdin.close()
             error = self.holder.stderr.read().strip()
             self.holder.wait()
             raise RuntimeError(f"a rootless network namespace (unshare --user --net) failed: "
                                f"{error or f'exit code {self.holder.returncode}'}")
+        self.ready_words = words[1:]
         self.holder.stdout.close()
         self.holder.stderr.close()
-        self.prefix = ["nsenter", f"--target={self.holder.pid}", "--user", "--net",
-                       "--preserve-credentials", "--"]
+        self.prefix = enter_prefix(self.holder.pid)
 
     def delete(self) -> None:
         # Processes still inside keep the namespace until they end, as with
@@ -139,6 +143,12 @@ class RootlessNamespace(Namespace):
             except subprocess.TimeoutExpired:
                 self.holder.kill()
                 self.holder.wait()
+
+
+def enter_prefix(pid: int) -> list:
+    """The command prefix that enters the user and network namespaces of `pid`
+    (a rootless namespace's holder, or a process it started in another one)."""
+    return ["nsenter", f"--target={pid}", "--user", "--net", "--preserve-credentials", "--"]
 
 
 @functools.lru_cache(maxsize=None)
