@@ -1,6 +1,8 @@
 """Gait metrics on synthetic logs whose answers are known (tolerances as in docs/tools.md)."""
 import math
 
+import hexapod
+import lcm
 import numpy as np
 import pytest
 
@@ -155,8 +157,13 @@ def test_contact_chatter_is_not_counted_as_a_step(tmp_path):
 
 
 def test_no_states_gives_an_error_entry_not_an_exception(tmp_path):
-    path = tmp_path / "empty.lcmlog"
-    path.write_bytes(b"")
+    # A valid log with no state in it (an empty file is not a log: logread refuses it).
+    path = tmp_path / "no_states.lcmlog"
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    cmd = hexapod.gait_command_t()
+    cmd.utime, cmd.gait, cmd.period, cmd.transition_s = synthetic.BASE_UTIME, "ripple", 0.0, 1.0
+    log.write_event(synthetic.BASE_UTIME, "HEXAPOD_GAIT_COMMAND", cmd.encode())
+    log.close()
     data = logread.read_log(path, progress=False)
     m = metrics.gait_metrics(data, logread.load_config(path))
     assert m["samples"] == 0 and "no states" in m["error"]
