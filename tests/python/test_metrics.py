@@ -174,3 +174,22 @@ def test_quaternion_to_roll_pitch_yaw_round_trip():
     for roll, pitch, yaw in rng.uniform([-1, -1.2, -3], [1, 1.2, 3], size=(50, 3)):
         r, p, y = metrics.quat_to_rpy([synthetic.quat_from_rpy(roll, pitch, yaw)])
         assert (r[0], p[0], y[0]) == pytest.approx((roll, pitch, yaw), abs=1e-9)
+
+
+def test_touchdown_times_are_where_each_leg_enters_stance(tmp_path):
+    # Leg i's phase is 2 pi (t + offset) / T - lag_i (synthetic.py), so it touches down at
+    # t = (k + lag_i / 360) T - offset; an edge is placed between the samples around it.
+    p = synthetic.Params(schedule=[(0.0, "wave")], duration_s=6.0)
+    data, _, _ = measure(tmp_path, p)
+    period = p.period_s["wave"]
+    for t0, t1 in ((None, None), (2.0, 4.0)):
+        lo, hi = (0.0, p.duration_s) if t0 is None else (t0, t1)
+        tds = metrics.touchdown_times(data, t0, t1)
+        assert len(tds) == 6
+        for leg, lag in enumerate(synthetic.LAGS_DEG["wave"]):
+            k = np.arange(-1, p.duration_s / period + 2)
+            expected = (k + lag / 360.0) * period - p.time_offset_s
+            # A touchdown needs a sample on each side of it inside the window (samples fall on lo and hi).
+            expected = expected[(expected > lo) & (expected < hi)]
+            assert len(tds[leg]) == len(expected), (leg, tds[leg], expected)
+            assert np.max(np.abs(tds[leg] - expected)) <= p.dt_s / 2 + 1e-9, (leg, tds[leg], expected)

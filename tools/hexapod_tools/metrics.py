@@ -147,6 +147,24 @@ def touchdown_lags(touchdowns_by_leg):
     return starts, lags
 
 
+def touchdown_times(data, t0=None, t1=None, debounce_s=DEBOUNCE_S):
+    """Per leg (0..5), the touchdown times (s, simulation time) in the states' contact flags
+    with t0 <= t <= t1 (default: the whole log), debounced and placed as the gait metrics do."""
+    st = data.state
+    t_all = np.asarray(st.t, dtype=float)
+    if t_all.size < 2:
+        return [np.zeros(0) for _ in range(6)]
+    lo = t_all[0] if t0 is None else t0
+    hi = t_all[-1] if t1 is None else t1
+    mask = _in_window(t_all, lo, hi, True)
+    t = t_all[mask]
+    if t.size < 2:
+        return [np.zeros(0) for _ in range(6)]
+    dt = float(np.median(np.diff(t)))
+    raw = np.asarray(st.contact, dtype=bool)[mask]
+    return [contact_edges(debounce(raw[:, leg], dt, debounce_s), t)[0] for leg in range(6)]
+
+
 def cpg_lags_deg(phase):
     """(K, 6) lags of each leg against leg 1 from the CPG phases: (phi_1 - phi_i) mod 2 pi, deg."""
     phase = np.asarray(phase, dtype=float).reshape(-1, 6)
