@@ -25,6 +25,38 @@ DURATION_S = 20
 MAX_TICK_STEP_DEG = 1.25 * 5.4
 
 
+# Touchdown lags (the feet, from HEXAPOD_STATE contact) may differ from Table 4.1's
+# by the same 10 deg as TestEachGait allows in steady state: the lock-step gaits
+# settle 3.6 (ripple) to 7.2 deg (tripod) off.
+TOUCHDOWN_LAG_TOL_DEG = 10.0
+
+
+def _steps(touchdowns, period):
+    """Per leg, the touchdowns that begin a step. A touchdown less than a quarter
+    cycle after the leg's previous one is the foot bouncing on landing, not a
+    new step (the lock-step tripod after wave lifts leg 1 for 20 ms, 0.1 s after
+    it lands); counted as a step it would end leg 1's cycle early and skew
+    every lag measured in it."""
+    out = []
+    for td in touchdowns:
+        kept = []
+        for x in td:
+            if not kept or x - kept[-1] >= 0.25 * period:
+                kept.append(x)
+        out.append(np.array(kept))
+    return out
+
+
+def _touchdown_lag_errors(data, gait, period, t0=None, t1=None):
+    """(leg-1 cycle start times, largest lag error of each cycle, deg): each leg's lag
+    from its touchdown in leg 1's cycle (metrics.touchdown_lags) against Table 4.1's.
+    A cycle in which some leg does not touch down counts as 180 deg off."""
+    starts, lags = metrics.touchdown_lags(_steps(metrics.touchdown_times(data, t0, t1), period))
+    expected = np.array(metrics.expected_lags_deg(gait))
+    err = np.abs(metrics.circ_diff_deg(lags, expected))
+    return starts, np.where(np.isnan(err), 180.0, err).max(axis=1)
+
+
 def _config():
     return yaml.safe_load(paths.default_config().read_text())
 
@@ -87,11 +119,13 @@ class TestEachGait:
 # ------------------------------------------------------------------ transitions
 
 SCHEDULE = "0:tripod,8:ripple,16:wave,24:tripod"
+TRANSITIONS_S = 32
+SWITCHES = [(float(t), g) for t, g in (e.split(":") for e in SCHEDULE.split(","))][1:]
 
 
 @pytest.fixture(scope="module")
 def transition_run():
-    data, config = _walk("transitions", "--schedule", SCHEDULE, "--duration", 32)
+    data, config = _walk("transitions", "--schedule", SCHEDULE, "--duration", TRANSITIONS_S)
     return data, config
 
 
@@ -99,15 +133,21 @@ class TestTransitions:
     """Tripod, ripple, wave, tripod in one run (shared by these checks)."""
 
     def test_transitions_reach_the_new_lags_within_two_cycles(self, transition_run):
+        # Judged by the feet: every leg-1 cycle that begins two cycles or more
+        # after the switch (and ends before the next) has each leg touching down
+        # at the new gait's Table 4.1 lag.
         data, config = transition_run
         period = config["gait"]["period_s"]
-        t_cpg = metrics.channel_time(data, data.cpg)
-        lags = np.degrees(np.mod(data.cpg.phase[:, [0]] - data.cpg.phase, 2 * math.pi))
-        for start, gait in [(8, "ripple"), (16, "wave"), (24, "tripod")]:
-            expected = np.array(metrics.expected_lags_deg(gait))
-            after = (t_cpg >= start + 2 * period) & (t_cpg < start + 8 - 0.01)
-            err = np.abs((lags[after] - expected + 180.0) % 360.0 - 180.0).max()
-            assert err < 10.0, f"{gait} at {start} s: CPG lags {err:.1f} deg off 2 cycles after the switch"
+        ends = [s for s, _ in SWITCHES[1:]] + [TRANSITIONS_S]
+        for (start, gait), end in zip(SWITCHES, ends):
+            starts, err = _touchdown_lag_errors(data, gait, period, start, end)
+            judged = starts >= start + 2 * period - 1e-9
+            print(f"{gait} at {start} s: touchdown lag error per cycle from {start + 2 * period} s: "
+                  f"{np.round(err[judged], 1)} deg")
+            assert np.count_nonzero(judged) >= 4, f"{gait} at {start} s: only {np.count_nonzero(judged)} cycles"
+            worst = err[judged].max()
+            assert worst <= TOUCHDOWN_LAG_TOL_DEG, \
+                f"{gait} at {start} s: touchdown lags {worst:.1f} deg off two cycles after the switch"
 
 
     def test_transitions_do_not_fall(self, transition_run):
@@ -161,13 +201,25 @@ def test_lags_converge_from_random_phases(tmp_path, monkeypatch):
     build = _build_dir_with_random_phases(tmp_path / "build", seed=7)
     monkeypatch.setenv("HEXAPOD_BUILD_DIR", str(build))
     data, config = _walk("random_phases", "--gait", "tripod", "--duration", 10)
-    t = metrics.channel_time(data, data.cpg)
-    lags = np.degrees(np.mod(data.cpg.phase[:, [0]] - data.cpg.phase, 2 * math.pi))
-    err = np.abs((lags - np.array(metrics.expected_lags_deg("tripod")) + 180.0) % 360.0 - 180.0).max(axis=1)
-    assert err[0] > 20.0, "the run did not start off the limit cycle"
-    within = np.nonzero(err > 1.0)[0]
-    converged_at = t[within[-1] + 1] if len(within) else t[0]
-    print(f"initial largest lag error {err[0]:.1f} deg; within 1 deg from t = {converged_at:.2f} s")
+    # The premise, from the controller's phases: the run starts off the limit cycle.
+    lags = metrics.cpg_lags_deg(data.cpg.phase[:1])
+    start_err = np.abs(metrics.circ_diff_deg(lags, metrics.expected_lags_deg("tripod"))).max()
+    assert start_err > 20.0, "the run did not start off the limit cycle"
+    # The verdict, from the feet: the touchdown lags reach Table 4.1's tripod and
+    # stay there. Cycles are counted once the legs are stepping (after the
+    # amplitude ramp-in, gait.transition_s): before, every foot is down.
+    period = config["gait"]["period_s"]
+    starts, err = _touchdown_lag_errors(data, "tripod", period)
+    stepping = starts >= config["gait"]["transition_s"]
+    starts, err = starts[stepping], err[stepping]
+    assert len(starts) > 0, "the legs never stepped"
+    off = np.flatnonzero(err > TOUCHDOWN_LAG_TOL_DEG)
+    # The first cycle from which every cycle is within the tolerance (inf: the last one is not).
+    first_good = off[-1] + 1 if len(off) else 0
+    converged_at = starts[first_good] if first_good < len(starts) else math.inf
+    print(f"initial largest CPG lag error {start_err:.1f} deg; touchdown lag error per cycle "
+          f"{np.round(err, 1)} deg; within {TOUCHDOWN_LAG_TOL_DEG:g} deg from t = {converged_at:.2f} s")
     assert converged_at < 5.0
+    assert np.count_nonzero(starts >= converged_at) >= 4, "too few cycles after convergence to judge"
     m = metrics.gait_metrics(data, config, settle_s=6.0)
     assert m["body_height_m"]["min"] > 0.7 * config["robot"]["stand_height_m"]
