@@ -11,7 +11,11 @@ import pytest
 
 from system_support import OUT, ROOT, config_with, load_log, run, run_command, run_summary
 
-from hexapod_tools import netns
+from hexapod_tools import logread, metrics, netns
+
+# Start-up (the controller's amplitude ramp-in, 1 s, and the first steps) is left
+# out of the speed and height checks, as in test_walking.py.
+SETTLE_S = 4.0
 
 
 def assert_complete(out_dir):
@@ -22,6 +26,23 @@ def assert_complete(out_dir):
     return summary
 
 
+def assert_every_message_in_the_log(data):
+    """Read from the log itself, not from run.json: each state, target and CPG
+    message from seq 0 to the last, none missing or repeated."""
+    for name in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"):
+        seq = data.channels[name].seq
+        assert len(seq) > 0 and seq[0] == 0, f"{name}: first seq {seq[:1]}"
+        assert logread.seq_gaps(data)[name] == [], f"{name}: seq gaps {logread.seq_gaps(data)[name][:5]}"
+
+
+def walking_window(out_dir, data):
+    """The gait metrics of the settled walk (SETTLE_S on) and of the whole run, with the run's config."""
+    config = logread.load_config(out_dir / "hexapod.lcmlog")
+    m = metrics.gait_metrics(data, config, settle_s=SETTLE_S)
+    (segment,) = m["segments"]
+    return config, segment, m
+
+
 def test_lockstep_tripod_walks_forward_with_a_complete_log():
     out = OUT / "lockstep_tripod_10s"
     result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 10, "--quiet")
@@ -29,13 +50,22 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
     assert result.stdout.strip().splitlines()[-1] == f"log: {out / 'hexapod.lcmlog'}"
     assert_complete(out)
     data = load_log(out)
-    t, x = data.state.t, data.state.body_pos[:, 0]
-    assert t[-1] == pytest.approx(10.0, abs=0.02)
-    # Forward by a clear margin: more than a quarter of the design speed over the last 6 s.
-    late = t > 4.0
-    speed = np.polyfit(t[late], x[late], 1)[0]
-    assert speed > 0.05, f"forward speed {speed:.3f} m/s"
-    assert len(data.targets.t) >= 1000  # one target per 10 ms tick
+    assert_every_message_in_the_log(data)
+    t = data.state.t
+    assert t[-1] == pytest.approx(10.0, abs=0.02), "the simulation ran to its end"
+    config, m, _ = walking_window(out, data)
+    # Lock-step: the controller answered every state (each time the simulation
+    # reached, but perhaps the last, which ends the run) with one target for
+    # that time, and sent none for a time the simulation never reached.
+    period = 1.0 / config["controller"]["rate_hz"]
+    ticks = np.unique(np.round(t / period).astype(int))
+    answered = np.round(data.targets.t / period).astype(int)
+    assert np.array_equal(np.unique(answered), ticks[:-1]) or np.array_equal(np.unique(answered), ticks), \
+        f"targets for {len(np.unique(answered))} of {len(ticks)} state times"
+    assert len(answered) == len(np.unique(answered)), "one target per tick"
+    # Forward, by half the design speed at least (TestEachGait holds it within 15 %).
+    ratio = m["forward_speed_m_s"] / m["design_speed_m_s"]
+    assert ratio > 0.5, f"forward speed {m['forward_speed_m_s']:.3f} m/s, design {m['design_speed_m_s']:.3f} m/s"
 
 
 @pytest.mark.parametrize("rate_hz", [100, 1000])
