@@ -11,6 +11,7 @@ import pytest
 
 from system_support import OUT, ROOT, config_with, load_log, run, run_command, run_summary
 
+import hexapod  # the build's generated LCM types (system_support puts them on the path)
 from hexapod_tools import logread, metrics, netns
 
 # Start-up (the controller's amplitude ramp-in, 1 s, and the first steps) is left
@@ -68,8 +69,23 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
     assert ratio > 0.5, f"forward speed {m['forward_speed_m_s']:.3f} m/s, design {m['design_speed_m_s']:.3f} m/s"
 
 
+# Missed cycles (deadlines a process skipped after waking late) may be at most
+# 1 % of each process's cycles. A skipped deadline is not made up: the process's
+# own clock (the controller's CPG time, the simulation time) falls that far
+# behind the wall clock, and 1 % of this 10 s run is 0.1 s, a tenth of a gait
+# cycle. A missed controller cycle is also a target sent late; the tripod is
+# shown to keep its speed within 10 % with 10 % of its targets dropped
+# (test_reliability's target_loss_10pct), ten times this share. Late targets
+# that trip the watchdog are checked on their own.
+MISSED_CYCLES_MAX_FRACTION = 0.01
+
+
 @pytest.mark.parametrize("rate_hz", [100, 1000])
 def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
+    """Real time at rate_hz for 10 s: the robot walks the tripod (distance against the design
+    speed, body height), the simulator's watchdog never holds once the controller is up,
+    missed cycles and overruns stay under 1 % and the log holds every message. Latency
+    figures (wake p99 and the like) are goals of `tools/hexapod bench`, not checked here."""
     out = OUT / f"realtime_{rate_hz}hz"
     # A 1 kHz control period holds one 1 ms physics step (the step must divide it).
     edits = {"controller.rate_hz": float(rate_hz)}
@@ -79,12 +95,41 @@ def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
     result = run(out, "--mode", "realtime", "--gait", "tripod", "--duration", 10, "--config", config, "--quiet")
     assert result.returncode == 0, result.stdout + result.stderr
     assert_complete(out)
-    stats = load_log(out).controller_stats
-    cycles, overruns = int(np.sum(stats.cycles)), int(np.sum(stats.overruns))
-    assert cycles >= 0.95 * 10 * rate_hz
-    print(f"{rate_hz} Hz: {cycles} cycles, {overruns} overruns, {int(np.sum(stats.missed_cycles))} missed, "
-          f"wake latency p99 (worst window) {int(np.max(stats.wake_latency_p99_ns))} ns")
+    data = load_log(out)
+    assert_every_message_in_the_log(data)
+    ctl, sim = data.controller_stats, data.sim_stats
+    cycles, overruns, missed = int(np.sum(ctl.cycles)), int(np.sum(ctl.overruns)), int(np.sum(ctl.missed_cycles))
+    sim_cycles, sim_missed = int(np.sum(sim.cycles)), int(np.sum(sim.missed_cycles))
+    run_config, m, whole = walking_window(out, data)
+    forward = m["forward_speed_m_s"] * m["duration_s"]
+    design = m["design_speed_m_s"] * m["duration_s"]
+    print(f"{rate_hz} Hz: forward {forward:.3f} m in {m['duration_s']:.1f} s (design {design:.3f} m); body height "
+          f"{whole['body_height_m']['min']:.4f}-{m['body_height_m']['max']:.4f} m; watchdog {sim.watchdog.tolist()}; "
+          f"controller {cycles} cycles, {overruns} overruns, {missed} missed; simulator {sim_cycles} cycles, "
+          f"{sim_missed} missed")
+
+    # The watchdog: Waiting until the first target, then Ok to the end, never Holding
+    # or Standing (targets late by target_timeout_s, or lost).
+    ok = np.flatnonzero(sim.watchdog == hexapod.loop_stats_t.WATCHDOG_OK)
+    assert ok.size > 0, f"the simulator never had targets: watchdog {sim.watchdog.tolist()}"
+    after = sim.watchdog[ok[0]:]
+    held = np.isin(after, [hexapod.loop_stats_t.WATCHDOG_HOLDING, hexapod.loop_stats_t.WATCHDOG_STANDING])
+    assert not held.any(), \
+        f"the watchdog held at simulation t = {sim.t[ok[0]:][held].tolist()} s: watchdog {sim.watchdog.tolist()}"
+
+    assert missed <= MISSED_CYCLES_MAX_FRACTION * cycles, f"controller missed {missed} of {cycles} cycles"
+    assert sim_missed <= MISSED_CYCLES_MAX_FRACTION * sim_cycles, f"simulator missed {sim_missed} of {sim_cycles}"
     assert overruns < 0.01 * cycles
+
+    # It walked: forward over the settled window within 30 % of what the design speed
+    # (2 A / (beta T)) gives; generous, since lock-step holds it within 15 % (test_walking)
+    # and real time adds late targets.
+    assert 0.7 * design <= forward <= 1.3 * design, f"forward {forward:.3f} m, design {design:.3f} m"
+    # The body stayed up (above 70 % of the standing height all run, as test_walking's
+    # falls) and on its feet (never 5 % above the standing height once walking: no hop).
+    stand = run_config["robot"]["stand_height_m"]
+    assert whole["body_height_m"]["min"] > 0.7 * stand, whole["body_height_m"]
+    assert m["body_height_m"]["max"] < 1.05 * stand, m["body_height_m"]
 
 
 @pytest.fixture
