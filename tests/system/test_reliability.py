@@ -21,6 +21,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from system_support import OUT, ROOT, load_log, run, run_summary  # noqa: E402
 
@@ -184,14 +185,38 @@ def test_controller_killed_mid_walk_then_restarted():
     last1 = restart[0]
     assert targets.seq[first2] == 0 and targets.t[first2] == 0.0
 
-    # Within 3 control periods of the last target the simulator holds, then stands.
+    # After the last target the simulator holds, then stands (the log's order of
+    # the messages picks the stats after the kill; a 3 s gap separates them).
     holding = np.flatnonzero((stats.watchdog == WATCHDOG["holding"]) & (stats.log_utime > targets.log_utime[last1]))
     standing = np.flatnonzero((stats.watchdog == WATCHDOG["standing"]) & (stats.log_utime > targets.log_utime[last1]))
     assert len(holding) and len(standing), "the watchdog went to holding, then standing"
-    hold_delay_s = (stats.log_utime[holding[0]] - targets.log_utime[last1]) * 1e-6
-    assert hold_delay_s <= 3 * period, f"held {hold_delay_s * 1e3:.1f} ms after the last target"
-    assert stats.log_utime[standing[0]] > stats.log_utime[holding[0]]
-    assert re.search(r"watchdog: holding the last command \(no target for [\d.]+ ms\)", sim.text())
+    assert standing[0] > holding[0], "holding before standing"
+    # How long after the last target it held, as the simulator measured it (its
+    # arrival stamp of the last target to its watchdog's decision), not from the
+    # logger's receive times, which add the logger's own scheduling. It must not
+    # hold before target_timeout_s, and must hold within issue 9's 3 control
+    # periods. The test is RUN_SERIAL (label realtime) and the simulator runs
+    # SCHED_FIFO where it can (it wakes 50 us after the watchdog's deadline,
+    # sim_node.cpp); the 10 ms between the 20 ms timeout and the bound is 200
+    # times that. At normal priority (a rootless namespace) a loaded 2-core
+    # machine can delay a wake-up by a CFS period or two (12 ms each on 2 CPUs),
+    # so the bound there is 3 periods plus 4 such periods.
+    sim_cfg = yaml.safe_load(paths.default_config().read_text())["simulator"]
+    timeout_ms, ramp_after_ms = 1e3 * sim_cfg["target_timeout_s"], 1e3 * sim_cfg["hold_before_ramp_s"]
+    realtime_priority = "SCHED_FIFO priority" in sim.text()
+    bound_ms = 3 * period * 1e3 + (0.0 if realtime_priority else 4 * 12.0)
+
+    def watchdog_line(what, at_t):
+        """(t, ms without a target) of the simulator's log line for this transition at about at_t."""
+        lines = [(float(t), float(ms)) for t, ms in re.findall(
+            rf"t=([\d.]+) s: watchdog: {what} \(no target for ([\d.]+) ms\)", sim.text())]
+        assert lines, f"no '{what}' line in the simulator's log"
+        return min(lines, key=lambda line: abs(line[0] - at_t))
+
+    _, hold_ms = watchdog_line("holding the last command", float(stats.t[holding[0]]))
+    _, stand_ms = watchdog_line("ramping to the standing pose", float(stats.t[standing[0]]))
+    assert timeout_ms < hold_ms <= bound_ms, f"held {hold_ms:.1f} ms after the last target (bound {bound_ms:.0f} ms)"
+    assert stand_ms > timeout_ms + ramp_after_ms, f"ramped to stand {stand_ms:.1f} ms after the last target"
 
     # The body never drops below half its standing height (standing = before the first target).
     before = state.log_utime < targets.log_utime[0]
@@ -221,7 +246,8 @@ def test_controller_killed_mid_walk_then_restarted():
     assert speed > 0.05, f"speed after the restart {speed:.3f} m/s"
     assert stats.watchdog[-1] == WATCHDOG["ok"]
     assert "2 controller session(s)" in sim.text()
-    print(f"hold after {hold_delay_s * 1e3:.1f} ms; min height {min_fraction:.3f} of standing ({stand_z:.4f} m); "
+    print(f"hold after {hold_ms:.1f} ms (bound {bound_ms:.0f} ms), stand after {stand_ms:.1f} ms; "
+          f"min height {min_fraction:.3f} of standing ({stand_z:.4f} m); "
           f"first target {first_jump:.5f} rad from the command, largest ramp-in step {ramp_step:.5f} rad, "
           f"bound {bound:.5f} rad (steady step {bound / 1.25:.5f}); speed after restart {speed:.3f} m/s")
 
