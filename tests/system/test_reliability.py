@@ -481,11 +481,26 @@ def test_processes_run_as_nobody_and_carry_on_without_realtime_priority():
 def test_a_burst_of_gait_commands_is_mostly_refused():
     out, sim, ctl, burst = unprivileged()
     data = load_log(out)
-    assert len(data.commands.log_utime) == burst["sent"] == 20
+    sent = burst["sent"]
+    assert len(data.commands.log_utime) == sent == 20
     accepted = ctl.text().count("gait command: ")
     rejected = int(data.controller_stats.rejected_messages[-1])
-    assert accepted <= 2 and rejected >= burst["sent"] - 2, ctl.text()
+    # The controller accepts a command at most every gait_command_min_interval_s of
+    # its own clock. How many of the burst that lets through depends on how long
+    # the burst took to arrive, which is wall time: the sender's own measure of
+    # its burst (a few ms unloaded) sets the bound, plus one for the first command
+    # and one for arrivals that an interval boundary splits, or that the receive
+    # path delays (the controller runs at normal priority here, as nobody).
+    interval = yaml.safe_load(paths.default_config().read_text())["controller"]["gait_command_min_interval_s"]
+    allowed = 2 + int(burst["seconds"] // interval)
+    assert 1 <= accepted <= allowed, f"{accepted} accepted of a {burst['seconds'] * 1e3:.1f} ms burst: {ctl.text()}"
+    assert accepted < sent / 2, "mostly refused"
+    # Every command is either taken or counted as refused (this run sends nothing invalid).
+    assert rejected == sent - accepted, f"{rejected} refused, {accepted} accepted of {sent}"
     assert "too many gait commands (rate limit)" in ctl.text()
+    # What was taken took effect: the burst starts with ripple, and the walk is tripod before.
+    assert re.search(r"gait command: ripple", ctl.text()), ctl.text()
+    assert np.any(data.targets.gait == 1), "the targets never switched to ripple"
     print(f"burst of {burst['sent']} in {burst['seconds'] * 1e3:.1f} ms: {accepted} accepted, {rejected} refused")
 
 
