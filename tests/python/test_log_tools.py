@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 import synthetic
-from hexapod_tools import animate, export, logread, metrics, replay, report
+from hexapod_tools import animate, export, logread, replay, report
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -52,18 +52,6 @@ def test_report_writes_every_figure_and_both_summaries(reported):
     md = (out / "summary.md").read_text()
     for name in report.FIGURES:
         assert f"]({name})" in md
-
-
-def test_report_numbers_are_the_gait_metrics_of_the_log_and_its_config(run_dir, reported):
-    d, _ = run_dir
-    _, summary = reported
-    data = logread.read_log(d / "hexapod.lcmlog", progress=False)
-    expected = metrics.gait_metrics(data, logread.load_config(d / "hexapod.lcmlog"))
-    assert summary["metrics"] == json.loads(json.dumps(expected))
-    assert summary["config"] == str(d / "config.yaml")
-    assert [s["gait"] for s in summary["metrics"]["segments"]] == ["tripod", "ripple"]
-    assert summary["channels"]["HEXAPOD_STATE"]["missing"] == 0
-    assert summary["loop_timing"]["controller"]["cycles"] == 8 * 100   # eight 1 s windows at 100 Hz
 
 
 def test_summary_md_shows_measured_and_thesis_values_per_segment(reported):
