@@ -21,7 +21,7 @@ ground:                      # Table 2.2, section 2.2
   clamp_normal: true         # a ground only pushes
   mu: 0.0                    # Coulomb limit; 0 = unbounded, as in the thesis
   model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
-  cvode_rtol: 1.0e-3         # walking tripod within 0.02 % of 1e-6 (docs/simulator.md)
+  cvode_rtol: 1.0e-3         # walking tripod within 0.003 % in speed of 1e-6 / 1e-9 m (docs/simulator.md)
   cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
 
 joint_control:               # section 4.1
@@ -64,7 +64,7 @@ dmp:                         # Eq 3.3-3.6
   beta_z: 6.25
 
 elanfis:                     # section 3.2
-  rules: 30
+  rules: 30                  # not ELANFIS's only meta-parameter, as section 3.2 has it: the premise draw below has more (docs/motion.md)
   membership: von_mises      # von_mises (Eq 3.9) | bell
   center_jitter: 0.2         # fraction of the centre spacing
   width_min: 10.0

@@ -19,7 +19,10 @@ class FunctionApproximator {
 
   virtual std::unique_ptr<FunctionApproximator> clone() const = 0;
   virtual std::string typeName() const = 0;
-  // Rules (ELANFIS) or basis functions (LWR): the one meta-parameter.
+  // Rules (ELANFIS) or basis functions (LWR): the model's size, at which the
+  // two are compared. It is LWR's only meta-parameter (its width follows from
+  // it). Section 3.2 calls it ELANFIS's one meta-parameter, but the premise
+  // draw also has ranges, a ridge and a number of draws (ElanfisParams).
   virtual int basisCount() const = 0;
 
   // Offline: allocates.

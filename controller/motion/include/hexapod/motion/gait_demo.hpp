@@ -85,10 +85,13 @@ struct FootPathParams {
 //     in stance and -h - B sin psi in swing.
 //   ConstantSpeed: x falls linearly in stance; the swing is a quintic that
 //     joins it with matching velocity and zero acceleration. The lift rises
-//     from the stance line to B by a quintic smoothstep over lift_ramp_rad,
-//     holds B, and comes down the same way; it is shifted so that the foot
-//     passes surface_offset_m (the ground) exactly at lift-off and touchdown.
-//     The path is twice continuously differentiable.
+//     from the stance line to B by I_u(3, lift_shape) over lift_ramp_rad,
+//     holds B, comes down by a quintic over touchdown_ramp_rad to the surface
+//     at landing_m_per_rad, and sinks on to the stance line by a quintic
+//     Hermite; it is shifted so that the foot passes surface_offset_m (the
+//     ground) exactly at lift-off and touchdown. landing_dip_m presses early
+//     stance below the stance line. The path is twice continuously
+//     differentiable.
 FootPoint footPosition(const FootPathParams& path, double phase);
 bool inStance(const FootPathParams& path, double phase);
 

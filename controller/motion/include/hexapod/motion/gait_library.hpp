@@ -64,7 +64,10 @@ class GaitLibrary {
   static GaitLibrary train(const Config& config);
   // Reads a file written by save(). Throws std::runtime_error naming the file,
   // line and field on a malformed file, or on one trained for another config
-  // (rates, geometry, gait shape, DMP gains, rule count).
+  // (rates, geometry, gait shape, DMP gains, rule count). The file does not
+  // record the ground stiffness, the masses or gravity, which also shape the
+  // foot path (FootPathParams::surface_offset_m): a library trained before a
+  // change to those still loads.
   static GaitLibrary load(const std::string& path, const Config& config);
   void save(const std::string& path) const;
   void write(std::ostream& out) const;
