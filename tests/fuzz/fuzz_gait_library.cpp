@@ -1,6 +1,15 @@
 // libFuzzer harness: the gait-library loader must refuse any malformed file
 // with std::runtime_error naming it, never crash or produce a library that
 // fails later.
+//
+// The library is checked against the shipped config with elanfis.rules set to
+// kRules: the loader and the controller take the same paths at 2 rules as at
+// 30, and a 2-rule library is 2.7 kB where a 30-rule one is 20 kB, so the
+// seed, and what the fuzzer grows from it, stays small. The valid seed
+// corpus/gait_library/trained.txt must load and run, or the corpus run (ctest
+// fuzz_corpus.gait_library) fails; after a change to a field the library
+// records (rates, geometry, gait shape, DMP gains, duty factors), make the
+// seeds again with tests/fuzz/make_seeds.sh.
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -9,14 +18,23 @@
 #include <stdexcept>
 #include <string>
 
+#include "fuzz_accepted.hpp"
 #include "hexapod/motion/gait_library.hpp"
 #include "hexapod/motion/locomotion_controller.hpp"
 
 namespace {
+constexpr int kRules = 2;  // make_seeds.sh trains the seed with the same count
+
 const hexapod::Config& config() {
-  static const hexapod::Config c = hexapod::loadConfig(hexapod::defaultConfigPath());
+  static const hexapod::Config c = [] {
+    hexapod::Config shipped = hexapod::loadConfig(hexapod::defaultConfigPath());
+    shipped.elanfis.rules = kRules;
+    return shipped;
+  }();
   return c;
 }
+
+[[maybe_unused]] const bool kCorpusHasAValidLibrary = hexapod::fuzz::expectAcceptedInputs(1);  // trained.txt
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -35,6 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     hexapod::motion::JointTargets out;
     hexapod::motion::CpgOutput cpg;
     for (int k = 0; k < 10; ++k) controller.step(out, cpg);
+    hexapod::fuzz::noteAccepted();
   } catch (const std::runtime_error&) {
   }
   close(fd);

@@ -21,21 +21,21 @@ ground:                      # Table 2.2, section 2.2
   clamp_normal: true         # a ground only pushes
   mu: 0.0                    # Coulomb limit; 0 = unbounded, as in the thesis
   model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
-  cvode_rtol: 1.0e-3         # walking tripod within 0.02 % of 1e-6 (docs/simulator.md)
+  cvode_rtol: 1.0e-3         # walking tripod within 0.003 % in speed of 1e-6 / 1e-9 m (docs/simulator.md)
   cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
 
 joint_control:               # section 4.1
-  hip_kp_n_m_per_rad: 80.0
-  hip_kd_n_m_s_per_rad: 2.0
-  knee_kp_n_m_per_rad: 80.0
-  knee_kd_n_m_s_per_rad: 2.0
+  hip_kp_n_m_per_rad: 150.0
+  hip_kd_n_m_s_per_rad: 2.5
+  knee_kp_n_m_per_rad: 150.0
+  knee_kd_n_m_s_per_rad: 2.5
   torque_limit_n_m: 20.0
   interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
 
 simulator:
-  physics_dt_s: 0.001
+  physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
   state_publish_every: 1     # control periods per HEXAPOD_STATE
-  target_timeout_s: 0.025    # under 3 control periods: then hold the last target
+  target_timeout_s: 0.02     # 2 control periods: then hold the last target (the bound is 3)
   hold_before_ramp_s: 0.2
   ramp_to_stand_s: 1.0
   gravity_m_per_s2: 9.81
@@ -45,12 +45,12 @@ simulator:
 controller:
   rate_hz: 100.0             # section 4.1: 100 samples/s
   stats_period_s: 1.0
-  state_timeout_s: 2.0       # lock-step: stop when states stop for this long
+  state_timeout_s: 10.0      # lock-step, started by hand: stop when states stop for this long
   gait_command_min_interval_s: 0.1
 
 gait:                        # section 4.2, Table 4.1
   stride_a_m: 0.05
-  swing_height_b_m: 0.04
+  swing_height_b_m: 0.05
   stance_depth_b2_m: 0.0
   stance_profile: constant_speed   # constant_speed | ellipse
   period_s: 1.0
@@ -64,7 +64,7 @@ dmp:                         # Eq 3.3-3.6
   beta_z: 6.25
 
 elanfis:                     # section 3.2
-  rules: 30
+  rules: 30                  # not ELANFIS's only meta-parameter, as section 3.2 has it: the premise draw below has more (docs/motion.md)
   membership: von_mises      # von_mises (Eq 3.9) | bell
   center_jitter: 0.2         # fraction of the centre spacing
   width_min: 10.0
