@@ -35,8 +35,8 @@ int main(int argc, char** argv) {
   if (acceptance.accepted < acceptance.min_accepted) {
     std::fprintf(stderr,
                  "%s: %d of the %d inputs in %s accepted, expected at least %d: a seed meant to be valid is "
-                 "refused (stale?); the harness's header says how to make it again\n",
-                 argv[0], acceptance.accepted, inputs, argv[1], acceptance.min_accepted);
+                 "refused (stale?). %s\n",
+                 argv[0], acceptance.accepted, inputs, argv[1], acceptance.min_accepted, acceptance.remedy);
     return 1;
   }
   return 0;

@@ -11,6 +11,7 @@ namespace hexapod::fuzz {
 struct Acceptance {
   int accepted = 0;      // inputs accepted so far
   int min_accepted = 0;  // the corpus run fails below this
+  const char* remedy = "";  // what to do then
 };
 
 inline Acceptance& acceptance() {
@@ -21,9 +22,10 @@ inline Acceptance& acceptance() {
 inline void noteAccepted() { ++acceptance().accepted; }
 
 // For a namespace-scope initializer in the harness: its saved corpus holds at
-// least `n` valid inputs.
-inline bool expectAcceptedInputs(int n) {
+// least `n` valid inputs, and `remedy` says how to make them again.
+inline bool expectAcceptedInputs(int n, const char* remedy) {
   acceptance().min_accepted = n;
+  acceptance().remedy = remedy;
   return true;
 }
 

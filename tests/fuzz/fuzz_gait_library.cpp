@@ -34,10 +34,14 @@ const hexapod::Config& config() {
   return c;
 }
 
-[[maybe_unused]] const bool kCorpusHasAValidLibrary = hexapod::fuzz::expectAcceptedInputs(1);  // trained.txt
+[[maybe_unused]] const bool kCorpusHasAValidLibrary = hexapod::fuzz::expectAcceptedInputs(
+    1, "trained.txt must be a library for the shipped config (elanfis.rules 2): run tests/fuzz/make_seeds.sh");
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  // Outside the try: a shipped config that does not load is the harness's
+  // failure, not a refused input.
+  const hexapod::Config& cfg = config();
   // The loader reads a path; an in-memory file keeps the fuzzer off the disk.
   const int fd = memfd_create("gait_library", 0);
   if (fd < 0) return 0;
@@ -47,9 +51,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   const std::string path = "/proc/self/fd/" + std::to_string(fd);
   try {
-    const auto library = hexapod::motion::GaitLibrary::load(path, config());
+    const auto library = hexapod::motion::GaitLibrary::load(path, cfg);
     // A library that loads must also run.
-    hexapod::motion::LocomotionController controller(config(), library);
+    hexapod::motion::LocomotionController controller(cfg, library);
     hexapod::motion::JointTargets out;
     hexapod::motion::CpgOutput cpg;
     for (int k = 0; k < 10; ++k) controller.step(out, cpg);
