@@ -25,7 +25,7 @@ APT_PACKAGES=(
   iproute2 procps xvfb xauth x11-utils rt-tests valgrind ffmpeg
   clang libclang-rt-14-dev libomp-14-dev
 )
-PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel)
+PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm)
 
 say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
@@ -55,7 +55,7 @@ if [[ ! -x "$VENV/bin/python" ]]; then
   "$PYTHON" -m venv "$VENV" || die "python3 -m venv failed: install python3-venv"
 fi
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
-if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm" 2>/dev/null; then
   say "installing Python packages: ${PY_PACKAGES[*]}"
   "${PIP[@]}" install "${PY_PACKAGES[@]}" || die "pip install failed for ${PY_PACKAGES[*]}: is PyPI reachable?"
 fi
