@@ -57,6 +57,15 @@ gait:                        # section 4.2, Table 4.1
   coupling_k: 2.0
   transition_s: 1.0          # one cycle: new lags within 2 cycles (docs/motion.md)
   duty_factor: {tripod: 0.5, ripple: 0.75, wave: 0.8333333333333334}
+  foot_path:                 # constant_speed lift and landing (docs/motion.md "Walking constants"; docs/tuning.md)
+    surface_offset_fraction: 0.6        # the lift is timed on a surface this fraction of m g / (6 beta Ky) above the stance line
+    lift_ramp_cycle_fraction: 0.2       # rise I_u(3, b) to B
+    lift_shape_b: 8                     # b of I_u(3, b): quick off the ground, gently to rest
+    touchdown_ramp_cycle_fraction: 0.15 # descent from B to the surface
+    landing_speed_m_per_s: 0.1          # through the surface at touchdown (at period_s)
+    full_lift_swing_fraction: 0.25      # a shorter swing lifts B (1 - beta) / this (wave: 2/3 B)
+    early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 1.7-2.0 mm)
+    early_stance_dip_cycle_fraction: 0.2
   initial_gait: tripod
 
 dmp:                         # Eq 3.3-3.6

@@ -262,6 +262,25 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
       }
       d.done();
     }
+    {
+      Section f = s.child("foot_path");
+      FootPathShapeParams& shape = c.gait.foot_path;
+      shape.surface_offset_fraction = f.number("surface_offset_fraction", 0.0, 10.0);
+      shape.lift_ramp_cycle_fraction = f.number("lift_ramp_cycle_fraction", 0.0, 1.0, true);
+      shape.lift_shape_b = f.integer("lift_shape_b", 3, 100);
+      shape.touchdown_ramp_cycle_fraction = f.number("touchdown_ramp_cycle_fraction", 0.0, 1.0, true);
+      shape.landing_speed_m_per_s = f.number("landing_speed_m_per_s", 0.0, 10.0, true);
+      shape.full_lift_swing_fraction = f.number("full_lift_swing_fraction", 0.0, 1.0, true);
+      {
+        Section dip = f.child("early_stance_dip_m");
+        shape.early_stance_dip_m[0] = dip.number("tripod", 0.0, 0.1);
+        shape.early_stance_dip_m[1] = dip.number("ripple", 0.0, 0.1);
+        shape.early_stance_dip_m[2] = dip.number("wave", 0.0, 0.1);
+        dip.done();
+      }
+      shape.early_stance_dip_cycle_fraction = f.number("early_stance_dip_cycle_fraction", 0.0, 1.0, true);
+      f.done();
+    }
     Gait g = Gait::Tripod;
     parseGaitName(s.choice("initial_gait", {"tripod", "ripple", "wave", "stand"}), g);
     c.gait.initial_gait = g;

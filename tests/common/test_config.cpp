@@ -95,6 +95,37 @@ TEST(Config, NotYamlIsRefusedWithTheLine) {
   EXPECT_NE(msg.find("YAML"), std::string::npos) << msg;
 }
 
+// The foot path's walking constants are config fields (docs/config.md): the
+// shipped values are the ones the walk was tuned at (docs/tuning.md).
+TEST(Config, FootPathFieldsAreReadWithTheirShippedValues) {
+  const FootPathShapeParams f = loadConfig(defaultConfigPath()).gait.foot_path;
+  EXPECT_EQ(f.surface_offset_fraction, 0.6);
+  EXPECT_EQ(f.lift_ramp_cycle_fraction, 0.2);
+  EXPECT_EQ(f.lift_shape_b, 8);
+  EXPECT_EQ(f.touchdown_ramp_cycle_fraction, 0.15);
+  EXPECT_EQ(f.landing_speed_m_per_s, 0.1);
+  EXPECT_EQ(f.full_lift_swing_fraction, 0.25);
+  EXPECT_EQ(f.early_stance_dip_m[0], 0.0);
+  EXPECT_EQ(f.early_stance_dip_m[1], 0.0);
+  EXPECT_EQ(f.early_stance_dip_m[2], 0.0018);
+  EXPECT_EQ(f.early_stance_dip_cycle_fraction, 0.2);
+}
+
+TEST(Config, BadFootPathFieldsAreRefusedNamingTheField) {
+  std::string msg = refusal(withLine("    lift_shape_b: [0-9]+", "    lift_shape_b: 2"));
+  EXPECT_NE(msg.find("gait.foot_path.lift_shape_b"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("an integer in [3, 100]"), std::string::npos) << msg;
+  msg = refusal(withLine("    landing_speed_m_per_s: [0-9.]+", "    landing_speed_m_per_s: 0"));
+  EXPECT_NE(msg.find("gait.foot_path.landing_speed_m_per_s"), std::string::npos) << msg;
+  msg = refusal(withLine("    full_lift_swing_fraction: [0-9.]+", "    full_lift_swing_fraction: 0"));
+  EXPECT_NE(msg.find("gait.foot_path.full_lift_swing_fraction"), std::string::npos) << msg;
+  msg = refusal(withLine("wave: 0\\.0018\\}", "wave: -0.001}"));
+  EXPECT_NE(msg.find("gait.foot_path.early_stance_dip_m.wave"), std::string::npos) << msg;
+  msg = refusal(withLine(", wave: 0\\.0018\\}", "}"));
+  EXPECT_NE(msg.find("gait.foot_path.early_stance_dip_m.wave"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("missing"), std::string::npos) << msg;
+}
+
 TEST(Config, MissingFileIsRefused) {
   EXPECT_THROW(loadConfig("/nonexistent/hexapod.yaml"), ConfigError);
 }

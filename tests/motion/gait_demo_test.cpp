@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "test_support.hpp"
 
@@ -126,6 +129,106 @@ TEST(GaitDemo, PeriodicDifferencesMatchTheAnalyticJointVelocityIncludingAcrossTh
     const double p = demo.hip.phase[k], h = 1e-6;
     const double analytic = (legAnglesAt(path, leg, p + h).hip - legAnglesAt(path, leg, p - h).hip) / (2 * h) * rate;
     EXPECT_NEAR(demo.hip.qd[k], analytic, 1e-3 * std::max(1.0, std::abs(analytic))) << "sample " << k;
+  }
+}
+
+// Every quantity of the path comes from the config by the formula in
+// gait_demo.hpp; at the shipped config they are the values the walk was tuned
+// at (docs/tuning.md), so the shipped walk did not change when they became
+// config fields.
+TEST(GaitDemo, FootPathParametersFollowTheConfigByTheStatedFormulas) {
+  const Config& config = defaultConfig();
+  const FootPathShapeParams& shape = config.gait.foot_path;
+  const RobotParams& r = config.robot;
+  const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
+  EXPECT_EQ(mass_kg, 8.0);  // Table 2.1
+  for (Gait gait : kWalkingGaits) {
+    const int g = static_cast<int>(gait);
+    const double beta = config.gait.duty_factor[g];
+    const FootPathParams p = FootPathParams::fromConfig(config, gait);
+    const double static_sinkage_m = mass_kg * config.simulator.gravity_m_per_s2 / (6.0 * beta * config.ground.ky_n_per_m);
+    EXPECT_DOUBLE_EQ(p.surface_offset_m, shape.surface_offset_fraction * static_sinkage_m) << gaitName(gait);
+    EXPECT_DOUBLE_EQ(p.swing_height_b_m,
+                     config.gait.swing_height_b_m * std::min(1.0, (1.0 - beta) / shape.full_lift_swing_fraction));
+    EXPECT_DOUBLE_EQ(p.landing_m_per_rad, shape.landing_speed_m_per_s * config.gait.period_s / kTwoPi);
+    EXPECT_DOUBLE_EQ(p.lift_ramp_rad, kTwoPi * shape.lift_ramp_cycle_fraction);
+    EXPECT_DOUBLE_EQ(p.touchdown_ramp_rad, kTwoPi * shape.touchdown_ramp_cycle_fraction);
+    EXPECT_DOUBLE_EQ(p.landing_dip_rad, kTwoPi * shape.early_stance_dip_cycle_fraction);
+    EXPECT_EQ(p.lift_shape, shape.lift_shape_b);
+    EXPECT_EQ(p.landing_dip_m, shape.early_stance_dip_m[g]);
+  }
+  // The values of the compile-time constants they replace, bit for bit.
+  const FootPathParams wave = FootPathParams::fromConfig(config, Gait::Wave);
+  const FootPathParams tripod = FootPathParams::fromConfig(config, Gait::Tripod);
+  EXPECT_EQ(tripod.surface_offset_m, 0.6 * 8.0 * 9.81 / (6.0 * 0.5 * 3910.0));
+  EXPECT_EQ(tripod.landing_m_per_rad, 0.1 / kTwoPi);
+  EXPECT_EQ(tripod.lift_ramp_rad, kTwoPi * 0.2);
+  EXPECT_EQ(tripod.touchdown_ramp_rad, kTwoPi * 0.15);
+  EXPECT_EQ(tripod.lift_shape, 8);
+  EXPECT_EQ(tripod.swing_height_b_m, 0.05);
+  EXPECT_EQ(tripod.landing_dip_m, 0.0);
+  EXPECT_EQ(FootPathParams::fromConfig(config, Gait::Ripple).landing_dip_m, 0.0);
+  EXPECT_EQ(wave.landing_dip_m, 0.0018);
+  EXPECT_EQ(wave.landing_dip_rad, kTwoPi * 0.2);
+  EXPECT_EQ(wave.swing_height_b_m, 0.05 * std::min(1.0, (1.0 - config.gait.duty_factor[2]) / 0.25));
+}
+
+// The ground and the mass move the lift timing: half the Ky, twice the sinkage.
+TEST(GaitDemo, TheSurfaceOffsetFollowsTheGroundStiffnessAndTheMass) {
+  const double shipped = FootPathParams::fromConfig(defaultConfig(), Gait::Tripod).surface_offset_m;
+  Config soft = defaultConfig();
+  soft.ground.ky_n_per_m *= 0.5;
+  EXPECT_NEAR(FootPathParams::fromConfig(soft, Gait::Tripod).surface_offset_m, 2.0 * shipped, 1e-15);
+  Config heavy = defaultConfig();
+  heavy.robot.body.mass_kg += 2.0;  // 8 -> 10 kg in all
+  EXPECT_NEAR(FootPathParams::fromConfig(heavy, Gait::Tripod).surface_offset_m, 1.25 * shipped, 1e-15);
+  // And the foot then meets the moved surface at touchdown.
+  const FootPathParams path = FootPathParams::fromConfig(soft, Gait::Tripod);
+  EXPECT_NEAR(footPosition(path, 0.0).z, surfaceZ(path), 1e-12);
+}
+
+// The landing speed is in m/s at the trained period: the foot goes through the
+// surface at that speed whatever the period.
+TEST(GaitDemo, TheFootLandsAtTheConfiguredSpeedInMetresPerSecondAtAnyPeriod) {
+  for (double period_s : {0.5, 1.0, 2.0}) {
+    for (double landing : {0.05, 0.1}) {
+      Config config = defaultConfig();
+      config.gait.period_s = period_s;
+      config.gait.foot_path.landing_speed_m_per_s = landing;
+      const FootPathParams path = FootPathParams::fromConfig(config, Gait::Tripod);
+      const double h = 1e-7;
+      const double dz_per_rad = (footPosition(path, h).z - footPosition(path, -h).z) / (2 * h);
+      const double dz_per_s = dz_per_rad * kTwoPi / period_s;
+      EXPECT_NEAR(dz_per_s, -landing, 1e-6) << "period " << period_s;
+    }
+  }
+}
+
+// The early-stance dip is the config's, per gait: the foot sits exactly that
+// far below the stance line at the middle of the dip (B' = 0, and the landing
+// has come to rest on the stance line before then).
+TEST(GaitDemo, TheEarlyStanceDipIsTheConfiguredDepthForEachGait) {
+  for (double dip_m : {0.0, 0.0018, 0.003}) {
+    for (Gait gait : kWalkingGaits) {
+      Config config = defaultConfig();
+      config.gait.foot_path.early_stance_dip_m[static_cast<int>(gait)] = dip_m;
+      const FootPathParams path = FootPathParams::fromConfig(config, gait);
+      const double mid = 0.5 * path.landing_dip_rad;
+      const double sink_rad = 2.0 * std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m) / path.landing_m_per_rad;
+      ASSERT_LT(sink_rad, mid) << gaitName(gait);
+      EXPECT_NEAR(footPosition(path, mid).z, -path.stand_height_m - dip_m, 1e-12) << gaitName(gait) << " " << dip_m;
+    }
+  }
+}
+
+TEST(GaitDemo, ALandingTooSlowToEndInTheStanceIsRefusedNamingTheField) {
+  Config config = defaultConfig();
+  config.gait.foot_path.landing_speed_m_per_s = 0.001;
+  try {
+    FootPathParams::fromConfig(config, Gait::Tripod);
+    ADD_FAILURE() << "a 1 mm/s landing was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("gait.foot_path.landing_speed_m_per_s"), std::string::npos) << e.what();
   }
 }
 

@@ -105,6 +105,22 @@ struct ElanfisParams {
 
 enum class StanceProfile { Ellipse, ConstantSpeed };
 
+// The constant_speed foot path's lift, landing and early-stance dip
+// (docs/motion.md "Walking constants"; measured in docs/tuning.md). Section
+// 4.2's path is the bare ellipse: none of these is the thesis's.
+struct FootPathShapeParams {
+  // The lift is timed on the ground's surface, this fraction of the static
+  // sinkage m g / (6 beta Ky) (section 2.2's vertical spring) above the stance line.
+  double surface_offset_fraction = 0;
+  double lift_ramp_cycle_fraction = 0;       // the rise I_u(3, b) to B, as a fraction of the cycle
+  int lift_shape_b = 3;                      // b of I_u(3, b): 3 is the quintic smoothstep
+  double touchdown_ramp_cycle_fraction = 0;  // the descent from B to the surface
+  double landing_speed_m_per_s = 0;          // through the surface at touchdown, at period_s
+  double full_lift_swing_fraction = 0;       // a shorter swing lifts B x (1 - beta) / this
+  std::array<double, kNumWalkingGaits> early_stance_dip_m{};  // tripod, ripple, wave; 0: none
+  double early_stance_dip_cycle_fraction = 0;                 // the dip's length
+};
+
 struct GaitParams {
   double stride_a_m = 0;          // A: half the stride (x = A cos phi)
   double swing_height_b_m = 0;    // B: foot lift in swing
@@ -114,6 +130,7 @@ struct GaitParams {
   double coupling_k = 0;          // Eq 4.10
   double transition_s = 0;        // default gait-transition time
   std::array<double, kNumWalkingGaits> duty_factor{};  // tripod, ripple, wave
+  FootPathShapeParams foot_path;
   Gait initial_gait = Gait::Tripod;
 };
 

@@ -18,29 +18,56 @@ double wrappedDifference(double a, double b) { return wrapPhase(a - b + kPi) - k
 
 FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   if (gait == Gait::Stand) throw std::invalid_argument("FootPathParams: Stand has no foot path");
+  const FootPathShapeParams& shape = config.gait.foot_path;
+  const int g = static_cast<int>(gait);
   FootPathParams p;
   p.stride_a_m = config.gait.stride_a_m;
-  p.swing_height_b_m = config.gait.swing_height_b_m *
-                       std::min(1.0, (1.0 - config.gait.duty_factor[static_cast<int>(gait)]) / kFullLiftSwingFraction);
+  // A swing shorter than full_lift_swing_fraction of the cycle lifts
+  // proportionally less, so the short swing's vertical speeds and
+  // accelerations are no larger than the longer swings' (wave: 1/6 of the
+  // cycle against 0.25, B x 2/3; at the full B its hind feet were thrown in
+  // late and left early, docs/tuning.md).
+  p.swing_height_b_m =
+      config.gait.swing_height_b_m * std::min(1.0, (1.0 - config.gait.duty_factor[g]) / shape.full_lift_swing_fraction);
   p.stance_depth_b2_m = config.gait.stance_depth_b2_m;
   p.profile = config.gait.stance_profile;
-  p.duty_factor = config.gait.duty_factor[static_cast<int>(gait)];
+  p.duty_factor = config.gait.duty_factor[g];
   p.stand_height_m = config.robot.stand_height_m;
   // The weight spread over the gait's mean number of stance feet (6 beta)
-  // compresses the vertical ground spring by m g / (6 beta Ky) (section 2.2);
-  // kSurfaceOffsetFraction of it is where the lightest-loaded feet meet the
-  // surface (docs/tuning.md).
+  // compresses the vertical ground spring (section 2.2, Table 2.2's Ky) by
+  // m g / (6 beta Ky); the lift is timed on surface_offset_fraction of it,
+  // where the lightest-loaded feet meet the surface (a tripod's fore and hind
+  // feet carry 1/4 of the weight, not the mean 1/3; docs/tuning.md).
   const RobotParams& r = config.robot;
   const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
-  p.surface_offset_m = kSurfaceOffsetFraction * mass_kg * config.simulator.gravity_m_per_s2 /
+  p.surface_offset_m = shape.surface_offset_fraction * mass_kg * config.simulator.gravity_m_per_s2 /
                        (6.0 * p.duty_factor * config.ground.ky_n_per_m);
-  p.lift_ramp_rad = kTwoPi * kLiftRampCycleFraction;
-  p.touchdown_ramp_rad = kTwoPi * kTouchdownRampCycleFraction;
-  p.lift_shape = kLiftShape;
-  p.landing_m_per_rad = kLandingSpeedMPerRad;
-  if (1.0 - p.duty_factor < kFullLiftSwingFraction) {
-    p.landing_dip_m = kShortSwingLandingDipM;
-    p.landing_dip_rad = kTwoPi * kLandingDipCycleFraction;
+  p.lift_ramp_rad = kTwoPi * shape.lift_ramp_cycle_fraction;
+  p.touchdown_ramp_rad = kTwoPi * shape.touchdown_ramp_cycle_fraction;
+  p.lift_shape = shape.lift_shape_b;
+  // m/s at the trained period to m per rad of phase: the phase runs at
+  // 2 pi / period_s rad/s (tau phidot = 1, Eq 3.5, tau = period / 2 pi).
+  p.landing_m_per_rad = shape.landing_speed_m_per_s * config.gait.period_s / kTwoPi;
+  // The early-stance dip: in the wave a hind leg lands as the opposite front
+  // leg lifts off; the body rocks about the other diagonal and lifts the hind
+  // hip ~3 mm, so the just-landed hind foot bounced off and landed again
+  // ~26 deg late. 1.7-2.0 mm over 0.2 cycle keeps it down (1.5 does not, 2.2
+  // makes the front feet bounce; docs/tuning.md).
+  p.landing_dip_m = shape.early_stance_dip_m[g];
+  p.landing_dip_rad = kTwoPi * shape.early_stance_dip_cycle_fraction;
+  if (p.profile == StanceProfile::ConstantSpeed && p.swing_height_b_m > 0.0) {
+    // The landing sinks from the surface to the stance line over 2 d / w of
+    // phase (liftAboveStanceLine); it must end within the stance.
+    const double d = std::min(p.surface_offset_m, 0.5 * p.swing_height_b_m);
+    const double sink_rad = 2.0 * d / p.landing_m_per_rad;
+    if (sink_rad >= std::min(kPi, kTwoPi * p.duty_factor)) {
+      std::ostringstream msg;
+      msg << config.source << ": gait.foot_path.landing_speed_m_per_s " << shape.landing_speed_m_per_s << ": the "
+          << gaitName(gait) << " foot would take " << sink_rad / kTwoPi
+          << " of the cycle to sink from the surface to the stance line (" << d
+          << " m), longer than its stance or half the cycle; raise it";
+      throw std::runtime_error(msg.str());
+    }
   }
   return p;
 }

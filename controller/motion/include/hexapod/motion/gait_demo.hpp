@@ -23,33 +23,25 @@ double wrapPhase(double phase);
 // a - b wrapped to [-pi, pi).
 double wrappedDifference(double a, double b);
 
-// The constant-speed path's lift (docs/motion.md, docs/tuning.md): the rise
-// I_u(3, kLiftShape) over kLiftRampCycleFraction of the cycle (quick off the
-// ground, then coming gently to rest: the legs are 3/4 of the robot's mass and
-// an abrupt stop throws the body up), the descent over
-// kTouchdownRampCycleFraction, meeting the ground at kLandingSpeedMPerRad.
-constexpr double kLiftRampCycleFraction = 0.2;
-// Of the mean static ground penetration: the lift and landing are timed on a
-// surface this fraction of it above the stance line.
-constexpr double kSurfaceOffsetFraction = 0.6;
-constexpr double kTouchdownRampCycleFraction = 0.15;
-constexpr int kLiftShape = 8;
-constexpr double kLandingSpeedMPerRad = 0.1 / kTwoPi;  // 0.1 m/s at a 1 s period
-// A swing shorter than this fraction of the cycle lifts proportionally less
-// than gait.swing_height_b_m (wave: 1/6 of the cycle, B x 2/3), so the short
-// swing's vertical speeds and accelerations are no larger than ripple's: at
-// the full B the wave's hind feet were thrown in late and left early
-// (docs/tuning.md).
-constexpr double kFullLiftSwingFraction = 0.25;
-// A swing that short (wave) also presses the foot below the stance line in
-// early stance: a bump 64u^3(1-u)^3 of kShortSwingLandingDipM over the first
-// kLandingDipCycleFraction of the cycle. In the wave a hind leg lands as the
-// opposite front leg lifts off; the body rocks about the other diagonal and
-// lifts the hind hip ~3 mm, so the just-landed hind foot bounced off and landed
-// again ~26 deg late (docs/tuning.md). 1.7-2.0 mm keeps it down; 1.5 does not,
-// 2.2 makes the front feet bounce.
-constexpr double kShortSwingLandingDipM = 0.0018;
-constexpr double kLandingDipCycleFraction = 0.2;
+// Every quantity that shapes the path comes from the config (docs/motion.md
+// "Walking constants"); FootPathParams::fromConfig states each formula:
+//   A, B', h, beta          gait.stride_a_m, gait.stance_depth_b2_m, robot.stand_height_m, gait.duty_factor
+//   B                       gait.swing_height_b_m x min(1, (1 - beta) / gait.foot_path.full_lift_swing_fraction)
+//   surface_offset_m        gait.foot_path.surface_offset_fraction x m g / (6 beta Ky): the static sinkage of
+//                           section 2.2's vertical spring (Table 2.2 Ky) under the mass m (Table 2.1: body + 6
+//                           thighs + 6 shanks) spread over the gait's mean 6 beta stance feet
+//   lift_ramp_rad, touchdown_ramp_rad, landing_dip_rad   2 pi x the gait.foot_path.*_cycle_fraction
+//   lift_shape              gait.foot_path.lift_shape_b
+//   landing_m_per_rad       gait.foot_path.landing_speed_m_per_s x gait.period_s / (2 pi)
+//   landing_dip_m           gait.foot_path.early_stance_dip_m.<gait>
+// and, inside the path (footPosition), not tuned: the lift is timed on
+// d = min(surface_offset_m, B / 2) (the cap keeps the surface below the lift's
+// top), and the landing sinks from d to the stance line over 2 d / w of phase
+// (w = landing_m_per_rad; the time a uniform deceleration from w to rest takes
+// over d). fromConfig refuses a landing too slow to end within the stance.
+// The shipped values were measured in the simulator at one ground and one
+// mass (docs/tuning.md); the gait library records them and the values they
+// derive from, and refuses to load against a config that differs.
 
 struct FootPathParams {
   double stride_a_m = 0;         // A: the foot moves between x = +A and x = -A
