@@ -4,7 +4,9 @@
 is set by a parameter: legs follow phases phi_i(t) = 2 pi t / T - lag_i, with
 contact while phi_i < 2 pi beta; the body moves at a set velocity with a set
 yaw rate, height and attitude oscillations; feet slip at a set speed in
-stance; |tau * qd| is the same on every joint. It returns a `Truth` with the
+stance; |tau * qd| is the same on every joint. Bounces can be injected (a
+contact dropout mid-stance, a touchdown mid-swing, a one-sample blip), and the
+CPG channel left out. It returns a `Truth` with the
 values the metrics must find, computed from the parameters here and not by the
 code under test.
 """
@@ -59,6 +61,11 @@ class Params:
     qd_rad_s: float = 0.4
     stride_a_m: float = 0.05
     chatter_leg: int = -1               # a one-sample contact blip mid-swing on this leg, each cycle
+    dropout_legs: tuple = ()            # these legs lose contact for dropout_s in the middle of each stance
+    dropout_s: float = 0.02
+    swing_touch_legs: tuple = ()        # these legs touch down for swing_touch_s in the middle of each swing
+    swing_touch_s: float = 0.02
+    cpg: bool = True                    # write HEXAPOD_CPG (the metrics then take cycles from the config's period)
     drop_state_seqs: tuple = ()         # state seq numbers to leave out of the log
     unknown_events: int = 3
     stats: bool = True
@@ -85,6 +92,11 @@ class Truth:
     mean_power_w: float
     cost_of_transport: float
     n_states: int
+    # Per leg, of the first gait: touchdowns per cycle (every one, the injected ones included),
+    # duty factor (total contact time / time), contact changes shorter than 30 ms per cycle.
+    touchdowns_per_cycle: list = None
+    duty_per_leg: list = None
+    chatter_per_cycle: list = None
     mass_kg: float = 8.0
     g: float = 9.81
 
@@ -139,10 +151,17 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
         gait, period, phi = phases(t)
         beta = p.duty[gait]
         contact = [ph < 2 * math.pi * beta for ph in phi]
+        swing_mid = 2 * math.pi * (beta + (1 - beta) / 2)
         if p.chatter_leg >= 0:
             leg = p.chatter_leg
-            swing_mid = 2 * math.pi * (beta + (1 - beta) / 2)
             if abs(phi[leg] - swing_mid) < math.pi * p.dt_s / period:
+                contact[leg] = True
+        # A window of w seconds around a phase is +-pi w / period of phase wide.
+        for leg in p.dropout_legs:
+            if abs(phi[leg] - math.pi * beta) < math.pi * p.dropout_s / period:
+                contact[leg] = False
+        for leg in p.swing_touch_legs:
+            if abs(phi[leg] - swing_mid) < math.pi * p.swing_touch_s / period:
                 contact[leg] = True
         if gait != last_gait:
             cmd = hexapod.gait_command_t()
@@ -201,14 +220,15 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
         log.write_event(utime + 200, "HEXAPOD_JOINT_TARGETS", jt.encode())
         seq["targets"] += 1
 
-        c = hexapod.cpg_state_t()
-        c.utime, c.seq, c.t = utime + 300, seq["cpg"], t + p.controller_clock_offset_s
-        c.phase = phi
-        c.alpha = [a % (2 * math.pi) for a in ALPHA[gait]]
-        c.omega = [2 * math.pi / period] * 6
-        c.gait, c.duty_factor = GAIT_ID[gait], beta
-        log.write_event(utime + 300, "HEXAPOD_CPG", c.encode())
-        seq["cpg"] += 1
+        if p.cpg:
+            c = hexapod.cpg_state_t()
+            c.utime, c.seq, c.t = utime + 300, seq["cpg"], t + p.controller_clock_offset_s
+            c.phase = phi
+            c.alpha = [a % (2 * math.pi) for a in ALPHA[gait]]
+            c.omega = [2 * math.pi / period] * 6
+            c.gait, c.duty_factor = GAIT_ID[gait], beta
+            log.write_event(utime + 300, "HEXAPOD_CPG", c.encode())
+            seq["cpg"] += 1
 
         if p.stats and k > 0 and k % int(round(1.0 / p.dt_s)) == 0:
             for key, channel in (("cstats", "HEXAPOD_CONTROLLER_STATS"), ("sstats", "HEXAPOD_SIM_STATS")):
@@ -235,6 +255,23 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
     distance = math.hypot(dx, dy)
     duration = n_steps * p.dt_s
     power = 12 * p.tau_n_m * p.qd_rad_s
+    # The injected contacts: each window is a whole number of samples wide (dt 10 ms, widths of
+    # 10 and 20 ms, centred between samples by time_offset_s), so it lasts exactly its width.
+    beta = p.duty[gait]
+    touchdowns, duty, chatter = [1.0] * 6, [beta] * 6, [0.0] * 6
+    for leg in range(6):
+        if leg == p.chatter_leg:
+            touchdowns[leg] += 1
+            duty[leg] += p.dt_s / period
+            chatter[leg] += 1
+        if leg in p.dropout_legs:        # the stance split in two: a second touchdown, a short gap
+            touchdowns[leg] += 1
+            duty[leg] -= p.dropout_s / period
+            chatter[leg] += 1
+        if leg in p.swing_touch_legs:    # a touchdown in swing, a short contact
+            touchdowns[leg] += 1
+            duty[leg] += p.swing_touch_s / period
+            chatter[leg] += 1
     return Truth(
         params=p, duty=p.duty[gait], lags_deg=LAGS_DEG[gait], speed_m_s=p.speed_m_s,
         lateral_drift_m=dy, heading_drift_deg=p.yaw_rate_deg_s * duration, distance_m=distance,
@@ -244,6 +281,7 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
         pitch_max_deg=p.pitch_mean_deg + p.pitch_amp_deg, pitch_min_deg=p.pitch_mean_deg - p.pitch_amp_deg,
         slip_m_s=p.slip_m_s, mean_power_w=power,
         cost_of_transport=power / (8.0 * 9.81 * distance / duration), n_states=n_states,
+        touchdowns_per_cycle=touchdowns, duty_per_leg=duty, chatter_per_cycle=chatter,
     )
 
 

@@ -144,16 +144,159 @@ def test_settle_skips_the_start_of_each_segment(tmp_path):
     assert m["segments"][1]["segment_start_s"] == pytest.approx(4.0)
 
 
-def test_contact_chatter_is_not_counted_as_a_step(tmp_path):
-    p = synthetic.Params(chatter_leg=2)
-    data, m, truth = measure(tmp_path, p)
-    assert m["duty_factor"]["per_leg"][2] == pytest.approx(0.75, abs=0.01)
+# ---------------------------------------------------------------- every touchdown counts (issue 14)
+# A metric that exists to find a bounce is tried on logs with a bounce in them: the injected
+# contacts of synthetic.Params, whose touchdowns per cycle, duty factors and chatter are known
+# (synthetic.Truth) without the code under test.
+
+def counts(m):
+    return m["touchdowns"]["per_cycle"], m["chatter"]["per_leg"], m["duty_factor"]["per_leg"]
+
+
+def test_a_clean_walk_has_one_touchdown_per_leg_per_cycle_and_no_chatter(ripple):
+    _, m, truth = ripple
+    per_cycle, chatter, _ = counts(m)
+    assert truth.touchdowns_per_cycle == [1.0] * 6
+    assert per_cycle == [1.0] * 6
+    assert m["touchdowns"]["per_leg"] == m["touchdowns"]["cycles"] == [9] * 6
+    assert m["touchdowns"]["max_per_cycle"] == 1.0
+    assert chatter == [0] * 6 and m["chatter"]["total"] == 0
+    assert m["chatter"]["threshold_s"] == metrics.CHATTER_S == 0.030
+
+
+@pytest.mark.parametrize("t0, t1", [(2.0, 8.0), (2.13, 7.61), (2.5, 9.99), (2.77, 8.28), (0.0, 3.4)])
+def test_one_touchdown_per_cycle_wherever_the_window_falls(tmp_path_factory, ripple, t0, t1):
+    # Cycles are whole cycles of each leg (cut mid-swing), so a window's ends cannot add a
+    # touchdown to a clean walk: the 1.05 bound would otherwise fail clean runs by chance.
+    data, _, _ = ripple
+    m = metrics.gait_metrics(data, logread.load_config(data.path), t0, t1)
+    assert m["touchdowns"]["per_cycle"] == [1.0] * 6, m["touchdowns"]
+    assert m["duty_factor"]["per_leg"] == pytest.approx([0.75] * 6, abs=0.01)
+
+
+@pytest.mark.parametrize("case", [
+    dict(dropout_legs=(2,)),                        # 20 ms of no contact in the middle of each stance
+    dict(swing_touch_legs=(4,)),                    # a 20 ms touchdown in the middle of each swing
+    dict(chatter_leg=1),                            # a one-sample blip mid-swing
+    dict(dropout_legs=(5,), swing_touch_legs=(5,)),  # both on one leg: three touchdowns a cycle
+], ids=["dropout_mid_stance", "touch_in_swing", "one_sample_blip", "dropout_and_touch"])
+def test_a_bounce_shows_as_extra_touchdowns_and_chatter(tmp_path, case):
+    p = synthetic.Params(**case)
+    _, m, truth = measure(tmp_path, p)
+    per_cycle, chatter, duty = counts(m)
+    bounced = [leg for leg in range(6) if truth.touchdowns_per_cycle[leg] > 1]
+    assert bounced, "the case injects no bounce"
+    assert per_cycle == pytest.approx(truth.touchdowns_per_cycle, abs=1e-9), per_cycle
+    for leg in range(6):
+        cycles = m["touchdowns"]["cycles"][leg]
+        if leg in bounced:
+            assert per_cycle[leg] > 1.05
+            # Every short change in the window is counted: at least one per complete cycle.
+            assert chatter[leg] >= truth.chatter_per_cycle[leg] * cycles, (leg, chatter)
+        else:
+            assert per_cycle[leg] == 1.0 and chatter[leg] == 0, (leg, per_cycle, chatter)
+    # Duty factor is the time in contact: a dropout takes its 20 ms off, a touch in swing adds it.
+    assert duty == pytest.approx(truth.duty_per_leg, abs=0.01)
+    # The lags come from the touchdown that begins each step, not from the bounce.
     assert lag_error(m["phase_lag_deg"]["touchdown"], truth.lags_deg) < 1.0
-    assert m["duty_factor"]["cycles"] == [9] * 6
-    # Without the debounce each blip is a touchdown: twice the cycles, and leg 3 seems 45 deg early.
-    raw = metrics.gait_metrics(data, logread.load_config(tmp_path / "hexapod.lcmlog"), debounce_s=0.0)
-    assert raw["duty_factor"]["cycles"][2] == 19
-    assert lag_error(raw["phase_lag_deg"]["touchdown"][2], 180.0) > 30.0
+    assert m["touchdowns"]["max_per_cycle"] == pytest.approx(max(truth.touchdowns_per_cycle))
+
+
+def test_a_contact_change_longer_than_the_chatter_time_is_a_touchdown_but_not_chatter(tmp_path):
+    p = synthetic.Params(swing_touch_legs=(3,), swing_touch_s=0.04)
+    _, m, truth = measure(tmp_path, p)
+    per_cycle, chatter, _ = counts(m)
+    assert per_cycle[3] == 2.0 and chatter[3] == 0
+    # A shorter chatter time counts the same 40 ms contacts only when they are under it.
+    _, m2, _ = measure(tmp_path, p, chatter_s=0.05)
+    assert m2["chatter"]["per_leg"][3] >= 9 and m2["chatter"]["contacts_per_leg"][3] == m2["chatter"]["per_leg"][3]
+
+
+def test_cycles_come_from_the_config_period_when_the_log_has_no_cpg_messages(tmp_path):
+    p = synthetic.Params(cpg=False, dropout_legs=(0,))
+    data, m, truth = measure(tmp_path, p)
+    assert len(data.cpg) == 0
+    assert m["touchdowns"]["per_cycle"] == pytest.approx(truth.touchdowns_per_cycle)
+    assert m["duty_factor"]["per_leg"] == pytest.approx(truth.duty_per_leg, abs=0.01)
+    assert lag_error(m["phase_lag_deg"]["touchdown"], truth.lags_deg) < 1.0
+
+
+def test_chatter_runs_finds_short_contacts_and_short_gaps_only_inside_the_window():
+    t = np.arange(30) * 0.01
+    c = np.zeros(30, bool)
+    c[0:2] = True      # cut by the window's start: not judged
+    c[5] = True        # a 10 ms contact
+    c[9:18] = True     # a 90 ms contact (gaps of 30 ms around it: not under 30 ms)...
+    c[13] = False      # ...with a 10 ms gap in it
+    c[21:23] = True    # a 20 ms contact
+    c[29] = True       # cut by the window's end
+    runs = metrics.chatter_runs(c, t, 0.03)
+    assert [(round(a, 3), round(b, 3), v) for a, b, v in runs] == [
+        (0.045, 0.055, True), (0.125, 0.135, False), (0.205, 0.225, True)]
+    assert metrics.chatter_runs(c, t, 0.005) == []
+
+
+# ---------------------------------------------------------------- judging a walk
+
+def test_judge_walk_passes_a_clean_walk_and_fails_the_same_walk_with_a_bounce(tmp_path):
+    design = 2 * 0.05 / (0.75 * 1.0)                # the synthetic ripple's design speed
+    clean = synthetic.Params(speed_m_s=design)
+    _, m, _ = measure(tmp_path / "clean", clean)
+    verdict = metrics.judge_walk(m)
+    assert verdict["pass"], verdict
+    assert [c["name"] for c in verdict["checks"]] == metrics.CHECK_NAMES
+    bounced = synthetic.Params(speed_m_s=design, swing_touch_legs=(2,))
+    _, mb, _ = measure(tmp_path / "bounced", bounced)
+    verdict = metrics.judge_walk(mb)
+    assert not verdict["pass"] and verdict["failed"] == ["touchdowns"], verdict
+    touch = next(c for c in verdict["checks"] if c["name"] == "touchdowns")
+    assert touch["value"] == 2.0 and touch["bound"] == 1.05 and touch["ratio"] == pytest.approx(2.0 / 1.05)
+    assert "leg 3" in touch["note"] and verdict["worst"] == "touchdowns"
+
+
+def _walk(**over):
+    m = {"duty_factor": {"per_leg": [0.5] * 6, "expected": 0.5},
+         "phase_lag_deg": {"touchdown": [0, 180, 0, 180, 0, 180], "expected": [0, 180, 0, 180, 0, 180],
+                           "touchdown_max_error": 0.0},
+         "forward_speed_m_s": 0.2, "design_speed_m_s": 0.2,
+         "body_height_m": {"min_fraction_of_stand": 0.95}, "roll_deg": {"max_abs": 1.0},
+         "pitch_deg": {"max_abs": 1.0}, "touchdowns": {"per_cycle": [1.0] * 6}}
+    for path, value in over.items():
+        node = m
+        *parents, leaf = path.split("__")
+        for key in parents:
+            node = node[key]
+        node[leaf] = value
+    return m
+
+
+@pytest.mark.parametrize("over, failed", [
+    ({}, []),
+    ({"duty_factor__per_leg": [0.5, 0.5, 0.55, 0.5, 0.5, 0.5]}, []),             # on the bound
+    ({"duty_factor__per_leg": [0.5, 0.5, 0.551, 0.5, 0.5, 0.5]}, ["duty"]),
+    ({"phase_lag_deg__touchdown_max_error": 10.5}, ["lags"]),
+    ({"phase_lag_deg__touchdown_max_error": None}, ["lags"]),                   # a leg never touched down
+    ({"forward_speed_m_s": 0.169}, ["speed"]),
+    ({"forward_speed_m_s": 0.231}, ["speed"]),
+    ({"body_height_m__min_fraction_of_stand": 0.7}, ["height"]),                # must stay above 70 %
+    ({"roll_deg__max_abs": 10.0}, ["attitude"]),
+    ({"touchdowns__per_cycle": [1.0, 1.0, 1.0, 1.05, 1.0, 1.0]}, []),
+    ({"touchdowns__per_cycle": [1.0, 1.0, 1.0, 1.06, 1.0, 1.0]}, ["touchdowns"]),
+    ({"touchdowns__per_cycle": [1.0, 1.0, None, 1.0, 1.0, 1.0]}, ["touchdowns"]),
+], ids=lambda x: str(x))
+def test_judge_walk_bounds(over, failed):
+    verdict = metrics.judge_walk(_walk(**over))
+    assert verdict["failed"] == failed, verdict
+    assert verdict["pass"] == (not failed)
+    if failed:
+        assert verdict["worst"] == failed[0]
+
+
+def test_judge_walk_takes_height_and_attitude_from_the_whole_run():
+    settled, whole = _walk(), _walk(body_height_m__min_fraction_of_stand=0.5, pitch_deg__max_abs=12.0)
+    verdict = metrics.judge_walk(settled, whole)
+    assert verdict["failed"] == ["height", "attitude"]
+    assert metrics.judge_walk(settled, whole, bounds={"attitude": 15.0, "height": 0.6})["pass"]
 
 
 def test_no_states_gives_an_error_entry_not_an_exception(tmp_path):

@@ -124,3 +124,43 @@ def test_a_window_report_measures_only_the_window(reported, tmp_path):
     assert m["heading_drift_deg"] == pytest.approx(4.0 * p.yaw_rate_deg_s, abs=1e-6)
     assert [(s["gait"], s["t_start_s"], s["t_end_s"]) for s in m["segments"]] == [
         ("tripod", pytest.approx(2.0), pytest.approx(4.0)), ("ripple", pytest.approx(4.0), pytest.approx(6.0))]
+
+
+# ---------------------------------------------------------------- every touchdown counts (issue 14)
+
+def _red_pixels(png):
+    import matplotlib.image as mpimg
+    img = mpimg.imread(png)[:, :, :3]
+    return int(np.count_nonzero((img[:, :, 0] > 0.9) & (img[:, :, 1] < 0.2) & (img[:, :, 2] < 0.2)))
+
+
+@pytest.fixture(scope="module")
+def bounced(tmp_path_factory):
+    # Ripple with leg 3 losing contact for 20 ms mid-stance and leg 5 touching down for 20 ms
+    # mid-swing, every cycle.
+    d = tmp_path_factory.mktemp("bounced")
+    p = synthetic.Params(dropout_legs=(2,), swing_touch_legs=(4,))
+    truth = synthetic.write_log(d / "hexapod.lcmlog", p)
+    out = tmp_path_factory.mktemp("bounced_report")
+    return p, truth, report.build_report(d / "hexapod.lcmlog", out), out
+
+
+def test_the_summary_lists_touchdowns_per_cycle_and_chatter_per_leg(bounced):
+    p, truth, summary, out = bounced
+    (s,) = summary["metrics"]["segments"]
+    assert s["touchdowns"]["per_cycle"] == pytest.approx(truth.touchdowns_per_cycle)
+    assert [n > 0 for n in s["chatter"]["per_leg"]] == [False, False, True, False, True, False]
+    md = (out / "summary.md").read_text()
+    row = next(line for line in md.splitlines() if line.startswith("| touchdowns per cycle per leg |"))
+    assert row == "| touchdowns per cycle per leg | 1.00, 1.00, 2.00, 1.00, 2.00, 1.00 |"
+    verdict = next(line for line in md.splitlines() if line.startswith("| walking bounds"))
+    assert "touchdowns 2 (bound 1.05)" in verdict
+
+
+def test_the_gait_diagram_marks_chatter_in_red_and_a_clean_walk_has_none(bounced, tmp_path):
+    _, _, _, out = bounced
+    synthetic.write_log(tmp_path / "clean" / "hexapod.lcmlog", synthetic.Params())
+    summary = report.build_report(tmp_path / "clean" / "hexapod.lcmlog", tmp_path / "clean_report")
+    assert summary["metrics"]["chatter"]["total"] == 0
+    assert _red_pixels(out / "gait_diagram.png") > 200
+    assert _red_pixels(tmp_path / "clean_report" / "gait_diagram.png") == 0

@@ -11,6 +11,10 @@ tolerance is in docs/tools.md ("Gait metrics"). Conventions:
   (phase_1 - phase_i) mod 2 pi: a leg whose phase is behind touches down later.
 - Times are simulation time (the states' t). Other channels are put on that
   clock by `channel_time`.
+- Every touchdown counts (issue 14): contact is never debounced. Touchdowns per
+  cycle, chatter, duty factor (contact time over time) and the step touchdowns
+  for the lags are made in `contact_metrics`; `judge_walk` gives the verdict
+  against the walking bounds.
 """
 import math
 
@@ -28,7 +32,12 @@ ALPHA = {
 RIGHT_SIDE = [0, 0, 0, 1, 1, 1]
 LEG_NAMES = ["LF", "LM", "LH", "RF", "RM", "RH"]
 
-DEBOUNCE_S = 0.015   # contact runs (on or off) shorter than this are chatter, not steps
+DEBOUNCE_S = 0.015   # the old rule, kept for touchdown_times(): runs shorter than this were flipped
+# A contact change (a run of contact or of no contact between two edges) shorter than this is
+# chatter. 30 ms is three state periods at 100 Hz, so a one- or two-sample blip is caught, and
+# under a quarter of the shortest phase a gait in the issue-14 envelope has: wave's swing,
+# (1 - 5/6) x 0.7 s = 117 ms (docs/tools.md).
+CHATTER_S = 0.030
 
 
 def gait_name(gait) -> str:
@@ -115,18 +124,161 @@ def contact_edges(contact, t):
     return mid(up), mid(down)
 
 
-def leg_duty_factor(contact, t, touchdowns, liftoffs):
-    """Stance time over cycle time across the complete cycles (touchdown to touchdown) in the
-    window; the fraction of samples in contact if there is not one complete cycle."""
-    if len(touchdowns) >= 2:
-        stance = 0.0
-        for k in range(len(touchdowns) - 1):
-            lo = liftoffs[(liftoffs > touchdowns[k]) & (liftoffs < touchdowns[k + 1])]
-            stance += (lo[0] if lo.size else touchdowns[k + 1]) - touchdowns[k]
-        return stance / (touchdowns[-1] - touchdowns[0]), "cycles", len(touchdowns) - 1
-    if len(contact) == 0:
-        return None, "none", 0
-    return float(np.mean(contact)), "samples", 0
+def contact_runs(contact, t):
+    """(starts, ends, interior) of each run of contact: start and end are the edge times
+    (midpoints between the samples either side), or the first / last sample's time for a run
+    that the window cuts; interior is True where both edges were seen."""
+    c = np.asarray(contact, dtype=bool)
+    t = np.asarray(t, dtype=float)
+    if c.size == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0, bool)
+    padded = np.concatenate(([False], c, [False])).astype(np.int8)
+    d = np.diff(padded)
+    first, last = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1    # sample indices
+    starts = np.where(first > 0, (t[np.maximum(first - 1, 0)] + t[first]) / 2.0, t[first])
+    ends = np.where(last < c.size - 1, (t[last] + t[np.minimum(last + 1, c.size - 1)]) / 2.0, t[last])
+    interior = (first > 0) & (last < c.size - 1)
+    return starts, ends, interior
+
+
+def chatter_runs(contact, t, chatter_s=CHATTER_S):
+    """The contact changes shorter than chatter_s: [(start, end, in_contact)] of each interior
+    run, of contact (a blip: a touch in swing, a bounce) or of no contact (a dropout in stance),
+    whose two edges are both in the window and less than chatter_s apart."""
+    c = np.asarray(contact, dtype=bool)
+    out = []
+    for value, cc in ((True, c), (False, ~c)):
+        starts, ends, interior = contact_runs(cc, t)
+        for a, b, inside in zip(starts, ends, interior):
+            if inside and b - a < chatter_s - 1e-9:
+                out.append((float(a), float(b), value))
+    return sorted(out)
+
+
+def _unwrapped_phase_at(data, t):
+    """Each leg's CPG phase, unwrapped, at times t: (len(t), 6), or None without CPG messages."""
+    cpg = data.cpg
+    if len(cpg) < 2:
+        return None
+    ct = channel_time(data, cpg)
+    order = np.argsort(ct, kind="stable")
+    ct = ct[order]
+    phase = np.unwrap(np.asarray(cpg.phase, dtype=float)[order], axis=0)
+    # np.interp wants increasing sample times; a lock-step start repeats its first time.
+    keep = np.concatenate(([True], np.diff(ct) > 0))
+    ct, phase = ct[keep], np.maximum.accumulate(phase[keep], axis=0)
+    if ct.size < 2 or t[-1] < ct[0] or t[0] > ct[-1]:
+        return None
+    return np.stack([np.interp(t, ct, phase[:, leg]) for leg in range(6)], axis=1)
+
+
+def leg_cycles(data, t, contact, period_s):
+    """Per leg, the boundaries (times, increasing) of its complete cycles inside [t[0], t[-1]].
+
+    A leg's cycle is one turn of its own CPG phase (one commanded step), cut half a turn away
+    from the middle of its contact: where the phase is (circular mean of the phase over the
+    samples in contact) + pi, i.e. about mid-swing, far from both touchdown and lift-off, so
+    jitter of either cannot move a touchdown from one cycle to the next. Without CPG messages
+    the phase is 2 pi t / period_s."""
+    t = np.asarray(t, dtype=float)
+    phase = _unwrapped_phase_at(data, t)
+    if phase is None:
+        phase = np.repeat((2 * math.pi * (t - t[0]) / period_s)[:, None], 6, axis=1)
+    out = []
+    for leg in range(6):
+        psi = phase[:, leg]
+        on = np.asarray(contact[:, leg], dtype=bool)
+        centre = math.atan2(np.mean(np.sin(psi[on])), np.mean(np.cos(psi[on]))) if on.any() else 0.0
+        cut = centre + math.pi
+        lo, hi = psi[0], psi[-1]
+        n0, n1 = math.ceil((lo - cut) / (2 * math.pi)), math.floor((hi - cut) / (2 * math.pi))
+        if n1 < n0 or hi <= lo:
+            out.append(np.zeros(0))
+            continue
+        levels = cut + 2 * math.pi * np.arange(n0, n1 + 1)
+        # The first time the phase reaches each level (psi is non-decreasing).
+        idx = np.searchsorted(psi, levels, side="left")
+        idx = np.clip(idx, 1, psi.size - 1)
+        p0, p1 = psi[idx - 1], psi[idx]
+        frac = np.where(p1 > p0, (levels - p0) / np.where(p1 > p0, p1 - p0, 1.0), 0.0)
+        times = t[idx - 1] + np.clip(frac, 0.0, 1.0) * (t[idx] - t[idx - 1])
+        out.append(np.unique(times))
+    return out
+
+
+def contact_time(contact, t, a, b):
+    """Time in contact within [a, b]: each sample stands for the interval between the midpoints
+    to its neighbours (half a period past the ends), as the edges are placed."""
+    t = np.asarray(t, dtype=float)
+    c = np.asarray(contact, dtype=bool)
+    if t.size == 0 or b <= a:
+        return 0.0
+    mid = (t[1:] + t[:-1]) / 2.0
+    dt0 = (t[1] - t[0]) / 2.0 if t.size > 1 else 0.0
+    dt1 = (t[-1] - t[-2]) / 2.0 if t.size > 1 else 0.0
+    lo = np.concatenate(([t[0] - dt0], mid))
+    hi = np.concatenate((mid, [t[-1] + dt1]))
+    overlap = np.clip(np.minimum(hi, b) - np.maximum(lo, a), 0.0, None)
+    return float(np.sum(overlap[c]))
+
+
+def step_touchdowns(contact, t, bounds, chatter_s=CHATTER_S, edges=False):
+    """Per cycle [bounds[k], bounds[k+1]), the touchdown that starts the cycle's longest contact
+    (NaN for a cycle in which no contact starts). For this choice only, a gap in contact shorter
+    than chatter_s is bridged, so a stance broken by a dropout is one contact that starts at its
+    first touchdown; the gap still counts as chatter and the touchdown after it still counts.
+    edges=True adds the partial cycles before bounds[0] and after bounds[-1] (first and last),
+    where only a contact at least chatter_s long, or one that the window's end cuts, counts."""
+    t = np.asarray(t, dtype=float)
+    c = np.asarray(contact, dtype=bool).copy()
+    starts, ends, interior = contact_runs(~c, t)          # runs of no contact
+    for a, b, inside in zip(starts, ends, interior):
+        if inside and b - a < chatter_s - 1e-9:
+            c[(t > a) & (t < b)] = True
+    starts, ends, _ = contact_runs(c, t)
+    real = starts > t[0] + 1e-12                           # a run the window cuts has no touchdown
+    starts, ends = starts[real], ends[real]
+    cells = [(bounds[k], bounds[k + 1], 0.0) for k in range(len(bounds) - 1)]
+    if edges:
+        if len(bounds) == 0:
+            cells = [(t[0], np.inf, chatter_s)]
+        else:
+            cells = [(t[0], bounds[0], chatter_s)] + cells + [(bounds[-1], np.inf, chatter_s)]
+    out = np.full(len(cells), np.nan)
+    for k, (a, b, shortest) in enumerate(cells):
+        long_enough = (ends - starts >= shortest - 1e-9) | (ends >= t[-1] - 1e-12)
+        inside = (starts >= a) & (starts < b) & long_enough
+        if inside.any():
+            j = np.flatnonzero(inside)[np.argmax((ends - starts)[inside])]
+            out[k] = starts[j]
+    return out
+
+
+def contact_metrics(data, t, contact, period_s, chatter_s=CHATTER_S):
+    """Per leg, over its complete cycles (leg_cycles): every touchdown (each rising edge of the
+    raw contact flags, none debounced), the duty factor as total contact time over total time,
+    the touchdown that begins each step (step_touchdowns), and the chatter in the whole window."""
+    bounds = leg_cycles(data, t, contact, period_s)
+    legs = []
+    for leg in range(6):
+        c = np.asarray(contact[:, leg], dtype=bool)
+        b = bounds[leg]
+        td, _ = contact_edges(c, t)
+        chatter = chatter_runs(c, t, chatter_s)
+        entry = {"cycles": max(len(b) - 1, 0), "touchdowns_in_window": int(td.size),
+                 "chatter": chatter}
+        if len(b) >= 2:
+            entry["touchdowns"] = int(np.count_nonzero((td >= b[0]) & (td < b[-1])))
+            entry["duty"] = contact_time(c, t, b[0], b[-1]) / (b[-1] - b[0])
+            entry["method"] = "cycles"
+        else:
+            entry["touchdowns"] = int(td.size)
+            entry["duty"] = float(np.mean(c)) if c.size else None
+            entry["method"] = "samples" if c.size else "none"
+        # Every step's touchdown in the window, the partial cycles at its ends included (for lags).
+        entry["steps"] = step_touchdowns(c, t, b, chatter_s, edges=True)
+        legs.append(entry)
+    return legs
 
 
 def touchdown_lags(touchdowns_by_leg):
@@ -149,7 +301,9 @@ def touchdown_lags(touchdowns_by_leg):
 
 def touchdown_times(data, t0=None, t1=None, debounce_s=DEBOUNCE_S):
     """Per leg (0..5), the touchdown times (s, simulation time) in the states' contact flags
-    with t0 <= t <= t1 (default: the whole log), debounced and placed as the gait metrics do."""
+    with t0 <= t <= t1 (default: the whole log), debounced (runs shorter than debounce_s flipped,
+    debounce()). The gait metrics no longer debounce (they count every touchdown and take each
+    step's from step_touchdowns); this stays for callers that want the debounced edges."""
     st = data.state
     t_all = np.asarray(st.t, dtype=float)
     if t_all.size < 2:
@@ -163,6 +317,29 @@ def touchdown_times(data, t0=None, t1=None, debounce_s=DEBOUNCE_S):
     dt = float(np.median(np.diff(t)))
     raw = np.asarray(st.contact, dtype=bool)[mask]
     return [contact_edges(debounce(raw[:, leg], dt, debounce_s), t)[0] for leg in range(6)]
+
+
+def contact_window(data, t0=None, t1=None):
+    """(t, contact (n, 6) bool) of the states with t0 <= t <= t1 (default: the whole log)."""
+    st = data.state
+    t_all = np.asarray(st.t, dtype=float)
+    if t_all.size == 0:
+        return t_all, np.zeros((0, 6), bool)
+    lo = t_all[0] if t0 is None else t0
+    hi = t_all[-1] if t1 is None else t1
+    mask = _in_window(t_all, lo, hi, True)
+    return t_all[mask], np.asarray(st.contact, dtype=bool)[mask]
+
+
+def step_touchdown_times(data, period_s, t0=None, t1=None, chatter_s=CHATTER_S):
+    """Per leg (0..5), the touchdown that begins each step in the window, as the gait metrics
+    take them for the lags (contact_metrics, step_touchdowns). period_s: the cycle period used
+    only when the log has no CPG messages."""
+    t, contact = contact_window(data, t0, t1)
+    if t.size < 2:
+        return [np.zeros(0) for _ in range(6)]
+    legs = contact_metrics(data, t, contact, period_s, chatter_s)
+    return [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
 
 
 def cpg_lags_deg(phase):
@@ -248,7 +425,19 @@ def _in_window(t, t0, t1, closed_end):
     return (t >= t0 - 1e-9) & ((t <= t1 + 1e-9) if closed_end else (t < t1 - 1e-9))
 
 
-def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_end=True) -> dict:
+def _cpg_period(data, t0, t1, closed_end):
+    """2 pi / mean CPG omega over the window, or None."""
+    cpg = data.cpg
+    if not len(cpg):
+        return None
+    cm = _in_window(channel_time(data, cpg), t0, t1, closed_end)
+    if not cm.any():
+        return None
+    omega = float(np.mean(np.asarray(cpg.omega)[cm]))
+    return 2 * math.pi / omega if omega > 0 else None
+
+
+def window_metrics(data, cfg, t0, t1, gait=None, chatter_s=CHATTER_S, closed_end=True) -> dict:
     """The metrics over states with t0 <= t <= t1 (t < t1 if not closed_end: a segment that
     another follows ends where the next begins). `cfg` is config_values(config); `gait` (a name)
     sets the expected values (duty factor, lags, design speed)."""
@@ -262,27 +451,38 @@ def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_e
         out["error"] = "fewer than two states in the window"
         return out
     duration = float(t[-1] - t[0])
-    dt = float(np.median(np.diff(t)))
     out["duration_s"] = _f(duration)
 
-    # Contacts: duty factor and touchdowns.
+    # Contacts: every touchdown, duty factor, chatter, and the touchdown that begins each step.
     raw = np.asarray(st.contact, dtype=bool)[mask]
-    duty, methods, cycles, tds = [], [], [], []
-    for leg in range(6):
-        c = debounce(raw[:, leg], dt, debounce_s)
-        td, lo = contact_edges(c, t)
-        d, method, ncyc = leg_duty_factor(c, t, td, lo)
-        duty.append(_f(d))
-        methods.append(method)
-        cycles.append(ncyc)
-        tds.append(td)
+    cpg_period = _cpg_period(data, t0, t1, closed_end)
+    legs = contact_metrics(data, t, raw, cpg_period or cfg["period_s"], chatter_s)
+    duty = [_f(leg["duty"]) for leg in legs]
+    tds = [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
     expected_duty = cfg["duty_factor"].get(gait) if gait else None
     out["duty_factor"] = {
         "per_leg": duty,
         "mean": _f(np.mean([d for d in duty if d is not None])) if any(d is not None for d in duty) else None,
-        "method": methods,
-        "cycles": cycles,
+        "method": [leg["method"] for leg in legs],
+        "cycles": [leg["cycles"] for leg in legs],
         "expected": _f(expected_duty),
+        "max_error": (_f(max(abs(d - expected_duty) for d in duty)) if expected_duty is not None
+                      and all(d is not None for d in duty) else None),
+    }
+    per_cycle = [_f(leg["touchdowns"] / leg["cycles"]) if leg["cycles"] else None for leg in legs]
+    out["touchdowns"] = {
+        "per_leg": [leg["touchdowns"] for leg in legs],
+        "cycles": [leg["cycles"] for leg in legs],
+        "per_cycle": per_cycle,
+        "max_per_cycle": _f(max(per_cycle)) if all(x is not None for x in per_cycle) else None,
+        "in_window": [leg["touchdowns_in_window"] for leg in legs],
+    }
+    out["chatter"] = {
+        "threshold_s": _f(chatter_s),
+        "per_leg": [len(leg["chatter"]) for leg in legs],
+        "contacts_per_leg": [sum(1 for c in leg["chatter"] if c[2]) for leg in legs],
+        "dropouts_per_leg": [sum(1 for c in leg["chatter"] if not c[2]) for leg in legs],
+        "total": sum(len(leg["chatter"]) for leg in legs),
     }
 
     # Phase lags against leg 1.
@@ -291,15 +491,11 @@ def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_e
     td_mean = [circ_mean_deg(td_lags[~np.isnan(td_lags[:, leg]), leg]) for leg in range(6)]
     cpg = data.cpg
     cpg_mean = [None] * 6
-    cpg_period = None
     if len(cpg):
-        ct = channel_time(data, cpg)
-        cm = _in_window(ct, t0, t1, closed_end)
+        cm = _in_window(channel_time(data, cpg), t0, t1, closed_end)
         if cm.any():
             lags = cpg_lags_deg(np.asarray(cpg.phase)[cm])
             cpg_mean = [circ_mean_deg(lags[:, leg]) for leg in range(6)]
-            omega = float(np.mean(np.asarray(cpg.omega)[cm]))
-            cpg_period = 2 * math.pi / omega if omega > 0 else None
 
     def errors(measured):
         if expected is None or any(m is None for m in measured):
@@ -366,7 +562,7 @@ def window_metrics(data, cfg, t0, t1, gait=None, debounce_s=DEBOUNCE_S, closed_e
 
 
 def gait_metrics(data, config: dict, t_start=None, t_end=None, *, settle_s=0.0,
-                 debounce_s=DEBOUNCE_S) -> dict:
+                 chatter_s=CHATTER_S) -> dict:
     """The metrics over [t_start, t_end] (simulation time; default the whole log), and the same
     per gait segment under "segments". settle_s skips the start of each segment (not of the
     whole window), for measuring a gait once it has settled after a transition."""
@@ -380,15 +576,108 @@ def gait_metrics(data, config: dict, t_start=None, t_end=None, *, settle_s=0.0,
     gaits = {s["gait"] for s in segments}
     overall_gait = gaits.pop() if len(gaits) == 1 else None
     overall_gait = None if overall_gait == "unknown" else overall_gait
-    out = window_metrics(data, cfg, t0, t1, overall_gait, debounce_s)
+    out = window_metrics(data, cfg, t0, t1, overall_gait, chatter_s)
     out["gaits"] = [s["gait"] for s in segments]
     out["mass_kg"] = cfg["mass_kg"]
     out["segments"] = []
     for k, s in enumerate(segments):
         a = min(s["t_start_s"] + settle_s, s["t_end_s"])
         gait = None if s["gait"] == "unknown" else s["gait"]
-        m = window_metrics(data, cfg, a, s["t_end_s"], gait, debounce_s, closed_end=k == len(segments) - 1)
+        m = window_metrics(data, cfg, a, s["t_end_s"], gait, chatter_s, closed_end=k == len(segments) - 1)
         m["gait"] = s["gait"]
         m["segment_start_s"] = s["t_start_s"]
         out["segments"].append(m)
     return out
+
+
+# ---------------------------------------------------------------- the walking bounds
+
+# Issue 14's bounds on a walk (issue 6's, plus the touchdowns): docs/tools.md, "Judging a walk".
+WALKING_BOUNDS = {
+    "duty": 0.05,              # largest |duty factor - the gait's| over the legs
+    "lags": 10.0,              # largest touchdown-lag error against Table 4.1, deg
+    "speed": 0.15,             # |forward speed / design speed - 1|
+    "height": 0.30,            # body sag: 1 - lowest height / standing height (< 0.3: above 70 %)
+    "attitude": 10.0,          # largest |roll| or |pitch|, deg
+    "touchdowns": 1.05,        # largest touchdowns per cycle over the legs
+}
+CHECK_NAMES = list(WALKING_BOUNDS)
+
+
+def _get(d, *keys):
+    for k in keys:
+        if not isinstance(d, dict) or d.get(k) is None:
+            return None
+        d = d[k]
+    return d
+
+
+def judge_walk(settled: dict, whole: dict = None, bounds: dict = None) -> dict:
+    """Judges a walk against the walking bounds (WALKING_BOUNDS, issue 14).
+
+    `settled` is the metrics of the walk once settled (a segment of gait_metrics with settle_s);
+    duty, lags, speed and touchdowns are judged on it. `whole` is the metrics of the whole run
+    (start-up included), on which height and attitude are judged as tests/system/test_walking.py
+    does; default `settled`. Returns {"pass", "checks": [{"name", "what", "value", "bound",
+    "ratio", "pass", "note"}], "failed": [names], "worst": name}: ratio = value / bound (pass
+    needs ratio <= 1; height and attitude < 1, strictly, as the tests have it), None where the
+    value could not be measured, which fails."""
+    bounds = dict(WALKING_BOUNDS, **(bounds or {}))
+    whole = settled if whole is None else whole
+    checks = []
+
+    def check(name, what, value, note="", strict=False):
+        bound = bounds[name]
+        if value is None:
+            checks.append({"name": name, "what": what, "value": None, "bound": bound, "ratio": None,
+                           "pass": False, "note": note or "not measured"})
+            return
+        ratio = float(value) / bound
+        ok = ratio < 1.0 if strict else ratio <= 1.0 + 1e-12
+        checks.append({"name": name, "what": what, "value": _f(value), "bound": bound, "ratio": _f(ratio),
+                       "pass": bool(ok), "note": note})
+
+    duty, expected = _get(settled, "duty_factor", "per_leg"), _get(settled, "duty_factor", "expected")
+    if duty and expected is not None and all(d is not None for d in duty):
+        errs = [abs(d - expected) for d in duty]
+        worst = int(np.argmax(errs))
+        check("duty", "largest |duty - expected|", max(errs),
+              f"leg {worst + 1}: {duty[worst]:.3f} vs {expected:.3f}")
+    else:
+        check("duty", "largest |duty - expected|", None, "no duty factor measured (or no gait)")
+
+    err = _get(settled, "phase_lag_deg", "touchdown_max_error")
+    lags, exp_lags = _get(settled, "phase_lag_deg", "touchdown"), _get(settled, "phase_lag_deg", "expected")
+    note = ""
+    if err is not None and lags and exp_lags:
+        d = np.abs(circ_diff_deg(lags, exp_lags))
+        worst = int(np.argmax(d))
+        note = f"leg {worst + 1}: {lags[worst]:.0f} vs {exp_lags[worst]:.0f} deg"
+    check("lags", "largest touchdown-lag error (deg)", err, note or "a leg without touchdowns")
+
+    v, vd = settled.get("forward_speed_m_s"), settled.get("design_speed_m_s")
+    if v is not None and vd:
+        check("speed", "|speed / design - 1|", abs(v / vd - 1.0), f"{v:.3f} vs {vd:.3f} m/s ({v / vd:.2f})")
+    else:
+        check("speed", "|speed / design - 1|", None, "no speed or design speed")
+
+    frac = _get(whole, "body_height_m", "min_fraction_of_stand")
+    check("height", "sag: 1 - min height / standing", None if frac is None else 1.0 - frac,
+          "" if frac is None else f"lowest {100 * frac:.0f} % of standing", strict=True)
+
+    roll, pitch = _get(whole, "roll_deg", "max_abs"), _get(whole, "pitch_deg", "max_abs")
+    att = None if roll is None or pitch is None else max(roll, pitch)
+    check("attitude", "largest |roll| or |pitch| (deg)", att,
+          "" if att is None else f"roll {roll:.1f}, pitch {pitch:.1f} deg", strict=True)
+
+    per_cycle = _get(settled, "touchdowns", "per_cycle")
+    if per_cycle and all(x is not None for x in per_cycle):
+        worst = int(np.argmax(per_cycle))
+        check("touchdowns", "largest touchdowns per cycle", max(per_cycle),
+              f"leg {worst + 1}: " + " ".join(f"{x:.2f}" for x in per_cycle))
+    else:
+        check("touchdowns", "largest touchdowns per cycle", None, "a leg without a complete cycle")
+
+    failed = [c["name"] for c in checks if not c["pass"]]
+    ranked = sorted(checks, key=lambda c: (c["pass"], -(c["ratio"] if c["ratio"] is not None else math.inf)))
+    return {"pass": not failed, "checks": checks, "failed": failed, "worst": ranked[0]["name"]}

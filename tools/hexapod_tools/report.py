@@ -90,31 +90,47 @@ def _state_mask(data, window, fig, axes, path):
     return None
 
 
-def figure_gait_diagram(path, data, window, segments, period):
+def figure_gait_diagram(path, data, window, segments, period, chatter_s=metrics.CHATTER_S, per_cycle=None,
+                        per_cycle_label="touchdowns per cycle"):
+    """Stance bars from the raw contact flags (every touchdown drawn, none debounced), a red tick
+    on each contact change shorter than chatter_s (a short contact or a short gap in one), and,
+    right of each row, the leg's touchdowns per cycle (`per_cycle`, from the metrics)."""
     plt = _pyplot()
     st = data.state
-    fig, axes = plt.subplots(2, 1, figsize=(10, 6), gridspec_kw={"height_ratios": [1, 1]})
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), gridspec_kw={"height_ratios": [1, 1]})
     t0, t1 = window
     mask = _state_mask(data, window, fig, axes, path)
     if mask is None:
         return
     t = st.t[mask]
-    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
     contact = np.asarray(st.contact)[mask]
     zoom = (max(t0, t1 - 4 * period), t1)
+    chatter = [metrics.chatter_runs(contact[:, leg], t, chatter_s) for leg in range(6)]
+    n_chatter = sum(len(c) for c in chatter)
     for ax, (a, b), title in ((axes[0], (t0, t1), "whole window"), (axes[1], zoom, "last four cycles")):
         for leg in range(6):
             row = 5 - leg
-            c = metrics.debounce(contact[:, leg], dt)
-            ax.broken_barh(_stance_runs(c, t), (row - 0.4, 0.8), facecolors="0.25")
+            ax.broken_barh(_stance_runs(contact[:, leg], t), (row - 0.4, 0.8), facecolors="0.25")
+            mids = [(x0 + x1) / 2 for x0, x1, _ in chatter[leg] if a <= (x0 + x1) / 2 <= b]
+            if mids:
+                ax.vlines(mids, row - 0.48, row + 0.48, colors="red", lw=1.0, zorder=3)
         ax.set_yticks(range(6))
         ax.set_yticklabels(LEG_LABELS[::-1])
         ax.set_xlim(a, b)
         ax.set_ylim(-0.6, 5.6)
-        ax.set_title(f"stance (dark) and swing (light), {title}", fontsize=10, pad=14)
+        if per_cycle is not None:
+            right = ax.twinx()
+            right.set_ylim(ax.get_ylim())
+            right.set_yticks(range(6))
+            right.set_yticklabels([_fmt(per_cycle[leg], 2) for leg in range(6)][::-1], fontsize=8)
+            right.set_ylabel(per_cycle_label, fontsize=8)
+        ax.set_title(title, fontsize=9, pad=16)
         _segment_marks(ax, [s for s in segments if s["t_end_s"] > a and s["t_start_s"] < b], label=True)
     axes[1].set_xlabel("simulation time (s)")
-    fig.tight_layout()
+    fig.suptitle(f"stance (dark) and swing (light) from the raw contact flags; red: contact changes under "
+                 f"{1000 * chatter_s:.0f} ms ({n_chatter} in the window)", fontsize=10)
+    # tight_layout cannot place the twin axes of the right-hand labels: a fixed layout.
+    fig.subplots_adjust(left=0.08, right=0.89, top=0.87, bottom=0.08, hspace=0.5)
     _save(fig, path)
 
 
@@ -125,7 +141,7 @@ def _break_wraps(t, y, jump):
     return np.insert(t.astype(float), idx, np.nan), np.insert(y.astype(float), idx, np.nan)
 
 
-def figure_phases(path, data, window, segments):
+def figure_phases(path, data, window, segments, period):
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     cpg = data.cpg
@@ -150,16 +166,11 @@ def figure_phases(path, data, window, segments):
                 axes[1].hlines(expected[leg], s["t_start_s"], s["t_end_s"], colors=COLORS[leg], linestyles="--",
                                lw=0.8, alpha=0.7)
     # Lags from touchdowns, one marker per leg-1 cycle.
-    st = data.state
-    smask = (st.t >= t0) & (st.t <= t1)
-    if smask.sum() > 2:
-        ts = st.t[smask]
-        dt = float(np.median(np.diff(ts)))
-        tds = [metrics.contact_edges(metrics.debounce(np.asarray(st.contact)[smask][:, leg], dt), ts)[0]
-               for leg in range(6)]
-        starts, td_lags = metrics.touchdown_lags(tds)
-        for leg in range(1, 6):
-            axes[1].plot(starts, td_lags[:, leg], "o", ms=3, color=COLORS[leg], mfc="none")
+    # Lags from the touchdowns that begin the steps, as the metrics take them.
+    tds = metrics.step_touchdown_times(data, period, t0, t1)
+    starts, td_lags = metrics.touchdown_lags(tds)
+    for leg in range(1, 6):
+        axes[1].plot(starts, td_lags[:, leg], "o", ms=3, color=COLORS[leg], mfc="none")
     axes[0].set_ylabel("phase (rad)")
     axes[0].set_ylim(0, 2 * math.pi)
     axes[0].legend(ncol=6, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.06))
@@ -317,6 +328,18 @@ def _fmt_lags(lags):
     return ", ".join("-" if v is None else str(int(round(v)) % 360) for v in lags)
 
 
+def _verdict_cell(verdict) -> str:
+    """'pass', or 'FAIL: name value > bound, ...' for a segment judged by metrics.judge_walk."""
+    if verdict["pass"]:
+        return "pass"
+    parts = []
+    for c in verdict["checks"]:
+        if not c["pass"]:
+            parts.append(f"{c['name']} " + ("not measured" if c["value"] is None else
+                                            f"{c['value']:.3g} (bound {c['bound']:g})"))
+    return "FAIL: " + "; ".join(parts)
+
+
 def summary_markdown(summary) -> str:
     m = summary["metrics"]
     lines = [f"# Report: {summary['log']}", ""]
@@ -338,6 +361,11 @@ def summary_markdown(summary) -> str:
                 cells.append("-")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
 
+    row("touchdowns per cycle per leg", lambda s: _fmt(s["touchdowns"]["per_cycle"], 2))
+    row("touchdowns / complete cycles per leg",
+        lambda s: ", ".join(f"{n}/{c}" for n, c in zip(s["touchdowns"]["per_leg"], s["touchdowns"]["cycles"])))
+    row("chatter per leg (changes < chatter time)",
+        lambda s: ", ".join(str(n) for n in s["chatter"]["per_leg"]) + f" (< {1000 * s['chatter']['threshold_s']:.0f} ms)")
     row("duty factor per leg", lambda s: _fmt(s["duty_factor"]["per_leg"], 3))
     row("duty factor expected", lambda s: _fmt(s["duty_factor"]["expected"], 3))
     row("lags, touchdowns (deg)", lambda s: _fmt_lags(s["phase_lag_deg"]["touchdown"]))
@@ -359,6 +387,7 @@ def summary_markdown(summary) -> str:
     row("foot slip in stance mean / max (m/s)",
         lambda s: f"{_fmt(s['foot_slip_m_s']['mean'], 4)} / {_fmt(s['foot_slip_m_s']['max'], 4)}")
     row("mechanical cost of transport", lambda s: _fmt(s["cost_of_transport"]))
+    row("walking bounds (docs/tools.md)", lambda s: _verdict_cell(metrics.judge_walk(s, m)))
     lines.append("")
     lines += ["## Whole window", "",
               f"- distance {_fmt(m.get('distance_m'))} m, forward speed {_fmt(m.get('forward_speed_m_s'))} m/s, "
@@ -407,8 +436,17 @@ def build_report(log_path, out_dir=None, *, config_path=None, t_start=None, t_en
         window = (0.0, 0.0)
     segments = metrics.gait_segments(data, *window) if len(st) else []
     period = (m.get("period_s") or {}).get("cpg") or cfg["period_s"]
-    figure_gait_diagram(out / "gait_diagram.png", data, window, segments, period)
-    figure_phases(out / "phases.png", data, window, segments)
+    # The touchdowns per cycle beside each row: the settled segment's when there is one segment
+    # (the numbers the summary's table gives), else the whole window's.
+    if len(m.get("segments", [])) == 1 and settle_s > 0:
+        seg = m["segments"][0]
+        per_cycle = (seg.get("touchdowns") or {}).get("per_cycle")
+        label = f"touchdowns per cycle\nfrom t = {seg.get('t_start_s', 0.0):.1f} s"
+    else:
+        per_cycle, label = (m.get("touchdowns") or {}).get("per_cycle"), "touchdowns per cycle\n(whole window)"
+    figure_gait_diagram(out / "gait_diagram.png", data, window, segments, period, per_cycle=per_cycle,
+                        per_cycle_label=label)
+    figure_phases(out / "phases.png", data, window, segments, period)
     figure_joints(out / "joints.png", data, window, 1.0 / cfg["control_rate_hz"])
     figure_body(out / "body.png", data, window, segments, cfg["stand_height_m"])
     figure_ground_force(out / "ground_force.png", data, window)
