@@ -5,9 +5,15 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <utility>
+#include <vector>
+
+#include "hexapod/motion/locomotion_controller.hpp"
 
 #include "test_support.hpp"
 
@@ -63,6 +69,59 @@ TEST(GaitLibrary, SaveThenLoadGivesIdenticalForcingTerms) {
   std::remove(path.c_str());
 }
 
+// The lines between the header and the first gait: "config.path value".
+std::vector<std::pair<std::string, std::string>> recordedInputs(const std::string& library_text) {
+  std::vector<std::pair<std::string, std::string>> inputs;
+  std::istringstream lines(library_text);
+  std::string line;
+  std::getline(lines, line);  // the header
+  while (std::getline(lines, line) && line.rfind("gait ", 0) != 0) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto space = line.find(' ');
+    inputs.emplace_back(line.substr(0, space), line.substr(space + 1));
+  }
+  return inputs;
+}
+
+std::string savedText(const GaitLibrary& library, const std::string& name) {
+  const std::string path = tempPath(name);
+  library.save(path);
+  const std::string text = readAll(path);
+  std::remove(path.c_str());
+  return text;
+}
+
+// The case: a library trained for one ground or one mass, loaded
+// against a config with another. Each is trained for real (not an edited
+// file), and the message names the config path with both values.
+TEST(GaitLibrary, ALibraryTrainedWithAnotherKyOrBodyMassIsRefusedNamingTheField) {
+  struct Case {
+    const char* expected;  // in the message
+    void (*change)(Config&);
+  };
+  const Case cases[] = {
+      {"ground.ky_n_per_m: library 1955, config 3910", [](Config& c) { c.ground.ky_n_per_m = 1955; }},
+      {"robot.body.mass_kg: library 3, config 2", [](Config& c) { c.robot.body.mass_kg = 3.0; }},
+      {"robot.shank.mass_kg: library 0.4, config 0.5", [](Config& c) { c.robot.shank.mass_kg = 0.4; }},
+      {"simulator.gravity_m_per_s2: library 9.80665, config 9.81",
+       [](Config& c) { c.simulator.gravity_m_per_s2 = 9.80665; }},
+  };
+  for (const Case& c : cases) {
+    Config trained_for = defaultConfig();
+    c.change(trained_for);
+    const std::string path = tempPath("other_ground");
+    GaitLibrary::train(trained_for).save(path);
+    const std::string error = loadError(path, defaultConfig());
+    EXPECT_NE(error.find(path + ": line "), std::string::npos) << error;
+    EXPECT_NE(error.find(c.expected), std::string::npos) << c.expected << "\n" << error;
+    EXPECT_NE(error.find("retrain with tools/hexapod train --config " + defaultConfig().source), std::string::npos)
+        << error;
+    // The same library loads against the config it was trained for.
+    EXPECT_NO_THROW(GaitLibrary::load(path, trained_for)) << c.expected;
+    std::remove(path.c_str());
+  }
+}
+
 TEST(GaitLibrary, LoadingALibraryTrainedForAnotherConfigIsAnErrorNamingTheField) {
   const std::string path = tempPath("mismatch");
   defaultLibrary().save(path);
@@ -71,15 +130,28 @@ TEST(GaitLibrary, LoadingALibraryTrainedForAnotherConfigIsAnErrorNamingTheField)
     void (*change)(Config&);
   };
   const Case cases[] = {
-      {"rate_hz", [](Config& c) { c.controller.rate_hz = 200; }},
-      {"thigh_m", [](Config& c) { c.robot.thigh.length_m = 0.16; }},
-      {"stand_height_m", [](Config& c) { c.robot.stand_height_m = 0.23; }},
-      {"stride_a_m", [](Config& c) { c.gait.stride_a_m = 0.04; }},
-      {"period_s", [](Config& c) { c.gait.period_s = 2.0; }},
-      {"alpha_z", [](Config& c) { c.dmp.alpha_z = 20; }},
-      {"stance_profile", [](Config& c) { c.gait.stance_profile = StanceProfile::Ellipse; }},
-      {"rules", [](Config& c) { c.elanfis.rules = 20; }},
-      {"wave duty_factor", [](Config& c) { c.gait.duty_factor[2] = 0.8; }},
+      {"controller.rate_hz: library 100, config 200", [](Config& c) { c.controller.rate_hz = 200; }},
+      {"robot.thigh.length_m: library 0.15, config 0.16", [](Config& c) { c.robot.thigh.length_m = 0.16; }},
+      {"robot.stand_height_m", [](Config& c) { c.robot.stand_height_m = 0.23; }},
+      {"robot.knee_limits_rad[0]", [](Config& c) { c.robot.knee_min_rad = -2.5; }},
+      {"ground.ky_n_per_m: library 3910, config 7820", [](Config& c) { c.ground.ky_n_per_m = 7820; }},
+      {"robot.body.mass_kg: library 2, config 1.5", [](Config& c) { c.robot.body.mass_kg = 1.5; }},
+      {"gait.stride_a_m", [](Config& c) { c.gait.stride_a_m = 0.04; }},
+      {"gait.period_s", [](Config& c) { c.gait.period_s = 2.0; }},
+      {"dmp.alpha_z", [](Config& c) { c.dmp.alpha_z = 20; }},
+      {"gait.stance_profile: library constant_speed, config ellipse",
+       [](Config& c) { c.gait.stance_profile = StanceProfile::Ellipse; }},
+      {"elanfis.rules: library 30, config 20", [](Config& c) { c.elanfis.rules = 20; }},
+      {"elanfis.seed: library 42, config 2147483647", [](Config& c) { c.elanfis.seed = 2147483647u; }},
+      {"elanfis.ridge", [](Config& c) { c.elanfis.ridge = 1e-6; }},
+      {"elanfis.membership: library von_mises, config bell", [](Config& c) { c.elanfis.membership = "bell"; }},
+      {"gait.duty_factor.wave: library 0.8333333333, config 0.8", [](Config& c) { c.gait.duty_factor[2] = 0.8; }},
+      {"gait.foot_path.surface_offset_fraction: library 0.6, config 0.5",
+       [](Config& c) { c.gait.foot_path.surface_offset_fraction = 0.5; }},
+      {"gait.foot_path.lift_shape_b: library 8, config 5", [](Config& c) { c.gait.foot_path.lift_shape_b = 5; }},
+      {"gait.foot_path.landing_speed_m_per_s", [](Config& c) { c.gait.foot_path.landing_speed_m_per_s = 0.05; }},
+      {"gait.foot_path.early_stance_dip_m.wave: library 0.0018, config 0",
+       [](Config& c) { c.gait.foot_path.early_stance_dip_m[2] = 0.0; }},
   };
   for (const Case& c : cases) {
     Config other = defaultConfig();
@@ -89,7 +161,97 @@ TEST(GaitLibrary, LoadingALibraryTrainedForAnotherConfigIsAnErrorNamingTheField)
     EXPECT_NE(error.find(c.field), std::string::npos) << c.field << ": " << error;
     EXPECT_NE(error.find("retrain"), std::string::npos) << error;
   }
+  // A config value training does not read does not matter.
+  Config other = defaultConfig();
+  other.joint_control.hip_kp_n_m_per_rad = 300;
+  other.ground.kx_n_per_m = 4260;
+  other.gait.coupling_k = 3;
+  EXPECT_NO_THROW(GaitLibrary::load(path, other));
   std::remove(path.c_str());
+}
+
+// Every recorded input is checked: a library whose file says another value for
+// any one of them is refused, naming it.
+TEST(GaitLibrary, EveryRecordedInputIsCheckedAgainstTheConfig) {
+  const std::string good = savedText(defaultLibrary(), "every_input");
+  const auto inputs = recordedInputs(good);
+  ASSERT_GE(inputs.size(), 40u);
+  const std::string path = tempPath("every_input_edited");
+  for (const auto& [field, value] : inputs) {
+    char* end = nullptr;
+    const double v = std::strtod(value.c_str(), &end);
+    // Another number of the same kind (an integer stays an integer), or another word.
+    std::string changed;
+    if (*end != '\0') {
+      changed = value + "_other";
+    } else if (value.find_first_of(".e") == std::string::npos) {
+      changed = std::to_string(static_cast<long long>(v) + 1);
+    } else {
+      std::ostringstream s;
+      s << std::setprecision(6) << v * 1.25 + 0.001;
+      changed = s.str();
+    }
+    std::string edited = good;
+    const std::string line = "\n" + field + " " + value + "\n";
+    edited.replace(edited.find(line), line.size(), "\n" + field + " " + changed + "\n");
+    writeAll(path, edited);
+    const std::string error = loadError(path, defaultConfig());
+    EXPECT_NE(error.find(field + ": library " + changed + ", config "), std::string::npos)
+        << field << " " << value << " -> " << changed << ": " << error;
+  }
+  // One left out: refused, naming the one missing.
+  std::string edited = good;
+  const std::string dip = "\ngait.foot_path.early_stance_dip_m.wave 0.0018\n";
+  ASSERT_NE(edited.find(dip), std::string::npos);
+  edited.replace(edited.find(dip), dip.size(), "\n");
+  writeAll(path, edited);
+  const std::string error = loadError(path, defaultConfig());
+  EXPECT_NE(error.find("expected the recorded input 'gait.foot_path.early_stance_dip_m.wave'"), std::string::npos)
+      << error;
+  std::remove(path.c_str());
+}
+
+// An old-format file records too little to be checked: refused, saying to retrain.
+TEST(GaitLibrary, AVersionOneLibraryIsRefusedSayingToRetrain) {
+  std::string old = savedText(defaultLibrary(), "version_one");
+  old.replace(0, old.find('\n'), "hexapod-gait-library 1");
+  const std::string path = tempPath("version_one_edited");
+  writeAll(path, old);
+  const std::string error = loadError(path, defaultConfig());
+  EXPECT_NE(error.find(path + ": line 1: format version 1 is not supported (this build reads 2)"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("older hexapod-train"), std::string::npos) << error;
+  EXPECT_NE(error.find("retrain with tools/hexapod train"), std::string::npos) << error;
+  std::remove(path.c_str());
+}
+
+// A library whose every recorded input matches walks as the one trained at
+// start-up: the controller's targets are the same bit for bit through
+// walking, transitions to every gait and a period change.
+TEST(GaitLibrary, ALoadedLibraryDrivesTheControllerBitForBitAsTheTrainedOne) {
+  const std::string path = tempPath("walks_as_before");
+  defaultLibrary().save(path);
+  const GaitLibrary loaded = GaitLibrary::load(path, defaultConfig());
+  std::remove(path.c_str());
+  LocomotionController trained_controller(defaultConfig(), defaultLibrary());
+  LocomotionController loaded_controller(defaultConfig(), loaded);
+  JointTargets a, b;
+  CpgOutput cpg_a, cpg_b;
+  int differing = 0;
+  for (int tick = 0; tick < 1200; ++tick) {
+    if (tick == 300 || tick == 600 || tick == 900) {
+      const Gait next = tick == 300 ? Gait::Ripple : tick == 600 ? Gait::Wave : Gait::Tripod;
+      const double period = tick == 900 ? 1.5 : 0.0;
+      ASSERT_TRUE(trained_controller.requestGait(next, period, 0.0));
+      ASSERT_TRUE(loaded_controller.requestGait(next, period, 0.0));
+    }
+    trained_controller.step(a, cpg_a);
+    loaded_controller.step(b, cpg_b);
+    differing += std::memcmp(a.q.data(), b.q.data(), sizeof(double) * kNumJoints) != 0 ||
+                 std::memcmp(a.qd.data(), b.qd.data(), sizeof(double) * kNumJoints) != 0 ||
+                 std::memcmp(cpg_a.phase.data(), cpg_b.phase.data(), sizeof(double) * kNumLegs) != 0;
+  }
+  EXPECT_EQ(differing, 0) << "ticks whose targets or phases differ";
 }
 
 TEST(GaitLibrary, MalformedFilesAreErrorsNamingFileAndLine) {
@@ -111,10 +273,11 @@ TEST(GaitLibrary, MalformedFilesAreErrorsNamingFileAndLine) {
   EXPECT_NE(truncated.find(path + ": line"), std::string::npos) << truncated;
 
   std::string edited = good;
-  edited.replace(edited.find("rate_hz 100"), 11, "rate_hz abc");
+  edited.replace(edited.find("controller.rate_hz 100"), 22, "controller.rate_hz abc");
   writeAll(path, edited);
   const std::string not_number = loadError(path, defaultConfig());
-  EXPECT_NE(not_number.find("line 4: rate_hz: 'abc' is not a finite number"), std::string::npos) << not_number;
+  EXPECT_NE(not_number.find("line 5: controller.rate_hz: 'abc' is not a finite number"), std::string::npos)
+      << not_number;
 
   edited = good;
   edited.replace(edited.rfind("end"), 3, "more");

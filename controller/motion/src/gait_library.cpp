@@ -1,6 +1,8 @@
 #include "hexapod/motion/gait_library.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -137,20 +139,113 @@ namespace {
 
 const char* profileName(StanceProfile p) { return p == StanceProfile::Ellipse ? "ellipse" : "constant_speed"; }
 
-struct NumericKey {
-  const char* name;
-  double value;
+// One config value that training reads, under its config path.
+struct RecordedInput {
+  enum class Kind { Number, Integer, Word };
+  std::string field;
+  Kind kind;
+  double number = 0;  // Number and Integer
+  std::string word;   // Word
 };
 
-std::vector<NumericKey> numericKeys(const Config& c) {
-  return {{"rate_hz", c.controller.rate_hz},         {"period_s", c.gait.period_s},
-          {"thigh_m", c.robot.thigh.length_m},       {"shank_m", c.robot.shank.length_m},
-          {"stand_height_m", c.robot.stand_height_m}, {"stride_a_m", c.gait.stride_a_m},
-          {"swing_height_b_m", c.gait.swing_height_b_m}, {"stance_depth_b2_m", c.gait.stance_depth_b2_m},
-          {"alpha_z", c.dmp.alpha_z},                {"beta_z", c.dmp.beta_z}};
+RecordedInput number(std::string field, double v) { return {std::move(field), RecordedInput::Kind::Number, v, {}}; }
+RecordedInput integer(std::string field, long v) {
+  return {std::move(field), RecordedInput::Kind::Integer, static_cast<double>(v), {}};
+}
+RecordedInput word(std::string field, std::string v) {
+  return {std::move(field), RecordedInput::Kind::Word, 0, std::move(v)};
+}
+
+// Every config value that training reads (forcingTrainingData, trainGaitDmps
+// and what they call: FootPathParams::fromConfig, LegGeometry, standingPose,
+// checkJointLimits, Elanfis::fitShared, elanfisSeed), so that the file says
+// what shaped it and load() can refuse a library trained for another config.
+// Add a field here when training starts reading one (and bump kFormatVersion);
+// tests/python/test_gait_library_inputs.py changes every config field in turn
+// and fails if one that changes the trained library is not recorded here.
+std::vector<RecordedInput> trainingInputs(const Config& c) {
+  const char* gaits[] = {"tripod", "ripple", "wave"};
+  std::vector<RecordedInput> in = {
+      number("controller.rate_hz", c.controller.rate_hz),
+      number("robot.body.mass_kg", c.robot.body.mass_kg),
+      number("robot.thigh.length_m", c.robot.thigh.length_m),
+      number("robot.thigh.mass_kg", c.robot.thigh.mass_kg),
+      number("robot.shank.length_m", c.robot.shank.length_m),
+      number("robot.shank.mass_kg", c.robot.shank.mass_kg),
+      number("robot.hip_limits_rad[0]", c.robot.hip_min_rad),
+      number("robot.hip_limits_rad[1]", c.robot.hip_max_rad),
+      number("robot.knee_limits_rad[0]", c.robot.knee_min_rad),
+      number("robot.knee_limits_rad[1]", c.robot.knee_max_rad),
+      number("robot.stand_height_m", c.robot.stand_height_m),
+      number("ground.ky_n_per_m", c.ground.ky_n_per_m),
+      number("simulator.gravity_m_per_s2", c.simulator.gravity_m_per_s2),
+      number("gait.stride_a_m", c.gait.stride_a_m),
+      number("gait.swing_height_b_m", c.gait.swing_height_b_m),
+      number("gait.stance_depth_b2_m", c.gait.stance_depth_b2_m),
+      word("gait.stance_profile", profileName(c.gait.stance_profile)),
+      number("gait.period_s", c.gait.period_s),
+  };
+  for (int g = 0; g < kNumWalkingGaits; ++g) {
+    in.push_back(number(std::string("gait.duty_factor.") + gaits[g], c.gait.duty_factor[g]));
+  }
+  const FootPathShapeParams& f = c.gait.foot_path;
+  in.push_back(number("gait.foot_path.surface_offset_fraction", f.surface_offset_fraction));
+  in.push_back(number("gait.foot_path.lift_ramp_cycle_fraction", f.lift_ramp_cycle_fraction));
+  in.push_back(integer("gait.foot_path.lift_shape_b", f.lift_shape_b));
+  in.push_back(number("gait.foot_path.touchdown_ramp_cycle_fraction", f.touchdown_ramp_cycle_fraction));
+  in.push_back(number("gait.foot_path.landing_speed_m_per_s", f.landing_speed_m_per_s));
+  in.push_back(number("gait.foot_path.full_lift_swing_fraction", f.full_lift_swing_fraction));
+  for (int g = 0; g < kNumWalkingGaits; ++g) {
+    in.push_back(number(std::string("gait.foot_path.early_stance_dip_m.") + gaits[g], f.early_stance_dip_m[g]));
+  }
+  in.push_back(number("gait.foot_path.early_stance_dip_cycle_fraction", f.early_stance_dip_cycle_fraction));
+  const ElanfisParams& e = c.elanfis;
+  const std::vector<RecordedInput> rest = {
+      number("dmp.alpha_z", c.dmp.alpha_z),
+      number("dmp.beta_z", c.dmp.beta_z),
+      integer("elanfis.rules", e.rules),
+      word("elanfis.membership", e.membership),
+      number("elanfis.center_jitter", e.center_jitter),
+      number("elanfis.width_min", e.width_min),
+      number("elanfis.width_max", e.width_max),
+      number("elanfis.bell_exponent_min", e.bell_exponent_min),
+      number("elanfis.bell_exponent_max", e.bell_exponent_max),
+      number("elanfis.ridge", e.ridge),
+      integer("elanfis.draws", e.draws),
+      integer("elanfis.seed", static_cast<long>(e.seed)),
+  };
+  in.insert(in.end(), rest.begin(), rest.end());
+  return in;
+}
+
+std::string text(const RecordedInput& r) {
+  if (r.kind == RecordedInput::Kind::Word) return r.word;
+  if (r.kind == RecordedInput::Kind::Integer) return std::to_string(static_cast<long>(r.number));
+  // The fewest digits that read back as the same double (0.15, not
+  // 0.14999999999999999): the value is exact and the file stays readable.
+  for (int digits = 15;; ++digits) {
+    std::ostringstream s;
+    s << std::setprecision(digits) << r.number;
+    if (digits == 17 || std::strtod(s.str().c_str(), nullptr) == r.number) return s.str();
+  }
 }
 
 bool sameValue(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(b)); }
+
+// As short as tells the two apart.
+std::pair<std::string, std::string> shown(double a, double b) {
+  for (int digits : {10, 17}) {
+    std::ostringstream x, y;
+    x << std::setprecision(digits) << a;
+    y << std::setprecision(digits) << b;
+    if (x.str() != y.str() || digits == 17) return {x.str(), y.str()};
+  }
+  return {};
+}
+
+std::string retrainWith(const Config& config) {
+  return "retrain with tools/hexapod train --config " + config.source + " (hexapod-train)";
+}
 
 }  // namespace
 
@@ -158,13 +253,11 @@ void GaitLibrary::write(std::ostream& out) const {
   out << "hexapod-gait-library " << kFormatVersion << "\n";
   out << "# Trained DMPs (hip and knee, shared by all legs) for tripod, ripple, wave.\n";
   out << "# Written by hexapod-train from " << config_.source << "; docs/motion.md explains the fields.\n";
+  out << "# Every config value the training read, by its config path:\n";
+  for (const RecordedInput& r : trainingInputs(config_)) out << r.field << ' ' << text(r) << "\n";
   out << std::setprecision(17);
-  for (const NumericKey& k : numericKeys(config_)) out << k.name << ' ' << k.value << "\n";
-  out << "stance_profile " << profileName(config_.gait.stance_profile) << "\n";
-  out << "rules " << config_.elanfis.rules << "\n";
   for (const GaitDmps& g : gaits_) {
     out << "gait " << gaitName(g.gait) << "\n";
-    out << "duty_factor " << g.duty_factor << "\n";
     for (int joint : {kHip, kKnee}) {
       const RhythmicDmp& dmp = g.joint(joint);
       out << "joint " << jointName(joint) << "\n";
@@ -189,59 +282,96 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
   if (!file) throw std::runtime_error(path + ": cannot open the gait library");
   int line = 0;
   detail::TextReader reader(file, path, line);
-  const auto header = reader.next("the header 'hexapod-gait-library 1'");
+  const auto header = reader.next("the header 'hexapod-gait-library " + std::to_string(kFormatVersion) + "'");
   if (header.size() != 2 || header[0] != "hexapod-gait-library") {
     reader.fail("not a gait library (expected the header 'hexapod-gait-library <version>')");
   }
-  if (reader.toInteger(header[1], "format version") != kFormatVersion) {
+  const int version = reader.toInteger(header[1], "format version");
+  if (version != kFormatVersion) {
     reader.fail("format version " + header[1] + " is not supported (this build reads " +
-                std::to_string(kFormatVersion) + ")");
+                std::to_string(kFormatVersion) + ")" +
+                (version < kFormatVersion
+                     ? ": the library was written by an older hexapod-train and does not record every input that "
+                       "shaped it; "
+                     : ": ") +
+                retrainWith(config));
   }
-  const std::string retrain = " in the config " + config.source + "; retrain with hexapod-train";
+  // A recorded value against the config's: the message names the field by its config path.
   auto mismatch = [&](const std::string& field, const std::string& in_file, const std::string& in_config) {
-    reader.fail(field + " is " + in_file + " in the library but " + in_config + retrain);
+    reader.fail(field + ": library " + in_file + ", config " + in_config + "; " + retrainWith(config));
   };
-  auto str = [](double v) {
-    std::ostringstream s;
-    s << std::setprecision(10) << v;
-    return s.str();
-  };
-  for (const NumericKey& k : numericKeys(config)) {
-    const double v = reader.number(k.name);
-    if (!sameValue(v, k.value)) mismatch(k.name, str(v), str(k.value));
-  }
-  const std::string profile = reader.word("stance_profile");
-  if (profile != profileName(config.gait.stance_profile)) {
-    mismatch("stance_profile", profile, profileName(config.gait.stance_profile));
-  }
-  const int rules = reader.integer("rules");
-  if (rules != config.elanfis.rules) mismatch("rules", std::to_string(rules), std::to_string(config.elanfis.rules));
 
+  // The recorded inputs, in the order written, up to the first gait.
+  const std::vector<RecordedInput> expected = trainingInputs(config);
+  std::vector<std::string> tokens = reader.next("the recorded inputs");
+  for (const RecordedInput& want : expected) {
+    if (tokens[0] != want.field) {
+      reader.fail("expected the recorded input '" + want.field + "', found '" + tokens[0] +
+                  "' (a library that does not record every input is refused); " + retrainWith(config));
+    }
+    if (tokens.size() != 2) {
+      reader.fail("'" + want.field + "' needs 1 value, found " + std::to_string(tokens.size() - 1));
+    }
+    const std::string& value = tokens[1];
+    switch (want.kind) {
+      case RecordedInput::Kind::Word:
+        if (value != want.word) mismatch(want.field, value, want.word);
+        break;
+      case RecordedInput::Kind::Integer: {
+        // Not TextReader::toInteger: elanfis.seed goes up to 2^31 - 1.
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(value.c_str(), &end, 10);
+        if (*end != '\0' || errno == ERANGE) reader.fail(want.field + ": '" + value + "' is not an integer");
+        if (v != static_cast<long long>(want.number)) mismatch(want.field, value, text(want));
+        break;
+      }
+      case RecordedInput::Kind::Number: {
+        const double v = reader.toNumber(value, want.field);
+        if (!sameValue(v, want.number)) {
+          const auto [a, b] = shown(v, want.number);
+          mismatch(want.field, a, b);
+        }
+        break;
+      }
+    }
+    tokens = reader.next("'gait tripod'");
+  }
+
+  const double tau_config = tauForPeriod(config.gait.period_s);
   std::vector<GaitDmps> gaits;
-  for (Gait expected : kWalkingGaits) {
-    const std::string name = reader.word("gait");
-    if (name != gaitName(expected)) reader.fail("gait: expected " + std::string(gaitName(expected)) + ", found " + name);
-    const double duty = reader.number("duty_factor");
-    const double config_duty = config.gait.duty_factor[static_cast<int>(expected)];
-    if (!sameValue(duty, config_duty)) mismatch(name + " duty_factor", str(duty), str(config_duty));
+  for (Gait expected_gait : kWalkingGaits) {
+    const std::string name = gaitName(expected_gait);
+    if (gaits.size() > 0) tokens = reader.next("'gait " + name + "'");
+    if (tokens.size() != 2 || tokens[0] != "gait") {
+      reader.fail("expected 'gait " + name + "', found '" + tokens[0] + "'");
+    }
+    if (tokens[1] != name) reader.fail("gait: expected " + name + ", found " + tokens[1]);
     std::vector<RhythmicDmp> joints;
     for (int joint : {kHip, kKnee}) {
       const std::string jname = reader.word("joint");
       if (jname != jointName(joint)) reader.fail("joint: expected " + std::string(jointName(joint)) + ", found " + jname);
+      // tau and the centre derive from the recorded inputs; a file that
+      // contradicts them was edited, not trained.
       const double tau = reader.number("tau_s");
-      if (!sameValue(tau, tauForPeriod(config.gait.period_s))) mismatch("tau_s", str(tau), str(tauForPeriod(config.gait.period_s)));
+      if (!sameValue(tau, tau_config)) {
+        const auto [a, b] = shown(tau, tau_config);
+        mismatch(name + " " + jname + " tau_s (gait.period_s / 2 pi)", a, b);
+      }
       const double goal = reader.number("goal_rad");
       if (!sameValue(goal, standingAngle(config, joint))) {
-        mismatch(jname + " goal_rad (the standing pose)", str(goal), str(standingAngle(config, joint)));
+        const auto [a, b] = shown(goal, standingAngle(config, joint));
+        mismatch(name + " " + jname + " goal_rad (the standing pose of robot.stand_height_m)", a, b);
       }
       std::unique_ptr<FunctionApproximator> forcing = readFunctionApproximator(file, path, line);
       if (forcing->basisCount() != config.elanfis.rules) {
-        mismatch(name + " " + jname + " rule count", std::to_string(forcing->basisCount()),
+        mismatch(name + " " + jname + " rule count (elanfis.rules)", std::to_string(forcing->basisCount()),
                  std::to_string(config.elanfis.rules));
       }
       joints.emplace_back(DmpGains{config.dmp.alpha_z, config.dmp.beta_z}, tau, goal, std::move(forcing));
     }
-    gaits.push_back({expected, duty, std::move(joints[0]), std::move(joints[1])});
+    gaits.push_back({expected_gait, config.gait.duty_factor[static_cast<int>(expected_gait)], std::move(joints[0]),
+                     std::move(joints[1])});
   }
   reader.expect("end", 0);
   GaitLibrary library(std::move(gaits));

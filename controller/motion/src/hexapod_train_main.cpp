@@ -18,13 +18,15 @@ void printUsage(std::FILE* out) {
   std::fprintf(out,
                "usage: hexapod-train [--config FILE] --out FILE\n"
                "  Trains the hip and knee DMPs (ELANFIS forcing terms) of tripod, ripple and\n"
-               "  wave from the config and writes the gait library text file.\n"
+               "  wave from the config and writes the gait library text file. The file records\n"
+               "  every config value the training read (format %d); hexapod-controller\n"
+               "  --gait-library refuses it, naming the field, against a config that differs.\n"
                "  --config FILE  config file (default: %s)\n"
                "  --out FILE     where to write the gait library\n"
                "  --build-info   print the instruction level and flags of this build (JSON)\n"
                "  --help         this text\n"
                "Prints the fit RMS per gait and joint. Exit 0 on success, 2 on bad input.\n",
-               hexapod::defaultConfigPath().c_str());
+               hexapod::motion::GaitLibrary::kFormatVersion, hexapod::defaultConfigPath().c_str());
 }
 
 int usageError(const std::string& message) {

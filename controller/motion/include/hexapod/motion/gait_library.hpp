@@ -58,16 +58,20 @@ struct FitSummary {
 
 class GaitLibrary {
  public:
-  static constexpr int kFormatVersion = 1;
+  // 2: the file records every config value the training read (by config
+  // path) and load() checks them all; 1 recorded only some.
+  static constexpr int kFormatVersion = 2;
 
   // Trains all three walking gaits (ELANFIS forcing terms) from the config.
   static GaitLibrary train(const Config& config);
   // Reads a file written by save(). Throws std::runtime_error naming the file,
-  // line and field on a malformed file, or on one trained for another config
-  // (rates, geometry, gait shape, DMP gains, rule count). The file does not
-  // record the ground stiffness, the masses or gravity, which also shape the
-  // foot path (FootPathParams::surface_offset_m): a library trained before a
-  // change to those still loads.
+  // line and field on a malformed file, on another format version (an older
+  // file does not record every input: retrain), or on one trained for another
+  // config: every config value the training reads is recorded (the foot
+  // path's and the fit's fields, and the ground stiffness, masses, gravity,
+  // geometry, duty factors, DMP gains and ELANFIS draw they derive from or
+  // feed), and the first that differs is named by its config path:
+  //   "lib.txt: line 14: ground.ky_n_per_m: library 3910, config 1955 (cfg.yaml); retrain with ..."
   static GaitLibrary load(const std::string& path, const Config& config);
   void save(const std::string& path) const;
   void write(std::ostream& out) const;
