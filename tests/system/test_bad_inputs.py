@@ -69,9 +69,12 @@ def library(tmp_path_factory):
 
 LIBRARY_CASES = {
     "truncated": (lambda t: t[: len(t) // 2], ["line"]),
-    "wrong_version": (lambda t: t.replace("hexapod-gait-library 1", "hexapod-gait-library 7", 1), ["version 7"]),
-    "wrong_type": (lambda t: re.sub(r"(?m)^rate_hz .*$", "rate_hz fast", t, count=1), ["rate_hz"]),
-    "mismatching_config": (lambda t: re.sub(r"(?m)^rate_hz .*$", "rate_hz 250", t, count=1), ["rate_hz"]),
+    "wrong_version": (lambda t: re.sub(r"^hexapod-gait-library \d+", "hexapod-gait-library 7", t, count=1),
+                      ["version 7"]),
+    "wrong_type": (lambda t: re.sub(r"(?m)^controller\.rate_hz .*$", "controller.rate_hz fast", t, count=1),
+                   ["controller.rate_hz"]),
+    "mismatching_config": (lambda t: re.sub(r"(?m)^controller\.rate_hz .*$", "controller.rate_hz 250", t, count=1),
+                           ["controller.rate_hz: library 250, config 100"]),
     "empty": (lambda t: "", ["header"]),
 }
 
