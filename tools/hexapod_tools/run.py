@@ -42,7 +42,20 @@ LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
 # lock-step runs shared the machine the logger starved for ~20 ms and lost 70
 # messages of each channel: speed is not worth a hole in the log.) They block
 # every tick waiting for each other, so they cannot starve the machine.
-LOCKSTEP_PREFIX = ["chrt", "-f", "30"] if _CAN_CHRT else []
+#
+# Without root the logger cannot be put ahead, so the two producers are put
+# behind everything instead: SCHED_IDLE, which any user may choose. They then
+# run only while no other task wants the CPU, so they cannot outrun the
+# logger however loaded the machine is. Measured as an unprivileged user at a
+# load average of 10: at normal priority two 20 s tripod runs lost 16 and 17
+# states; as SCHED_IDLE four runs lost none (4.5-5.9x real time under that
+# load; on a quiet machine idle CPU is there for them).
+if _CAN_CHRT:
+    LOCKSTEP_PREFIX = ["chrt", "-f", "30"]
+elif shutil.which("chrt") is not None:
+    LOCKSTEP_PREFIX = ["chrt", "--idle", "0"]
+else:
+    LOCKSTEP_PREFIX = []
 LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
 
 
