@@ -18,6 +18,7 @@ COMMANDS = {
     "spy": "spy",
     "bench": "bench",
     "soak": "soak",
+    "sweep": "sweep",
 }
 
 NOT_LANDED_EXIT = 3

@@ -621,7 +621,8 @@ def judge_walk(settled: dict, whole: dict = None, bounds: dict = None) -> dict:
     does; default `settled`. Returns {"pass", "checks": [{"name", "what", "value", "bound",
     "ratio", "pass", "note"}], "failed": [names], "worst": name}: ratio = value / bound (pass
     needs ratio <= 1; height and attitude < 1, strictly, as the tests have it), None where the
-    value could not be measured, which fails."""
+    value could not be measured, which fails. "worst" is the failed check furthest over its bound
+    (an unmeasured one only if no measured check failed), else the passed one nearest its bound."""
     bounds = dict(WALKING_BOUNDS, **(bounds or {}))
     whole = settled if whole is None else whole
     checks = []
@@ -679,5 +680,7 @@ def judge_walk(settled: dict, whole: dict = None, bounds: dict = None) -> dict:
         check("touchdowns", "largest touchdowns per cycle", None, "a leg without a complete cycle")
 
     failed = [c["name"] for c in checks if not c["pass"]]
-    ranked = sorted(checks, key=lambda c: (c["pass"], -(c["ratio"] if c["ratio"] is not None else math.inf)))
+    # The worst: the failed check furthest over its bound; one that could not be measured only
+    # when no measured check failed; with every check passed, the one closest to its bound.
+    ranked = sorted(checks, key=lambda c: (c["pass"], c["ratio"] is None, -(c["ratio"] or 0.0)))
     return {"pass": not failed, "checks": checks, "failed": failed, "worst": ranked[0]["name"]}
