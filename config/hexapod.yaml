@@ -23,6 +23,7 @@ ground:                      # Table 2.2, section 2.2
   model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
   cvode_rtol: 1.0e-3         # walking tripod within 0.003 % in speed of 1e-6 / 1e-9 m (docs/simulator.md)
   cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
+  link_collision: true       # the body, thighs and shanks collide with the ground too (the feet keep the force above); false: they pass through it
 
 joint_control:               # section 4.1
   hip_kp_n_m_per_rad: 150.0

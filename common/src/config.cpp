@@ -207,6 +207,7 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.ground.model = s.choice("model", {"cvode", "explicit", "ode_soft_contact"});
     c.ground.cvode_rtol = s.number("cvode_rtol", 0.0, 0.1, true);
     c.ground.cvode_atol_m = s.number("cvode_atol_m", 0.0, 0.1, true);
+    c.ground.link_collision = s.boolean("link_collision");
     s.done();
   }
   {

@@ -40,6 +40,19 @@ SimModel SimModel::fromConfig(const Config& c) {
   m.torque_limit_n_m = c.joint_control.torque_limit_n_m;
   m.total_mass_kg = r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg);
   m.body_start_z_m = r.stand_height_m - r.hip_z_m + c.simulator.initial_drop_m;
+  m.link_collision = c.ground.link_collision;
+  const double hk = m.physics_dt_s * c.ground.ky_n_per_m, cb = hk + c.ground.by_n_s_per_m;
+  m.link_contact_erp = hk / cb;
+  m.link_contact_cfm_m_per_n_s = 1.0 / cb;
+  m.link_contact_mu = c.ground.mu > 0 ? c.ground.mu : 1.0;
+  // A stance foot sinks by its load over ky (tripod: a third of the weight,
+  // 6.7 mm at Table 2.2's ky; 20 mm for a foot that carries the whole robot)
+  // with its shank up to 50 degrees from vertical (47 at the ends of the
+  // shipped stride, 36.9 standing): the box's lower end clears the ground while
+  // margin cos(50) - width/2 sin(50) > penetration, i.e. 16 mm at 6.7 mm and
+  // 37 mm at 20 mm. Half the shank (75 mm) leaves the feet's ground force alone
+  // at any penetration up to 44 mm, and still collides the half nearer the knee.
+  m.shank_contact_margin_m = 0.5 * r.shank.length_m;
   return m;
 }
 

@@ -35,6 +35,23 @@ bool dropTarget(const FaultInjection& f, int64_t tick) {
   return static_cast<double>(z >> 11) * 0x1.0p-53 < f.drop_targets;
 }
 
+std::string fallLine(const FallStats& f, int64_t steps, int64_t held_steps) {
+  auto when = [](double t) {
+    char b[32];
+    if (t < 0) return std::string("none");
+    std::snprintf(b, sizeof b, "%.3f s", t);
+    return std::string(b);
+  };
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "hexapod-simulator: ground contacts of the body and leg links: %lld of %lld physics steps (body %lld), "
+                "first at t = %s, body first at t = %s, body's lowest point z = %.5f m; watchdog held %lld of %lld steps",
+                static_cast<long long>(f.link_steps), static_cast<long long>(steps), static_cast<long long>(f.body_steps),
+                when(f.first_t_s).c_str(), when(f.body_first_t_s).c_str(), f.body_lowest_z_m,
+                static_cast<long long>(held_steps), static_cast<long long>(steps));
+  return line;
+}
+
 SimulatorNode::SimulatorNode(const SimModel& model, lcm::LCM& lcm, WorldOptions options)
     : model_(model),
       lcm_(lcm),
@@ -196,6 +213,7 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
         ++counters_.periods_without_target;  // the previous segment goes on (and holds at its end)
       }
       pending_ = lost_tick_ = false;
+      if (commandHeld()) counters_.held_steps += model_.steps_per_control;
       sim_.advance(model_.steps_per_control);
       // Simulated time: a target arrives every period, so the watchdog stays
       // Ok; a silent controller stalls the simulation instead (the protocol).
@@ -213,6 +231,7 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
     publishStatsWhenDue(period_ns, window, stats_due);
   }
   publishStats(period_ns, window.takeSummary());
+  printFallLine();
 }
 
 void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop) {
@@ -233,6 +252,7 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
     while (lcm_.handleTimeout(0) > 0) {
     }
     applyWatchdog(realtime_now_s_);
+    if (commandHeld()) ++counters_.held_steps;
     sim_.step();
     if (sim_.steps() % model_.steps_per_control == 0) {
       ++periods;
@@ -244,6 +264,12 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
     publishStatsWhenDue(period_ns, window, stats_due);
   }
   publishStats(period_ns, window.takeSummary());
+  printFallLine();
+}
+
+void SimulatorNode::printFallLine() const {
+  std::printf("%s\n", fallLine(sim_.fallStats(), sim_.steps(), counters_.held_steps).c_str());
+  std::fflush(stdout);
 }
 
 }  // namespace hexapod::sim

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 
 namespace hexapod::sim {
@@ -144,6 +145,24 @@ SimWorld::SimWorld(const SimModel& model, WorldOptions options)
     hinge_[hipIndex(leg)] = hip;
     hinge_[kneeIndex(leg)] = knee;
   }
+  link_boxes_[0] = {r.body.length_m, r.body.width_m, r.body.thickness_m, 0.0};
+  const double margin = model.shank_contact_margin_m;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    link_boxes_[1 + leg] = {r.thigh.width_m, r.thigh.thickness_m, r.thigh.length_m, 0.0};
+    link_boxes_[1 + kNumLegs + leg] = {r.shank.width_m, r.shank.thickness_m, r.shank.length_m - margin, 0.5 * margin};
+  }
+  if (model.link_collision) {
+    // The collision boxes are the links' mass boxes, except that the shank's
+    // stops shank_contact_margin_m short of the foot (cut from its foot end,
+    // so the box is shifted towards the knee, +z in the link frame).
+    plane_ = dCreatePlane(nullptr, 0, 0, 1, 0);
+    for (int k = 0; k < static_cast<int>(link_geoms_.size()); ++k) {
+      const LinkBox& x = link_boxes_[k];
+      link_geoms_[k] = dCreateBox(nullptr, x.sx, x.sy, x.sz);
+      dGeomSetBody(link_geoms_[k], linkBody(k));
+      if (x.offset_z != 0) dGeomSetOffsetPosition(link_geoms_[k], 0, 0, x.offset_z);
+    }
+  }
   if (options_.fixed_base) {
     fixed_ = dJointCreateFixed(world_, nullptr);
     dJointAttach(fixed_, body_, nullptr);
@@ -153,6 +172,10 @@ SimWorld::SimWorld(const SimModel& model, WorldOptions options)
 }
 
 SimWorld::~SimWorld() {
+  for (dGeomID g : link_geoms_) {
+    if (g) dGeomDestroy(g);
+  }
+  if (plane_) dGeomDestroy(plane_);
   dJointGroupDestroy(contacts_);
   dWorldDestroy(world_);
 }
@@ -469,6 +492,61 @@ void SimWorld::motorTorques(std::array<double, kNumJoints>& tau) const {
 
 void SimWorld::softContactForce(int leg, double f[3]) const {
   for (int a = 0; a < 3; ++a) f[a] = soft_contact_[leg] ? feedback_[leg].f1[a] : 0.0;
+}
+
+LinkContacts SimWorld::addLinkContacts() {
+  LinkContacts n;
+  if (!plane_) return n;
+  dContact c{};
+  // Coulomb friction, mu times the normal force (Approx1; without it ODE's mu
+  // is a bound in N): the ground's mu, or 1 where the feet's is unbounded
+  // (mu = 0, the thesis). The links never touch the ground in the thesis, and
+  // an unbounded (rigid) friction at a link whipped along the ground by the
+  // joints' 20 N m vaults the robot: at gait.period_s 0.8 it threw the body
+  // 2 m up at 7 m/s; with mu 1 it crawls on its knees.
+  c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+  c.surface.mu = model_.link_contact_mu;
+  c.surface.soft_erp = model_.link_contact_erp;
+  c.surface.soft_cfm = model_.link_contact_cfm_m_per_n_s;
+  for (int k = 0; k < static_cast<int>(link_geoms_.size()); ++k) {
+    // dCollide's own first test, without its dispatch and the geom's pose
+    // update: while walking no box is down (1 nm of slack, so that rounding
+    // in a different order never skips a box that ODE would find touching).
+    if (boxLowestZ(k) > 1e-9) continue;
+    dContactGeom found[4];
+    // The body's box can lie on a face: its 4 vertices. A leg link turns about
+    // its own axis only with the body (its hinge), so its deepest vertex is
+    // enough; 4 each made dWorldStep's LCP 216 rows instead of 108 in a
+    // collapse, and the step 8 times slower, for the same fall.
+    const int count = dCollide(link_geoms_[k], plane_, k == 0 ? 4 : 1, found, sizeof(dContactGeom));
+    for (int i = 0; i < count; ++i) {
+      c.geom = found[i];
+      dJointID j = dJointCreateContact(world_, contacts_, &c);
+      dJointAttach(j, dGeomGetBody(found[i].g1), dGeomGetBody(found[i].g2));
+    }
+    (k == 0 ? n.body : k <= kNumLegs ? n.thigh : n.shank) += count;
+  }
+  return n;
+}
+
+double SimWorld::boxLowestZ(int k) const {
+  // ODE's rotation is 3x4 row-major: its third row holds the world z of the
+  // link's axes, along which the box has its sides (and its offset, along z).
+  const dBodyID b = linkBody(k);
+  const dReal* p = dBodyGetPosition(b);
+  const dReal* R = dBodyGetRotation(b);
+  const LinkBox& x = link_boxes_[k];
+  return p[2] + R[10] * x.offset_z - 0.5 * (std::abs(R[8]) * x.sx + std::abs(R[9]) * x.sy + std::abs(R[10]) * x.sz);
+}
+
+double SimWorld::bodyLowestZ() const { return boxLowestZ(0); }
+
+double SimWorld::collisionBoxLowestZ(int link) const {
+  const dGeomID g = link_geoms_.at(static_cast<std::size_t>(link));
+  if (!g) return std::numeric_limits<double>::infinity();
+  dReal aabb[6];
+  dGeomGetAABB(g, aabb);  // a box's AABB reaches down to its lowest vertex
+  return aabb[4];
 }
 
 void SimWorld::step(double h) {

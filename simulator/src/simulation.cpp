@@ -124,9 +124,18 @@ void Simulation::step() {
   }
   world_->addJointTorques(tau_);
   const int64_t t2 = monotonicNs();
+  // The body and the links on the ground are ODE contacts inside its step
+  // (the feet are not: their force is above, Table 2.2).
+  link_contacts_ = world_->addLinkContacts();
+  if (link_contacts_.total() > 0) {
+    if (falls_.link_steps++ == 0) falls_.first_t_s = t;
+    if (link_contacts_.body > 0 && falls_.body_steps++ == 0) falls_.body_first_t_s = t;
+    falls_.contact_points += link_contacts_.total();
+  }
   world_->step(h);
   const int64_t t3 = monotonicNs();
   ++steps_;
+  falls_.body_lowest_z_m = std::min(falls_.body_lowest_z_m, world_->bodyLowestZ());
 
   if (model_.ground_model == GroundModel::OdeSoftContact) {
     for (int leg = 0; leg < kNumLegs; ++leg) {

@@ -68,6 +68,16 @@ TEST(Config, BooleanWhereANumberIsExpectedIsRefused) {
   EXPECT_NE(msg.find("ground.mu"), std::string::npos) << msg;
 }
 
+// ground.link_collision (the body and the leg links collide with the ground,
+// docs/simulator.md "Falls"): on in the shipped file, and a boolean.
+TEST(Config, LinkCollisionIsOnInTheShippedFileAndABoolean) {
+  EXPECT_TRUE(loadConfig(defaultConfigPath()).ground.link_collision);
+  EXPECT_FALSE(parseConfig(withLine("  link_collision: true", "  link_collision: false"), "t.yaml").ground.link_collision);
+  const std::string msg = refusal(withLine("  link_collision: true", "  link_collision: 1.0"));
+  EXPECT_NE(msg.find("ground.link_collision"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("true or false"), std::string::npos) << msg;
+}
+
 TEST(Config, UnknownFieldIsRefused) {
   const std::string msg = refusal(withLine("  mu: [0-9.]+", "  mu: 0.0\n  muu: 1.0"));
   EXPECT_NE(msg.find("ground.muu"), std::string::npos) << msg;

@@ -64,3 +64,10 @@ if(HEXAPOD_BUILD_BENCHMARKS)
   add_executable(probe_tripod probe_tripod.cpp)
   target_link_libraries(probe_tripod PRIVATE hexapod_sim hexapod_motion)
 endif()
+
+# A fall is a fall (issue 14, item 5): the body and the leg links on the ground,
+# counted; nothing but the feet touches it in a normal stand or walk.
+add_executable(test_simulator_falls test_falls.cpp)
+target_include_directories(test_simulator_falls PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_simulator_falls PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+gtest_discover_tests(test_simulator_falls PROPERTIES LABELS integration)

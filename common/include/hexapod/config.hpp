@@ -65,6 +65,10 @@ struct GroundParams {
   std::string model = "cvode";
   double cvode_rtol = 1e-6;     // CVODE relative tolerance
   double cvode_atol_m = 1e-9;   // CVODE absolute tolerance on foot positions, m (velocities: the same per ms)
+  // The body, thighs and shanks collide with the ground too (ODE contacts,
+  // docs/simulator.md "Falls"); the feet keep the force above. Off, only the
+  // feet touch the ground and a fallen body passes through it.
+  bool link_collision = true;
 };
 
 enum class Interpolation { ZeroVelocityCubic, Hermite };

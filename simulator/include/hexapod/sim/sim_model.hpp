@@ -28,6 +28,18 @@ struct SimModel {
   double total_mass_kg = 0;
   double body_start_z_m = 0;      // body centre height at start: feet on the ground + initial drop
 
+  // The body and the leg links against the ground plane (ground.link_collision;
+  // docs/simulator.md "Falls"). Each contact point is a spring-damper of the
+  // ground's ky, by (Table 2.2), as ODE's soft contact: ERP = h ky / (h ky + by),
+  // CFM = 1 / (h ky + by).
+  bool link_collision = true;
+  double link_contact_erp = 0, link_contact_cfm_m_per_n_s = 0;
+  double link_contact_mu = 1;     // Coulomb: ground.mu, or 1 where that is 0 (unbounded for the feet)
+  // The shank's collision box stops this far short of the foot, so that a foot
+  // in the ground is carried by the ground force of section 2.2 alone and never
+  // by an ODE contact as well: half the shank (why: docs/simulator.md "Falls").
+  double shank_contact_margin_m = 0;
+
   // Throws ConfigError when the control period is not a whole number of
   // physics steps, or the standing pose is out of reach.
   static SimModel fromConfig(const Config& config);

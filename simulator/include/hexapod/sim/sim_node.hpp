@@ -53,7 +53,15 @@ struct NodeCounters {
   int64_t dropped_targets = 0;     // fault injection: valid targets discarded on receipt
   int64_t periods_without_target = 0;  // lock-step: periods advanced on a dropped target
   int64_t sessions = 0;            // controller sessions: 1 + restarts accepted after the watchdog fired
+  int64_t held_steps = 0;          // physics steps run on the watchdog's command (holding or ramping to stand)
 };
+
+// The end-of-run line on the falls and the watchdog, which tools/hexapod run
+// reads (tools/hexapod_tools/run.py, parse_fall_line):
+//   hexapod-simulator: ground contacts of the body and leg links: L of N physics steps (body B),
+//   first at t = T s, body first at t = T s, body's lowest point z = Z m; watchdog held H of N steps
+// with "none" for a time that never came.
+std::string fallLine(const FallStats& falls, int64_t steps, int64_t held_steps);
 
 class SimulatorNode {
  public:
@@ -88,6 +96,12 @@ class SimulatorNode {
   // Publishes the stats at once when the watchdog state changed since the
   // last stats message, so the log shows each transition at its time.
   bool watchdogChanged() const { return watchdog_.state() != reported_watchdog_; }
+  // Whether the joints follow the watchdog's command, not the controller's.
+  bool commandHeld() const {
+    return watchdog_.state() == WatchdogState::Holding || watchdog_.state() == WatchdogState::Standing;
+  }
+  // At the end of a run, on stdout: fallLine() of this run.
+  void printFallLine() const;
 
   const SimModel& model_;
   lcm::LCM& lcm_;

@@ -25,6 +25,16 @@ struct BodyState {
   double pos[3], quat[4], vel[3], omega[3];  // world; quat (w, x, y, z)
 };
 
+// The ODE contacts that the body and the leg links made with the ground in one
+// step, as contact points per kind of link (up to 4 for the body, the vertices
+// of its deepest face; 1 per leg link, its deepest vertex).
+struct LinkContacts {
+  int body = 0;
+  int thigh = 0;  // all six thighs
+  int shank = 0;  // all six shanks (their upper halves: the foot is the ground force's)
+  int total() const { return body + thigh + shank; }
+};
+
 class SimWorld {
  public:
   explicit SimWorld(const SimModel& model, WorldOptions options = {});
@@ -74,6 +84,21 @@ class SimWorld {
   // The torques those motors applied in the last step: kd (v - qd_new), clamped.
   void motorTorques(std::array<double, kNumJoints>& tau) const;
 
+  // The body, the thighs and the shanks against the ground plane z = 0
+  // (model.link_collision): dCollide of each link's box with the plane, in a
+  // fixed order, into soft contact joints for the next step(), with the
+  // ground's ky and by per contact point (SimModel::link_contact_erp, _cfm) and
+  // Coulomb friction (SimModel::link_contact_mu). The shank's box stops
+  // SimModel::shank_contact_margin_m short of the foot. Does nothing when the
+  // model has no link collision.
+  LinkContacts addLinkContacts();
+  // The lowest point of the body box, world z, m.
+  double bodyLowestZ() const;
+  // The lowest point of a link's collision box, world z, m: 0 the body, 1 + leg
+  // a thigh, 7 + leg a shank (its collision box, not its full length).
+  // Infinity without link collision.
+  double collisionBoxLowestZ(int link) const;
+
   void step(double h);
 
   dWorldID world() const { return world_; }
@@ -93,6 +118,18 @@ class SimWorld {
   std::array<dBodyID, kNumLegs> thigh_{}, shank_{};
   std::array<dJointID, kNumJoints> hinge_{};
   dJointID fixed_ = nullptr;
+  // The ground plane and the links' collision boxes (no space: each box is
+  // tested against the plane alone, in a fixed order; the links do not collide
+  // with each other). Null without link collision.
+  dGeomID plane_ = nullptr;
+  std::array<dGeomID, 1 + 2 * kNumLegs> link_geoms_{};  // body, thighs, shanks
+  struct LinkBox {
+    double sx, sy, sz;  // sides along the link's x, y, z, m
+    double offset_z;    // the box's centre from the link's, along its z, m
+  };
+  std::array<LinkBox, 1 + 2 * kNumLegs> link_boxes_{};  // as link_geoms_; the body's is set without link collision too
+  double boxLowestZ(int k) const;  // the lowest point of link_boxes_[k], world z
+  dBodyID linkBody(int k) const { return k == 0 ? body_ : k <= kNumLegs ? thigh_[k - 1] : shank_[k - 1 - kNumLegs]; }
   std::array<dJointFeedback, kNumLegs> feedback_{};
   std::array<bool, kNumLegs> soft_contact_{};
   bool quickstep_ = false;

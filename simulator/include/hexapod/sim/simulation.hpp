@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "hexapod/sim/ground_force.hpp"
@@ -20,10 +21,23 @@ namespace hexapod::sim {
 // Where a step's time goes (for the benchmark and issue 8's profile).
 struct StepTiming {
   int64_t steps = 0;
-  int64_t ode_ns = 0;       // dWorldStep / dWorldQuickStep
+  int64_t ode_ns = 0;       // the links' collision with the ground + dWorldStep / dWorldQuickStep
   int64_t ground_ns = 0;    // mobility + CVODE ground force
   int64_t mobility_ns = 0;  // of which: the feet's mobility and free acceleration (mass matrix, LLT)
   int64_t control_ns = 0;   // interpolation + PD
+};
+
+// Whether the robot fell: the steps in which the body or a leg link touched
+// the ground (ODE contacts, model.link_collision; a foot on the ground is not
+// one), and how low the body got.
+struct FallStats {
+  int64_t link_steps = 0;   // physics steps with any body, thigh or shank contact
+  int64_t body_steps = 0;   // of which the body box touched
+  int64_t contact_points = 0;  // contact points over all steps
+  double first_t_s = -1;    // start of the first step with a link contact; -1: none
+  double body_first_t_s = -1;  // the same for the body box
+  double body_lowest_z_m = std::numeric_limits<double>::infinity();  // lowest point of the body box, at step ends
+  bool fell() const { return link_steps > 0; }
 };
 
 class Simulation {
@@ -54,6 +68,9 @@ class Simulation {
   const SimWorld& world() const { return *world_; }
   const GroundStats& groundStats() const { return ground_->stats(); }
   const StepTiming& timing() const { return timing_; }
+  const FallStats& fallStats() const { return falls_; }
+  // The link contacts made for the last step.
+  const LinkContacts& linkContacts() const { return link_contacts_; }
   const std::array<FootContact, kMaxFeet>& contacts() const { return contacts_; }
   // Ground force on each foot over the last step (impulse-averaged), world, N.
   const std::array<double, 3 * kMaxFeet>& footForces() const { return grf_; }
@@ -77,6 +94,8 @@ class Simulation {
   GroundResult result_;
   int64_t steps_ = 0;
   StepTiming timing_;
+  FallStats falls_;
+  LinkContacts link_contacts_;
   int64_t mobility_ns_ = 0;  // this step's, set by groundStep
 };
 
