@@ -57,3 +57,4 @@ hexapod_system_test(walking_convergence_from_random_phases test_walking.py test_
 # Issue 13: a second clone at another path, default preset: the same run bit for
 # bit, and replay --check across the two builds.
 hexapod_system_test(two_builds_same_run test_two_builds.py "" integration)
+hexapod_system_test(falls test_falls.py "" integration)

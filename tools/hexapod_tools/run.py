@@ -120,6 +120,90 @@ def lockstep_cpus(allowed, irqs):
 
 def pin_prefix(cpu):
     return ["taskset", "-c", str(cpu)] if cpu is not None and shutil.which("taskset") else []
+# A simulator that held its command (watchdog) or refused the controller's
+# targets for more than this share of the run did not walk the controller's
+# gait, and the run fails; any hold or refusal below it is a warning. 1 %: the
+# real-time runs' bound on missed cycles (tests/system/test_run.py), 10
+# control periods of a 10 s run. 10 % target loss (--drop-targets 0.1
+# --drop-seed 7, system.target_loss_10pct) holds for 0.40 % of a 10 s tripod
+# (a hold needs target_timeout_s without a target), 40 % loss for 13 %.
+HELD_OR_REJECTED_LIMIT = 0.01
+
+# The simulator's end-of-run line on falls and holds (simulator/src/sim_node.cpp, fallLine).
+FALL_LINE = re.compile(
+    r"hexapod-simulator: ground contacts of the body and leg links: (?P<link_steps>\d+) of (?P<steps>\d+) "
+    r"physics steps \(body (?P<body_steps>\d+)\), first at t = (?P<first>none|\S+ s), "
+    r"body first at t = (?P<body_first>none|\S+ s), body's lowest point z = (?P<lowest>\S+) m; "
+    r"watchdog held (?P<held_steps>\d+) of \d+ steps")
+# Its line of target counts (simulator/app/main.cpp).
+TARGETS_LINE = re.compile(r"hexapod-simulator: simulated .* (?P<accepted>\d+) targets accepted, (?P<rejected>\d+) rejected")
+
+
+def parse_fall_line(text):
+    """The simulator's end-of-run ground-contact line as a dict, or None when the text has none
+    (the simulator did not end cleanly, or was built before it printed one)."""
+    found = None
+    for line in text.splitlines():
+        m = FALL_LINE.search(line)
+        if m:
+            found = m
+    if found is None:
+        return None
+
+    def when(v):
+        return None if v == "none" else float(v.split()[0])
+
+    link_steps = int(found["link_steps"])
+    return {
+        "fell": link_steps > 0,
+        "link_contact_steps": link_steps,
+        "body_contact_steps": int(found["body_steps"]),
+        "steps": int(found["steps"]),
+        "first_contact_t_s": when(found["first"]),
+        "body_first_contact_t_s": when(found["body_first"]),
+        "body_lowest_z_m": float(found["lowest"]),
+        "held_steps": int(found["held_steps"]),
+    }
+
+
+def fall_verdict(falls):
+    """The failure message for a run whose body or leg links touched the ground, or None. A fall
+    fails the run: its metrics are of a robot on the ground, not of a walk, and a script that
+    checks the exit code must not take it for one (the log is kept to look at)."""
+    if not falls or not falls["fell"]:
+        return None
+    detail = (f"body or leg links on the ground in {falls['link_contact_steps']} of {falls['steps']} physics steps, "
+              f"the body's lowest point z = {falls['body_lowest_z_m']:.4f} m")
+    if falls["body_first_contact_t_s"] is not None:
+        first = falls["first_contact_t_s"]
+        if first is not None and first < falls["body_first_contact_t_s"]:
+            detail += f"; a leg link first, at t = {first:.3f} s"
+        return f"the body touched the ground at t = {falls['body_first_contact_t_s']:.3f} s: the robot fell ({detail})"
+    return (f"a thigh or shank touched the ground at t = {falls['first_contact_t_s']:.3f} s: the robot fell "
+            f"(the body stayed off it; {detail})")
+
+
+def target_verdicts(accepted, rejected, held_steps, steps, limit=HELD_OR_REJECTED_LIMIT):
+    """(record, warnings, failures) for the simulator's refused targets and watchdog holds: a share
+    above `limit` fails the run, any below it is a warning. `held_steps` or `steps` None: unknown."""
+    received = accepted + rejected
+    record = {"accepted": accepted, "rejected": rejected,
+              "rejected_fraction": rejected / received if received else 0.0,
+              "held_steps": held_steps, "steps": steps,
+              "held_fraction": held_steps / steps if held_steps is not None and steps else None,
+              "limit_fraction": limit}
+    warnings, failures = [], []
+    if rejected:
+        msg = (f"the simulator rejected {rejected} of {received} targets "
+               f"({100 * record['rejected_fraction']:.2f} %, limit {100 * limit:g} %)")
+        (failures if record["rejected_fraction"] > limit else warnings).append(msg)
+    if held_steps:
+        msg = (f"the simulator's watchdog held the joints' command for {held_steps} of {steps} physics steps "
+               f"({100 * record['held_fraction']:.2f} %, limit {100 * limit:g} %): they did not follow the controller")
+        (failures if record["held_fraction"] > limit else warnings).append(msg)
+    return record, warnings, failures
+
+
 CHANNELS_BY_PROCESS = {
     "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
     "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
@@ -509,12 +593,40 @@ class Run:
         (self.out / "run.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
         self.print_summary(summary)
         print(f"log: {self.log_path}")
-        return 1 if failed or losses else 0
+        return 1 if failed or losses or summary["check_failures"] else 0
+
+    def behaviour_checks(self, data):
+        """(falls, targets, warnings, failures): whether the robot fell and whether the simulator
+        followed the controller, from the simulator's end-of-run lines and the log's last
+        HEXAPOD_SIM_STATS (its counts since start)."""
+        sim = self.processes.get("simulator")
+        text = sim.log_path.read_text(errors="replace") if sim else ""
+        falls = parse_fall_line(text)
+        warnings, failures = [], []
+        if sim and falls is None:
+            warnings.append("the simulator did not report its ground contacts and holds (no end-of-run line): "
+                            "falls and holds are not checked")
+        verdict = fall_verdict(falls)
+        if verdict:
+            failures.append(verdict)
+        stats = data.channels.get("HEXAPOD_SIM_STATS")
+        if stats is not None and stats.count:
+            accepted, rejected = int(stats.messages_received[-1]), int(stats.rejected_messages[-1])
+        else:
+            m = None
+            for line in text.splitlines():
+                m = TARGETS_LINE.search(line) or m
+            accepted, rejected = (int(m["accepted"]), int(m["rejected"])) if m else (0, 0)
+        held = falls["held_steps"] if falls else None
+        steps = falls["steps"] if falls else None
+        targets, w, f = target_verdicts(accepted, rejected, held, steps)
+        return falls, targets, warnings + w, failures + f
 
     def summary(self, data, metrics, counts, losses, failed):
         import yaml
         config = yaml.safe_load((self.out / "config.yaml").read_text())
         m = metrics.gait_metrics(data, config)
+        falls, targets, warnings, check_failures = self.behaviour_checks(data)
         return {
             "mode": self.args.mode,
             "duration_s": self.duration,
@@ -525,6 +637,12 @@ class Run:
             "messages": counts,
             "losses": losses,
             "failures": failed,
+            # The body or leg links on the ground (the simulator's counts), and the targets it
+            # refused or held; check_failures make the run fail, warnings do not.
+            "falls": falls,
+            "targets": targets,
+            "warnings": warnings,
+            "check_failures": check_failures,
             # What replay --check needs to re-run the controller as it ran here.
             "controller_options": self.controller_options,
             # replay --check compares the controller's with its own: the replay rule depends on it.
@@ -555,5 +673,11 @@ class Run:
                 print(f"    {loss}")
         else:
             print("  losses        none: every message sent is in the log")
-        for failure in s["failures"]:
+        falls = s.get("falls")
+        if falls:
+            print(f"  ground        body and leg links on the ground in {falls['link_contact_steps']} of "
+                  f"{falls['steps']} physics steps; the body's lowest point z = {falls['body_lowest_z_m']:.4f} m")
+        for warning in s.get("warnings", []):
+            print(f"  WARNING       {warning}")
+        for failure in s["failures"] + s.get("check_failures", []):
             print(f"  FAILED        {failure}")
