@@ -483,6 +483,14 @@ def git_state() -> dict:
             "dirty": bool(git("status", "--porcelain", "--untracked-files=no"))}
 
 
+def _rel(path) -> str:
+    """A path under the project's root as it is written from there; any other as it is."""
+    try:
+        return str(Path(path).resolve().relative_to(paths.ROOT.resolve()))
+    except ValueError:
+        return str(path)
+
+
 def command_line(args) -> str:
     """The command that makes this document again, every option spelled out."""
     parts = ["tools/hexapod", "sweep", "--mode", ",".join(args.modes)]
@@ -491,13 +499,15 @@ def command_line(args) -> str:
     for case in args.case or []:
         parts += ["--case", case]
     parts += ["--gaits", ",".join(args.gait_list), "--duration", f"{args.duration:g}", "--settle", f"{args.settle:g}"]
-    if args.config != paths.default_config():
-        parts += ["--config", str(args.config)]
+    if Path(args.config).resolve() != paths.default_config().resolve():
+        parts += ["--config", _rel(args.config)]
     for f in args.config_field or []:
         parts += ["--config-field", f]
     if args.compare:
         parts += ["--compare", args.compare]
-    parts += ["--run-timeout", f"{args.run_timeout:g}", "--jobs", str(args.jobs), "--doc", str(args.doc)]
+    parts += ["--run-timeout", f"{args.run_timeout:g}", "--jobs", str(args.jobs)]
+    if Path(args.doc).resolve() != (paths.ROOT / "docs" / "robustness.md").resolve():
+        parts += ["--doc", _rel(args.doc)]
     return shlex.join(parts)
 
 
@@ -574,8 +584,9 @@ def write_document(args, cases, results, meta, interrupted) -> list:
         f"{args.jobs} runs at a time",
         f"- build: `{json.dumps(b.get('controller'), sort_keys=True)}` (`hexapod-controller --build-info`), "
         f"{b['build_dir']}" + (f" from {b['source_dir']}" if b.get("source_dir") else ""),
-        f"- commit: {g['commit']}" + (" (the work tree had uncommitted changes)" if g["dirty"] else ""),
-        f"- base config: {args.config} (sha256 {meta['config_sha']})",
+        (f"- commit: {g['commit']}" + (" (the work tree had uncommitted changes)" if g["dirty"] else ""))
+        if g["commit"] else f"- commit: unknown ({paths.ROOT} is not a git checkout)",
+        f"- base config: {_rel(args.config)} (sha256 {meta['config_sha']})",
         f"- each run: `tools/hexapod run --mode lockstep --gait G --duration {args.duration:g}`, judged over "
         f"t >= {args.settle:g} s (height and attitude over the whole run) by `metrics.judge_walk` "
         f"(docs/tools.md); a run that errors, times out ({args.run_timeout:g} s of wall time) or falls is a fail",
