@@ -48,6 +48,10 @@ controller:
   stats_period_s: 1.0
   state_timeout_s: 10.0      # lock-step, started by hand: stop when states stop for this long
   gait_command_min_interval_s: 0.1
+  feedback:                  # sensory feedback into the CPG (docs/motion.md "Sensory feedback")
+    law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown)
+    tegotae_sigma_rad_per_s: 0.75  # tegotae: sigma at the mean stance load m g / (6 beta); 3.0 chatters more (docs/motion.md)
+    phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
 
 gait:                        # section 4.2, Table 4.1
   stride_a_m: 0.05

@@ -240,6 +240,16 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.controller.stats_period_s = s.number("stats_period_s", 0.01, 3600.0);
     c.controller.state_timeout_s = s.number("state_timeout_s", 0.0, 3600.0, true);
     c.controller.gait_command_min_interval_s = s.number("gait_command_min_interval_s", 0.0, 60.0);
+    {
+      Section f = s.child("feedback");
+      const std::string law = f.choice("law", {"open_loop", "tegotae", "phase_reset"});
+      c.controller.feedback.law = law == "tegotae"       ? FeedbackLaw::Tegotae
+                                  : law == "phase_reset" ? FeedbackLaw::PhaseReset
+                                                         : FeedbackLaw::OpenLoop;
+      c.controller.feedback.tegotae_sigma_rad_per_s = f.number("tegotae_sigma_rad_per_s", 0.0, 100.0);
+      c.controller.feedback.phase_reset_gain = f.number("phase_reset_gain", 0.0, 1.0);
+      f.done();
+    }
     s.done();
   }
   {

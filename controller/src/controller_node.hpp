@@ -86,6 +86,7 @@ class ControllerNode {
   motion::LocomotionController controller_;
   motion::JointTargets joint_out_;
   motion::CpgOutput cpg_out_;
+  motion::SensedState sensed_;  // decoded from the last accepted HEXAPOD_STATE
 
   joint_targets_t targets_{};
   cpg_state_t cpg_{};

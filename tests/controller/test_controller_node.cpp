@@ -2,6 +2,7 @@
 // state's time, validation of what arrives, and no allocation per tick.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -187,6 +188,68 @@ TEST_F(ControllerNodeTest, TheControlLoopAllocatesNothing) {
   const long allocations = test::disarmAllocationCounter();
   EXPECT_EQ(allocations, 0) << (test::countsMalloc() ? "malloc and new" : "new only") << " counted";
   EXPECT_EQ(lockstep->ticks(), 2000);
+}
+
+// Sensory feedback (controller.feedback): the node decodes each state's
+// contact and normal force for the controller. States whose feet touch down
+// early (a contact pattern 10 % faster than the CPG's tripod) move the phases
+// away from open loop's; the same states give the same phases (lock-step
+// determinism); and the loop with feedback allocates nothing.
+std::vector<std::vector<uint8_t>> touchdownStates(int count, double dt) {
+  std::vector<std::vector<uint8_t>> out;
+  for (int k = 0; k < count; ++k) {
+    robot_state_t s{};
+    s.seq = k;
+    s.t = k * dt;
+    s.body_quat[0] = 1;
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      const double cycle = 1.1 * s.t + (leg % 2 == 0 ? 0.0 : 0.5);  // tripod groups {1, 3, 5}, {2, 4, 6}
+      s.contact[leg] = cycle - std::floor(cycle) < 0.5;
+      s.grf[leg][2] = s.contact[leg] ? 26.0 : 0.0;
+    }
+    out.push_back(bytesOf(s));
+  }
+  return out;
+}
+
+TEST_F(ControllerNodeTest, TheStatesContactAndLoadReachTheFeedbackDeterministically) {
+  const auto states = touchdownStates(600, dt());
+  auto phasesWith = [&](FeedbackLaw law) {
+    config.controller.feedback.law = law;
+    auto node = makeNode(true);
+    std::vector<double> phases;
+    for (const auto& b : states) {
+      node->onState(b.data(), static_cast<uint32_t>(b.size()));
+      phases.insert(phases.end(), sink.last_cpg.phase, sink.last_cpg.phase + kNumLegs);
+    }
+    return phases;
+  };
+  const auto open = phasesWith(FeedbackLaw::OpenLoop);
+  for (FeedbackLaw law : {FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset}) {
+    const auto first = phasesWith(law), second = phasesWith(law);
+    EXPECT_EQ(first, second) << static_cast<int>(law);
+    double largest = 0;
+    for (std::size_t i = 0; i < open.size(); ++i) largest = std::max(largest, std::abs(first[i] - open[i]));
+    EXPECT_GT(largest, 0.1) << static_cast<int>(law);
+  }
+}
+
+TEST_F(ControllerNodeTest, TheControlLoopWithFeedbackAllocatesNothing) {
+  for (FeedbackLaw law : {FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset}) {
+    config.controller.feedback.law = law;
+    auto lockstep = makeNode(true);
+    auto realtime = makeNode(false);
+    const auto states = touchdownStates(1000, dt());
+    test::armAllocationCounter();
+    for (const auto& b : states) {
+      lockstep->onState(b.data(), static_cast<uint32_t>(b.size()));
+      realtime->onState(b.data(), static_cast<uint32_t>(b.size()));
+      realtime->tick();
+    }
+    const long allocations = test::disarmAllocationCounter();
+    EXPECT_EQ(allocations, 0) << static_cast<int>(law);
+    EXPECT_EQ(lockstep->ticks(), 1000);
+  }
 }
 
 TEST(AllocationCounter, SeesAnAllocation) {

@@ -5,6 +5,7 @@ add_executable(motion_test
   approximator_test.cpp
   dmp_test.cpp
   cpg_test.cpp
+  feedback_test.cpp
   gait_library_test.cpp
   controller_test.cpp
   determinism_test.cpp)

@@ -253,5 +253,99 @@ TEST(LocomotionController, ConvergesFromRandomPhasesAndIsDeterministic) {
   for (std::size_t k = 0; k < first.targets.size(); ++k) ASSERT_EQ(first.targets[k].q, second.targets[k].q);
 }
 
+// Sensory feedback (sensory_feedback.hpp). A virtual ground imposes a tripod
+// contact pattern, each leg loaded with the mean stance load while its imposed
+// phase theta_i is in [0, 2 pi beta), at a period 5 % shorter than the CPG's:
+// with feedback the phases lock to the pattern, open loop they drift past it.
+Config configWithFeedback(FeedbackLaw law) {
+  Config c = configWithInitialGait(Gait::Tripod);
+  c.controller.feedback.law = law;
+  // Gains fixed here, not the shipped ones: the locking range of either law
+  // grows with its gain (tegotae's mean correction is about sigma beta 2 / pi,
+  // 0.95 rad/s at sigma 3 against the 0.33 rad/s mismatch below).
+  c.controller.feedback.tegotae_sigma_rad_per_s = 3.0;
+  c.controller.feedback.phase_reset_gain = 0.5;
+  return c;
+}
+
+// The drift of leg 0's phase against the imposed theta_0 over the last 3 s of
+// 15 s, and the error at the end (rad).
+struct Entrainment {
+  double drift = 0, final_error = 0;
+};
+
+Entrainment entrainToImposedContacts(LocomotionController& controller, double period_s) {
+  const Config& config = defaultConfig();
+  const double beta = config.gait.duty_factor[0];
+  const double weight = (config.robot.body.mass_kg + 6 * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
+                        config.simulator.gravity_m_per_s2;
+  const LegArray theta0 = equilibriumPhases(gaitPhaseOffsets(Gait::Tripod), 0.4);  // 0.4 rad ahead at start
+  JointTargets out;
+  CpgOutput cpg;
+  double unwrapped_error = 0, error_at_12s = 0, last = 0;
+  const long ticks = std::lround(15.0 / controller.dt());
+  for (long k = 0; k < ticks; ++k) {
+    SensedState sensed;
+    sensed.valid = true;
+    const double t = k * controller.dt();
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      const double theta = wrapPhase(theta0[leg] + kTwoPi * t / period_s);
+      sensed.contact[leg] = theta < kTwoPi * beta;
+      sensed.normal_force_n[leg] = sensed.contact[leg] ? weight / (6 * beta) : 0.0;
+    }
+    controller.setSensedState(sensed);
+    controller.step(out, cpg);
+    const double theta = theta0[0] + kTwoPi * (t + controller.dt()) / period_s;
+    const double error = wrappedDifference(cpg.phase[0], wrapPhase(theta));
+    if (k > 0) unwrapped_error += wrappedDifference(error, last);
+    else unwrapped_error = error;
+    last = error;
+    if (k == std::lround(12.0 / controller.dt())) error_at_12s = unwrapped_error;
+  }
+  return {std::abs(unwrapped_error - error_at_12s), last};
+}
+
+TEST(LocomotionController, WithFeedbackThePhasesEntrainToAnImposedContactPattern) {
+  const double imposed_period = 0.95 * defaultConfig().gait.period_s;
+  LocomotionController open(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
+  const Entrainment o = entrainToImposedContacts(open, imposed_period);
+  EXPECT_GT(o.drift, 0.8);  // 3 s x 2 pi (1/0.95 - 1) Hz = 0.99 rad
+  for (FeedbackLaw law : {FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset}) {
+    LocomotionController controller(configWithFeedback(law), defaultLibrary());
+    const Entrainment e = entrainToImposedContacts(controller, imposed_period);
+    EXPECT_LT(e.drift, 0.1) << static_cast<int>(law);
+    EXPECT_LT(std::abs(e.final_error), 1.0) << static_cast<int>(law);
+  }
+}
+
+TEST(LocomotionController, OpenLoopIgnoresTheSensedStateBitForBit) {
+  LocomotionController plain(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
+  LocomotionController fed(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
+  JointTargets a, b;
+  CpgOutput ca, cb;
+  for (int k = 0; k < 300; ++k) {
+    SensedState sensed;
+    sensed.valid = true;
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      sensed.contact[leg] = (k + leg) % 7 < 3;
+      sensed.normal_force_n[leg] = 10.0 * ((k * (leg + 1)) % 5);
+    }
+    fed.setSensedState(sensed);
+    plain.step(a, ca);
+    fed.step(b, cb);
+    ASSERT_EQ(a.q, b.q);
+    ASSERT_EQ(a.qd, b.qd);
+    ASSERT_EQ(ca.phase, cb.phase);
+  }
+}
+
+TEST(LocomotionController, FeedbackWithoutAStateIsOpenLoop) {
+  // Until the first state arrives the feedback has nothing to act on.
+  LocomotionController open(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
+  LocomotionController tegotae(configWithFeedback(FeedbackLaw::Tegotae), defaultLibrary());
+  const Recorder a = runFor(open, 2.0), b = runFor(tegotae, 2.0);
+  for (std::size_t k = 0; k < a.targets.size(); ++k) ASSERT_EQ(a.targets[k].q, b.targets[k].q);
+}
+
 }  // namespace
 }  // namespace hexapod::motion::test

@@ -119,5 +119,27 @@ TEST(Cpg, WaveGaitRunsFrontToBack) {
   }
 }
 
+TEST(Cpg, AZeroFeedbackRateLeavesEq410BitForBit) {
+  // The feedback overload with nothing to add is the thesis's CPG exactly.
+  CpgParams params;
+  const LegArray alpha = gaitPhaseOffsets(Gait::Wave);
+  CpgState a, b;
+  a.phase = {0.1, 1.2, 2.3, 3.4, 4.5, 5.6};
+  b = a;
+  LegArray rate_a{}, rate_b{}, zero{};
+  for (int k = 0; k < 1000; ++k) {
+    stepCpg(params, alpha, 1.0 / kTwoPi, 0.01, a, rate_a);
+    stepCpg(params, alpha, 1.0 / kTwoPi, 0.01, b, rate_b, zero);
+    ASSERT_EQ(a.phase, b.phase);
+    ASSERT_EQ(rate_a, rate_b);
+  }
+  LegArray push{};
+  push[2] = 1.0;
+  stepCpg(params, alpha, 1.0 / kTwoPi, 0.01, b, rate_b, push);
+  stepCpg(params, alpha, 1.0 / kTwoPi, 0.01, a, rate_a);
+  EXPECT_NEAR(wrappedDifference(b.phase[2], a.phase[2]), 0.01, 1e-12);
+  EXPECT_EQ(rate_b[2], rate_a[2] + 1.0);
+}
+
 }  // namespace
 }  // namespace hexapod::motion::test

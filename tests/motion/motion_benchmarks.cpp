@@ -58,6 +58,39 @@ void BM_ControllerStepDuringTransition(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerStepDuringTransition)->Arg(30);
 
+// One step with sensory feedback (controller.feedback; sensory_feedback.hpp),
+// a new sensed state each tick as the controller node gives it: the arg picks
+// the law (1 tegotae, 2 phase_reset) at 30 rules.
+void BM_ControllerStepWithFeedback(benchmark::State& state) {
+  Config config = withRules(30);
+  config.controller.feedback.law = state.range(0) == 1 ? FeedbackLaw::Tegotae : FeedbackLaw::PhaseReset;
+  const GaitLibrary library = GaitLibrary::train(config);
+  LocomotionController controller(config, library);
+  JointTargets out;
+  CpgOutput cpg;
+  SensedState sensed;
+  sensed.valid = true;
+  long ticks = 0;
+  auto sense = [&] {  // a tripod's contacts and loads, from the CPG's own phases
+    ++ticks;
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      sensed.contact[leg] = cpg.phase[leg] < kPi;
+      sensed.normal_force_n[leg] = sensed.contact[leg] ? 26.0 + (ticks % 7) : 0.0;
+    }
+    controller.setSensedState(sensed);
+  };
+  for (int k = 0; k < 500; ++k) {
+    sense();
+    controller.step(out, cpg);
+  }
+  for (auto _ : state) {
+    sense();
+    controller.step(out, cpg);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ControllerStepWithFeedback)->Arg(1)->Arg(2);
+
 // One forcing-term evaluation (the inner loop of the step: 12 per tick).
 void BM_ElanfisPredictRealTime(benchmark::State& state) {
   const Config config = withRules(static_cast<int>(state.range(0)));

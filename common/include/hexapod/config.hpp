@@ -138,11 +138,21 @@ struct GaitParams {
   Gait initial_gait = Gait::Tripod;
 };
 
+// Sensory feedback into the CPG (docs/motion.md "Sensory feedback"): open
+// loop is the thesis; the others read contact and load from HEXAPOD_STATE.
+enum class FeedbackLaw { OpenLoop, Tegotae, PhaseReset };
+struct FeedbackParams {
+  FeedbackLaw law = FeedbackLaw::OpenLoop;
+  double tegotae_sigma_rad_per_s = 0;  // Owaki 2013's sigma, at the mean stance load
+  double phase_reset_gain = 0;         // 1: phase to touchdown at each touchdown
+};
+
 struct ControllerParams {
   double rate_hz = 0;             // control (and DMP integration) rate
   double stats_period_s = 0;      // HEXAPOD_CONTROLLER_STATS period
   double state_timeout_s = 0;     // lock-step: give up when states stop
   double gait_command_min_interval_s = 0;  // rate limit on gait commands
+  FeedbackParams feedback;
 };
 
 struct Config {

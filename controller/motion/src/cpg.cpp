@@ -47,7 +47,10 @@ double maxLagError(const LegArray& phase, const LegArray& alpha) {
   return worst;
 }
 
-void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
+namespace {
+
+// Eq 4.10's right-hand side into phase_rate.
+void cpgRate(const CpgParams& params, const LegArray& alpha, double tau, const CpgState& state,
              LegArray& phase_rate) {
   // sin(phi'_i - phi'_j) = s_i c_j - c_i s_j: six sin/cos pairs instead of 30 sines.
   LegArray s{}, c{};
@@ -64,7 +67,23 @@ void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double 
     }
     phase_rate[i] = 1.0 / tau - params.coupling_k * (s[i] * sum_c - c[i] * sum_s);  // Eq 4.10
   }
+}
+
+}  // namespace
+
+void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
+             LegArray& phase_rate) {
+  cpgRate(params, alpha, tau, state, phase_rate);
   for (int i = 0; i < kNumLegs; ++i) state.phase[i] = wrapPhase(state.phase[i] + dt * phase_rate[i]);
+}
+
+void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
+             LegArray& phase_rate, const LegArray& feedback_rate) {
+  cpgRate(params, alpha, tau, state, phase_rate);
+  for (int i = 0; i < kNumLegs; ++i) {
+    phase_rate[i] += feedback_rate[i];
+    state.phase[i] = wrapPhase(state.phase[i] + dt * phase_rate[i]);
+  }
 }
 
 }  // namespace hexapod::motion

@@ -28,7 +28,10 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       default_transition_s_(config.gait.transition_s),
       default_period_s_(config.gait.period_s),
       initial_gait_(config.gait.initial_gait),
-      duty_factor_(config.gait.duty_factor) {
+      duty_factor_(config.gait.duty_factor),
+      feedback_(config.controller.feedback,
+                (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
+                    config.simulator.gravity_m_per_s2) {
   cpg_params_.coupling_k = config.gait.coupling_k;
   const LegAngles stand = standingPose(config.robot);
   goal_ = {stand.hip, stand.knee};
@@ -65,6 +68,8 @@ void LocomotionController::reset() {
   stride_scale_ = stride_scale_target_ = 1.0;
   time_ = 0;
   progress_ = 1.0;
+  feedback_.reset();
+  sensed_ = SensedState{};
   if (initial_gait_ != Gait::Stand) {
     Blend walking = start;
     walking.gait_amplitude = 1.0;
@@ -154,7 +159,13 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
       stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[joint], dt_, dmp_[2 * leg + joint]);
     }
   }
-  stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_);
+  // Sensory feedback (sensory_feedback.hpp): a phase reset moves the phases
+  // now, a load term adds to Eq 4.10's rate.
+  if (feedback_.apply(sensed_, current_.duty_factor, current_.gait_amplitude, cpg_, feedback_rate_)) {
+    stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_, feedback_rate_);
+  } else {
+    stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_);
+  }
   time_ += dt_;
 
   for (int j = 0; j < kNumJoints; ++j) {

@@ -46,5 +46,10 @@ struct CpgState {
 // One explicit Euler step of Eq 4.10 over dt; phase_rate receives phidot (rad/s).
 void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
              LegArray& phase_rate);
+// The same with a feedback term added to each phidot_i (rad/s): the sensory
+// feedback of sensory_feedback.hpp. Open loop calls the overload above, so the
+// thesis's CPG is the same bit for bit.
+void stepCpg(const CpgParams& params, const LegArray& alpha, double tau, double dt, CpgState& state,
+             LegArray& phase_rate, const LegArray& feedback_rate);
 
 }  // namespace hexapod::motion

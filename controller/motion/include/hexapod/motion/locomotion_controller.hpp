@@ -17,6 +17,7 @@
 #include "hexapod/config.hpp"
 #include "hexapod/motion/cpg.hpp"
 #include "hexapod/motion/gait_library.hpp"
+#include "hexapod/motion/sensory_feedback.hpp"
 
 namespace hexapod::motion {
 
@@ -56,6 +57,9 @@ class LocomotionController {
   // Amplitude modulation, clamped to [0, kMaxStrideScale]; slewed at
   // 1 / gait.transition_s per second so it never jumps.
   void setStrideScale(double scale);
+  // The measured state the next step()'s feedback uses (controller.feedback,
+  // sensory_feedback.hpp); open loop ignores it. Copies, allocates nothing.
+  void setSensedState(const SensedState& sensed) { sensed_ = sensed; }
 
   // One tick of 1 / controller.rate_hz. Allocates nothing. Targets are clamped
   // into the joint limits (qd is 0 on a clamped joint).
@@ -93,6 +97,7 @@ class LocomotionController {
   std::vector<RhythmicDmp> dmps_;  // index 2 * gait + joint
   // The gait's hip and knee forcing terms are ELANFIS with one premise.
   std::array<bool, kNumWalkingGaits> shared_premise_{};
+  SensoryFeedback feedback_;
 
   // State.
   CpgState cpg_;
@@ -104,6 +109,8 @@ class LocomotionController {
   Gait walking_gait_ = Gait::Tripod;  // the last walking gait (Stand keeps its offsets)
   double stride_scale_ = 1.0, stride_scale_target_ = 1.0;
   double time_ = 0;
+  SensedState sensed_;
+  LegArray feedback_rate_{};
 };
 
 }  // namespace hexapod::motion

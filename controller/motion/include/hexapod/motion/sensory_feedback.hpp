@@ -1,0 +1,80 @@
+// Sensory feedback into the CPG, beside the thesis's open loop (issue 14,
+// docs/motion.md "Sensory feedback"). The thesis drives the legs open loop
+// (Eq 4.10): the phases never hear of the ground. Two laws from the
+// literature close the loop on the measured foot load and contact:
+//
+//   tegotae      Owaki, Kano, Nagasawa, Tero & Ishiguro 2013 (J R Soc
+//                Interface 10: 20120669), a local load term on each oscillator:
+//                  phidot_i = (Eq 4.10) + sigma n_i cos psi_i
+//                Owaki's -sigma N_i cos(phi_i) has stance on (pi, 2 pi); here
+//                phase 0 is touchdown and stance is [0, 2 pi beta), so with psi
+//                the stance/swing phase of the foot path (psi in [0, pi) in
+//                stance, [pi, 2 pi) in swing, gait_demo.hpp) Owaki's phase is
+//                psi + pi and -cos(psi + pi) = cos psi: a loaded leg in late
+//                swing (psi near 2 pi) is pushed on into stance, a loaded leg in
+//                late stance (psi near pi) is held there until the others take
+//                its load; at mid-stance the term is zero.
+//   phase_reset  phase resetting at touchdown (Aoi & Tsuchiya 2005, Autonomous
+//                Robots 19: 219-232; Aoi et al. 2010 Biol Cybern 102: 373-387):
+//                at each contact rising edge the phase moves the fraction
+//                phase_reset_gain of the way to 0, the touchdown phase of the
+//                foot path, if it is within half a swing of it (a bounce in mid
+//                stance is not a touchdown of the path and resets nothing).
+//
+// n_i is the measured normal force over the mean stance load m g / (6 beta)
+// (the load a stance foot carries when 6 beta feet share the weight), so
+// sigma is in rad/s at the load the leg should carry, and the same sigma
+// serves every gait, body mass and ground.
+#pragma once
+
+#include <array>
+
+#include "hexapod/config.hpp"
+#include "hexapod/motion/cpg.hpp"
+
+namespace hexapod::motion {
+
+// What the controller is told of the robot, decoded from HEXAPOD_STATE by the
+// controller node (the motion library has no LCM in it).
+struct SensedState {
+  bool valid = false;                  // false until a state has arrived
+  std::array<bool, kNumLegs> contact{};  // touchdown to lift-off (robot_state_t.contact)
+  LegArray normal_force_n{};           // world z of robot_state_t.grf, N
+  std::array<double, 4> body_quat{1.0, 0.0, 0.0, 0.0};  // w, x, y, z, body to world
+};
+
+// The foot path's stance/swing phase psi (gait_demo.hpp, docs/motion.md):
+// stance phase [0, 2 pi beta) maps linearly to [0, pi), swing to [pi, 2 pi).
+double stanceSwingPhase(double phase, double duty_factor);
+
+// Owaki 2013's load term in this project's phase convention, rad/s.
+double tegotaeRate(double sigma_rad_per_s, double normalised_load, double phase, double duty_factor);
+
+// The phase after a touchdown with reset gain `gain` (1: to 0 exactly).
+double resetPhaseAtTouchdown(double phase, double gain, double duty_factor);
+
+// The loads the laws see saturate here (impacts on the stiff ground spike well
+// above the weight; the law is about who carries the body, not the impact).
+constexpr double kMaxNormalisedLoad = 2.0;
+
+class SensoryFeedback {
+ public:
+  SensoryFeedback(const FeedbackParams& params, double robot_weight_n);
+
+  FeedbackLaw law() const { return params_.law; }
+  void reset();
+  // Applies the law for one tick: phase_reset moves `state`'s phases now,
+  // tegotae fills `extra_rate` (rad/s, added to Eq 4.10's phidot). `strength`
+  // in [0, 1] scales both (the walking amplitude: no feedback while standing).
+  // Open loop, or no valid state: returns false and touches nothing.
+  bool apply(const SensedState& sensed, double duty_factor, double strength, CpgState& state,
+             LegArray& extra_rate);
+
+ private:
+  FeedbackParams params_;
+  double weight_n_;
+  std::array<bool, kNumLegs> last_contact_{};
+  bool have_last_ = false;
+};
+
+}  // namespace hexapod::motion
