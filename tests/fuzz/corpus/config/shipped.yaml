@@ -23,6 +23,7 @@ ground:                      # Table 2.2, section 2.2
   model: cvode               # cvode (stiff) | explicit (unstable at 1 ms) | ode_soft_contact (cross-check)
   cvode_rtol: 1.0e-3         # walking tripod within 0.003 % in speed of 1e-6 / 1e-9 m (docs/simulator.md)
   cvode_atol_m: 1.0e-6       # on foot positions (penetration ~3 mm); velocities use the same figure per millisecond
+  link_collision: true       # the body, thighs and shanks collide with the ground too (the feet keep the force above); false: they pass through it
 
 joint_control:               # section 4.1
   hip_kp_n_m_per_rad: 150.0
@@ -47,6 +48,10 @@ controller:
   stats_period_s: 1.0
   state_timeout_s: 10.0      # lock-step, started by hand: stop when states stop for this long
   gait_command_min_interval_s: 0.1
+  feedback:                  # sensory feedback into the CPG (docs/motion.md "Sensory feedback")
+    law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown)
+    tegotae_sigma_rad_per_s: 0.75  # tegotae: sigma at the mean stance load m g / (6 beta); 3.0 chatters more (docs/motion.md)
+    phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
 
 gait:                        # section 4.2, Table 4.1
   stride_a_m: 0.05
