@@ -61,6 +61,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
    AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12)
   add_compile_options("SHELL:-include ${PROJECT_SOURCE_DIR}/common/cmake/gcc12_avx512_intrinsics.hpp")
 endif()
+if(HEXAPOD_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options("SHELL:-include ${PROJECT_SOURCE_DIR}/common/cmake/gcc12_sanitizer_regex.hpp")
+endif()
 if(HEXAPOD_SANITIZE)
   # -fno-sanitize=vptr: UBSan's vptr check reports LCM's own lcm-cpp-impl.hpp
   # (Debian's 1.3.1, a header we compile but do not own) on the first message
