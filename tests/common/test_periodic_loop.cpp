@@ -34,9 +34,13 @@ TEST(TimingWindow, AFullWindowStillCountsCycles) {
 TEST(PeriodicClock, ALateWakeSkipsTheMissedDeadlines) {
   PeriodicClock clock(2'000'000);  // 2 ms
   clock.start();
-  EXPECT_EQ(clock.waitNext(), 0);
+  // On a loaded machine even this first wake may be late: whatever it missed
+  // must be what its latency says (it failed as "missed 0" under load 10).
+  const int64_t first = clock.waitNext();
+  EXPECT_EQ(first, clock.lastWakeLatencyNs() / clock.periodNs());
   // Oversleep to ~2.5 periods past the next deadline: that cycle runs late and
-  // the two deadlines after it are skipped, not run back to back.
+  // the two deadlines after it are skipped, not run back to back. Load only
+  // makes the wake later, so ">= 2" holds on any machine.
   const timespec nap{0, 7'000'000};
   nanosleep(&nap, nullptr);
   const int64_t missed = clock.waitNext();
