@@ -4,6 +4,7 @@ add_executable(motion_test
   gait_demo_test.cpp
   approximator_test.cpp
   dmp_test.cpp
+  dmp_period_test.cpp
   cpg_test.cpp
   feedback_test.cpp
   gait_library_test.cpp

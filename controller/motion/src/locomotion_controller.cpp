@@ -43,6 +43,8 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
     const auto* knee = dynamic_cast<const Elanfis*>(&library.dmps(g).knee.forcingTerm());
     shared_premise_[static_cast<int>(g)] = hip && knee && hip->sharesPremiseWith(*knee);
   }
+  // Every gait's DMPs were trained at gait.period_s (GaitLibrary checks tau_s).
+  trained_step_ = trainedStep(gains_, dmps_.front().tauDemo(), dt_);
   if (default_period_s_ < minPeriodS() || default_period_s_ > kMaxPeriodS) {
     throw std::invalid_argument(config.source + ": gait.period_s is outside the controller's range");
   }
@@ -137,34 +139,45 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
 
   const double tau = 1.0 / current_.frequency;
   const double amplitude = stride_scale_ * current_.gait_amplitude;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
-    const double cos_phase = std::cos(cpg_.phase[leg]), sin_phase = std::sin(cpg_.phase[leg]);
-    std::array<double, 2> forcing{};
-    for (int g = 0; g < kNumWalkingGaits; ++g) {
-      const double w = current_.forcing_weight[g];
-      if (w == 0.0) continue;
-      std::array<double, 2> f{};
-      if (shared_premise_[g]) {
-        Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
-                                      static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
-                                      sin_phase, f[kHip], f[kKnee]);
-      } else {
-        for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
-      }
-      forcing[kHip] += w * f[kHip];
-      forcing[kKnee] += w * f[kKnee];
-    }
-    for (int joint : {kHip, kKnee}) {
-      stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[joint], dt_, dmp_[2 * leg + joint]);
-    }
-  }
+  // The DMPs sample the forcing term along the CPG's phase through the tick:
+  // from its phase at the tick's start (before any reset below, which the next
+  // tick starts from), at the rate of its explicit Euler step.
+  const LegArray start_phase = cpg_.phase;
   // Sensory feedback (sensory_feedback.hpp): a phase reset moves the phases
   // now, a load term adds to Eq 4.10's rate.
   if (feedback_.apply(sensed_, current_.duty_factor, current_.gait_amplitude, cpg_, feedback_rate_)) {
     stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_, feedback_rate_);
   } else {
     stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_);
+  }
+  // Sub-steps keep every DMP step within the trained one (Eq 3.3-3.6; rhythmic_dmp.hpp).
+  const int substeps = substepsPerTick(dt_, tau, trained_step_);
+  const double dt_sub = dt_ / substeps;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (int s = 0; s < substeps; ++s) {
+      // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
+      const double phase = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * phase_rate_[leg];
+      const double cos_phase = std::cos(phase), sin_phase = std::sin(phase);
+      std::array<double, 2> forcing{};
+      for (int g = 0; g < kNumWalkingGaits; ++g) {
+        const double w = current_.forcing_weight[g];
+        if (w == 0.0) continue;
+        std::array<double, 2> f{};
+        if (shared_premise_[g]) {
+          Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
+                                        static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
+                                        sin_phase, f[kHip], f[kKnee]);
+        } else {
+          for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
+        }
+        forcing[kHip] += w * f[kHip];
+        forcing[kKnee] += w * f[kKnee];
+      }
+      for (int joint : {kHip, kKnee}) {
+        stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[joint], dt_sub,
+                                 dmp_[2 * leg + joint]);
+      }
+    }
   }
   time_ += dt_;
 

@@ -33,9 +33,14 @@ struct CpgOutput {
 
 class LocomotionController {
  public:
-  // Accepted periods: at least kMinTicksPerCycle control ticks (the DMP's
-  // semi-implicit Euler step dt/tau stays small) and at most kMaxPeriodS.
-  static constexpr int kMinTicksPerCycle = 50;
+  // Accepted periods: at least kMinTicksPerCycle control ticks and at most
+  // kMaxPeriodS. The DMPs no longer set the floor: sub-steps keep them stable
+  // at any period (rhythmic_dmp.hpp). 30 ticks (0.3 s at 100 Hz) is what they
+  // are tested down to (dmp_period_test.cpp); below it a tick's cost grows with
+  // its sub-steps (about gait.period_s / period: 4 at 0.3 s for the shipped
+  // 1 s) and the 100 Hz target stream resolves the foot path ever more
+  // coarsely (a tenth of a cycle is 3 targets at 30 ticks).
+  static constexpr int kMinTicksPerCycle = 30;
   static constexpr double kMaxPeriodS = 10.0;
   static constexpr double kMaxStrideScale = 1.5;
 
@@ -97,6 +102,7 @@ class LocomotionController {
   std::vector<RhythmicDmp> dmps_;  // index 2 * gait + joint
   // The gait's hip and knee forcing terms are ELANFIS with one premise.
   std::array<bool, kNumWalkingGaits> shared_premise_{};
+  double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
   SensoryFeedback feedback_;
 
   // State.
