@@ -60,12 +60,14 @@ TEST(MotionRealTime, ControllerStepAllocatesNothingThroughWalkingTransitionsAndS
     controller.requestGait(Gait::Ripple, 1.5, 0.5);  // three at once, new period
     controller.setStrideScale(0.7);
     for (int k = 0; k < 200; ++k) controller.step(out, cpg);
+    controller.requestGait(Gait::Tripod, 0.3, 0.5);  // the fastest period: 4 DMP sub-steps a tick
+    for (int k = 0; k < 200; ++k) controller.step(out, cpg);
     controller.requestGait(Gait::Stand, 0.0, 0.0);
     for (int k = 0; k < 300; ++k) controller.step(out, cpg);
     allocations = g_allocations;
   }
   EXPECT_EQ(allocations, 0);
-  EXPECT_GT(controller.time(), 8.9);
+  EXPECT_GT(controller.time(), 10.9);
 }
 
 TEST(MotionRealTime, ApproximatorRealTimePredictionAllocatesNothing) {

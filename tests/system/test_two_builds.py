@@ -20,16 +20,26 @@ from system_support import OUT, ROOT, run
 from hexapod_tools import paths
 
 
+# What a clone does not have: build trees, the venv, caches, run outputs.
+NOT_SOURCE = {".git", "build", ".venv", ".cache", "runs", "__pycache__"}
+
+
 def copy_source(dest: Path) -> None:
     """The tracked and new files of the working tree, as a clone would have
-    them (the build trees and the venv stay behind)."""
-    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
-                           cwd=ROOT, capture_output=True, check=True).stdout.split(b"\0")
-    for name in filter(None, files):
-        src = ROOT / name.decode()
+    them; in a tree that is not a git checkout (an export), every file but
+    the build trees, the venv and the caches."""
+    listed = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+                            cwd=ROOT, capture_output=True)
+    if listed.returncode == 0:
+        names = [n.decode() for n in listed.stdout.split(b"\0") if n]
+    else:
+        names = [str(p.relative_to(ROOT)) for p in ROOT.rglob("*")
+                 if p.is_file() and not NOT_SOURCE.intersection(p.relative_to(ROOT).parts)]
+    for name in names:
+        src = ROOT / name
         if src.is_file():
-            (dest / name.decode()).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / name.decode())
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
 
 
 def default_preset_cache() -> dict:
