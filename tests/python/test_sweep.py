@@ -284,3 +284,17 @@ def test_ctrl_c_stops_the_runs_and_writes_what_is_done(tmp_path):
     # The runs under way were stopped, and their namespaces deleted with them.
     after = set(subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split())
     assert not [n for n in after - before if n.startswith("hexapod-sweep-")]
+
+
+def test_resume_runs_only_what_is_missing_and_refuses_other_settings(tiny, tmp_path):
+    r, doc, results = tiny
+    out = Path(results["shipped"]["dir"]).parents[1]
+    again = sweep_cli("--mode", "cases", "--case", "shipped:", "--case", "weak:joint_control.torque_limit_n_m=0.5",
+                      "--case", "refused:gait.period_s=0.05", "--gaits", "tripod", "--duration", 3, "--settle", 1,
+                      "--jobs", 2, "--out", out, "--doc", tmp_path / "again.md", "--progress", "never", "--resume")
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "= 3 runs (3 already done)" in again.stdout
+    assert "| weak |" in (tmp_path / "again.md").read_text()
+    other = sweep_cli("--mode", "cases", "--case", "shipped:", "--gaits", "tripod", "--duration", 4, "--settle", 1,
+                      "--out", out, "--doc", tmp_path / "other.md", "--progress", "never", "--resume")
+    assert other.returncode == 2 and "other settings" in other.stderr, other.stdout + other.stderr

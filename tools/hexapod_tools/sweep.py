@@ -14,6 +14,7 @@ import argparse
 import concurrent.futures as cf
 import hashlib
 import json
+import math
 import multiprocessing
 import os
 import platform
@@ -617,6 +618,25 @@ def write_document(args, cases, results, meta, interrupted) -> list:
         tt = sum(t for _, _, t in row.values())
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {tp} / {tt} ({100 * tp / tt:.0f} %) |")
     lines.append("")
+    lines += ["Runs that fail each check (a run can fail several; *run error*: a process failed, the run "
+              "timed out or left nothing to judge):", "",
+              "| sweep | gait | " + " | ".join(metrics.CHECK_NAMES) + " | run error |",
+              "|---|---|" + "---|" * (len(metrics.CHECK_NAMES) + 1)]
+    for mode in dict.fromkeys(c.mode for c in cases):
+        mcases = [c for c in cases if c.mode == mode]
+        for cmp in compares:
+            for gait in gaits:
+                rs = [results.get(f"{c.id}|{gait}|{cmp}") for c in mcases]
+                rs = [r for r in rs if r]
+                by = [sum(1 for r in rs if r.get("checks") and any(x["name"] == n and not x["pass"]
+                                                                   for x in r["checks"]))
+                      for n in metrics.CHECK_NAMES]
+                errors = sum(1 for r in rs if r["status"] == "fail" and (
+                    not r.get("checks") or any(w in r["reason"] for w in ("timeout", "failed", "lost", "no log",
+                                                                          "could not"))))
+                name = mode + (f", {cmp_key} = {cmp}" if cmp_key else "")
+                lines.append(f"| {name} | {gait} | " + " | ".join(map(str, by)) + f" | {errors} |")
+    lines.append("")
 
     figures = []
     for mode in dict.fromkeys(c.mode for c in cases):
@@ -626,6 +646,7 @@ def write_document(args, cases, results, meta, interrupted) -> list:
         figures.append(fig_path)
         lines += [f"## {MODE_TITLES[mode]}", "", f"![heat map, {mode}](figures/{fig_path.name})", ""]
         if mode == "random":
+            lines += by_factor_table(mcases, results, gaits, compares, cmp_key)
             lines += ["The cases (every value drawn at once):", "", "| case | values |", "|---|---|"]
             lines += [f"| {c.id} | {_md_escape(c.label)} |" for c in mcases]
             lines.append("")
@@ -646,6 +667,41 @@ def write_document(args, cases, results, meta, interrupted) -> list:
             lines.append("")
     doc.write_text("\n".join(lines))
     return figures
+
+
+def by_factor_table(cases, results, gaits, compares, cmp_key) -> list:
+    """Markdown lines: for each factor, the runs passed among the random cases whose value falls
+    in the low, middle and high third of its range (thirds of the log range for the x0.5-x2
+    values), all gaits together, per --compare value."""
+    def third(f, v):
+        if f.scale:
+            x = math.log(v / f.lo) / math.log(f.hi / f.lo)
+        else:
+            x = (v - f.lo) / (f.hi - f.lo)
+        return min(2, max(0, int(x * 3)))
+
+    head = ["value"] + [f"{(cmp + ': ') if cmp_key else ''}{t}" for cmp in compares for t in ("low third", "middle", "high third")]
+    lines = ["Passed runs by where each value falls in its range (all gaits; passed / run):", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for f in FACTORS:
+        cells = []
+        for cmp in compares:
+            counts = [[0, 0] for _ in range(3)]
+            for c in cases:
+                if f.key not in c.values:
+                    continue
+                k = third(f, c.values[f.key])
+                for gait in gaits:
+                    r = results.get(f"{c.id}|{gait}|{cmp}")
+                    if r:
+                        counts[k][1] += 1
+                        counts[k][0] += r["status"] == "pass"
+            cells += [f"{p} / {n}" for p, n in counts]
+        edges = (f"x{f.lo:g}-x{f.hi:g}" if f.scale else
+                 (f"{1000 * f.lo:g}-{1000 * f.hi:g} ms" if f.unit == "ms" else f"{f.lo:g}-{f.hi:g} {f.unit}".strip()))
+        lines.append(f"| {f.what} ({edges}) | " + " | ".join(cells) + " |")
+    lines.append("")
+    return lines
 
 
 def heat_map(path: Path, cases, results, gaits, compares, cmp_key, title):
@@ -925,9 +981,20 @@ def run(args) -> int:
     paths.executable("hexapod-controller")
     paths.executable("hexapod-simulator")
     out.mkdir(parents=True, exist_ok=True)
-    results_path = out / "results.jsonl"
-    results = {}
+    results_path, state_path = out / "results.jsonl", out / "sweep.json"
+    config_sha = hashlib.sha256(args.config.read_bytes()).hexdigest()[:12]
+    # What a result depends on besides its case: --resume refuses results made with other settings.
+    settings = {"duration": args.duration, "settle": args.settle, "run_timeout": args.run_timeout,
+                "config_sha": config_sha, "config_field": sorted(args.config_field or []),
+                "compare": args.compare or ""}
+    results, wall_before = {}, 0.0
     if args.resume and results_path.exists():
+        state = json.loads(state_path.read_text()) if state_path.exists() else {}
+        if state.get("settings") != settings:
+            print(f"sweep: error: --resume: {out} holds results made with other settings "
+                  f"({state.get('settings')}; now {settings}); give another --out", file=sys.stderr)
+            return 2
+        wall_before = float(state.get("wall_s", 0.0))
         for line in results_path.read_text().splitlines():
             try:
                 r = json.loads(line)
@@ -937,10 +1004,10 @@ def run(args) -> int:
                 results[r["key"]] = r
     elif results_path.exists():
         results_path.unlink()
+    state_path.write_text(json.dumps({"settings": settings, "wall_s": wall_before}, sort_keys=True) + "\n")
     todo = [j for j in jobs if j.key not in results]
     meta = {"date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "machine": machine(),
-            "build": build(), "git": git_state(),
-            "config_sha": hashlib.sha256(args.config.read_bytes()).hexdigest()[:12]}
+            "build": build(), "git": git_state(), "config_sha": config_sha}
     where = "a network namespace per run" if not netns.namespace_unavailable() else \
         "the host's loopback, a port per worker (no network namespace can be made here)"
     print(f"sweep: {len(cases)} cases x {len(args.gait_list)} gaits"
@@ -1006,7 +1073,8 @@ def run(args) -> int:
         executor.shutdown(wait=True, cancel_futures=True)
         sink.close()
         bar.close()
-    meta["wall_s"] = time.monotonic() - started
+    meta["wall_s"] = wall_before + time.monotonic() - started
+    state_path.write_text(json.dumps({"settings": settings, "wall_s": meta["wall_s"]}, sort_keys=True) + "\n")
     results = {k: v for k, v in results.items() if v["status"] != "interrupted"}
     figures = write_document(args, cases, results, meta, interrupted)
     counts = pass_counts(results, cases, args.gait_list, args.compare_values or [""])
