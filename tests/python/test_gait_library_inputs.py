@@ -113,7 +113,7 @@ def leaves(node, prefix=""):
 
 
 OTHER_CHOICE = {"constant_speed": "ellipse", "von_mises": "bell", "cvode": "explicit", "hermite": "zero_velocity_cubic",
-                "step": "quickstep", "tripod": "ripple"}
+                "step": "quickstep", "tripod": "ripple", "open_loop": "tegotae"}
 
 
 def changed(value):

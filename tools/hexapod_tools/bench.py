@@ -121,11 +121,11 @@ class Bench:
             else:
                 self.add(f"tick{rules}", f"controller tick, {rules} rules", "—", spread(ns, "{:.0f}") + " ns", None, cmd)
         rows, cmd = google_benchmark("bench_control_loop", "BM_ControlLoop", self.reps)
-        for name, label in (("BM_ControlLoop_RealtimeTick", "real-time tick"),
-                            ("BM_ControlLoop_LockstepState", "lock-step state in, targets out")):
+        for name, key, label in (("BM_ControlLoop_RealtimeTick", "loop_rt", "real-time tick"),
+                                 ("BM_ControlLoop_LockstepState", "loop_ls", "lock-step state in, targets out")):
             reps = rows.get(name, [])
             allocs = max((r.get("allocs_per_tick", 0) for r in reps), default=None)
-            self.add("loop", f"controller loop body ({label}: step, encode, publish), allocations per tick",
+            self.add(key, f"controller loop body ({label}: step, encode, publish), allocations per tick",
                      "0 allocations", f"{allocs:g} allocations; {spread([to_ns(r) for r in reps], '{:.0f}')} ns",
                      allocs == 0, cmd)
 
