@@ -26,8 +26,14 @@ function(hexapod_system_test name file selector labels)
   # it where SCHED_FIFO cannot be had (no root, no RLIMIT_RTPRIO).
   set(needs "")
   if("sched_fifo" IN_LIST labels)
-    set(needs sched_fifo)
+    list(APPEND needs sched_fifo)
   endif()
+  # Label realtime: deadlines the machine itself must keep; conftest.py reports
+  # a failure as a skip when the hypervisor took the CPU meanwhile (steal).
+  if("realtime" IN_LIST labels)
+    list(APPEND needs realtime)
+  endif()
+  string(REPLACE ";" "," needs "${needs}")
   set_tests_properties(system.${name} PROPERTIES
     LABELS "${labels}"
     ENVIRONMENT "HEXAPOD_BUILD_DIR=${CMAKE_BINARY_DIR};HEXAPOD_TEST_OUT=${CMAKE_BINARY_DIR}/test-runs;HEXAPOD_SKIP_EXIT_CODE=${HEXAPOD_SYSTEM_TEST_SKIP_CODE};HEXAPOD_TEST_NEEDS=${needs}"

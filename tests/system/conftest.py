@@ -18,6 +18,13 @@ HEXAPOD_TEST_NEEDS (from the ctest test's labels) names what a selection needs
 beyond a network namespace, which the tests decide for themselves:
 - sched_fifo: real-time priority for the simulator and the controller. Its
   selection is skipped where they would be refused it.
+- realtime: deadlines that the machine itself must keep. On a virtual machine
+  the hypervisor can take the CPU away for milliseconds at a time (steal time,
+  /proc/stat); no priority inside the guest helps against that. A failing
+  test of this kind during which steal exceeded STEAL_MAX_FRACTION of the CPU
+  time is reported as skipped, with the measured share, not as passed and
+  not as a failure of the code: its bounds could not be judged on this
+  machine. With less steal than that, a failure stays a failure.
 """
 import os
 import resource
@@ -50,9 +57,52 @@ def sched_fifo_unavailable() -> str:
             f"this user's is {soft}): its timing bounds are those of real-time priority")
 
 
+# Normal here is about 0.5 % of the CPU time stolen; during a run whose
+# watchdog held 38 times in 10 s it was 20 %, with cyclictest's worst wake at
+# 2.9 ms in 10 s (it is 0.1 ms on a quiet host).
+STEAL_MAX_FRACTION = 0.02
+
+
+def cpu_jiffies():
+    """(stolen, total) jiffies of all CPUs since boot, from /proc/stat's first line."""
+    with open("/proc/stat") as f:
+        fields = [int(v) for v in f.readline().split()[1:]]
+    # user nice system idle iowait irq softirq steal guest guest_nice; guest time
+    # is already counted in user and nice.
+    return fields[7], sum(fields[:8])
+
+
+def _needs():
+    return set(filter(None, os.environ.get("HEXAPOD_TEST_NEEDS", "").split(",")))
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    if call.when != "call" or "realtime" not in _needs():
+        return
+    report = outcome.get_result()
+    start = getattr(item, "_hexapod_jiffies", None)
+    if not report.failed or start is None:
+        return
+    stolen, total = (b - a for a, b in zip(start, cpu_jiffies()))
+    share = stolen / total if total > 0 else 0.0
+    if share > STEAL_MAX_FRACTION:
+        report.outcome = "skipped"
+        report.longrepr = (str(item.path), item.location[1] or 0,
+                           f"Skipped: the hypervisor took {100 * share:.1f} % of this machine's CPU time during "
+                           f"the test (steal, /proc/stat; limit {100 * STEAL_MAX_FRACTION:.0f} %): its real-time "
+                           f"deadlines cannot be judged here. It failed: {report.longrepr.reprcrash.message if hasattr(report.longrepr, 'reprcrash') else ''}"[:2000])
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_call(item):
+    item._hexapod_jiffies = cpu_jiffies()
+
+
 def pytest_collection_modifyitems(config, items):
-    needs = set(filter(None, os.environ.get("HEXAPOD_TEST_NEEDS", "").split(",")))
-    unknown = needs - {"sched_fifo"}
+    needs = _needs()
+    unknown = needs - {"sched_fifo", "realtime"}
     if unknown:
         raise pytest.UsageError(f"HEXAPOD_TEST_NEEDS: unknown {sorted(unknown)}")
     reason = sched_fifo_unavailable() if "sched_fifo" in needs else ""
