@@ -24,8 +24,12 @@ APT_PACKAGES=(
   python3 python3-dev python3-venv
   iproute2 procps xvfb xauth x11-utils rt-tests valgrind ffmpeg
   clang libclang-rt-14-dev libomp-14-dev
+  libcli11-dev imagemagick x11-apps
 )
-PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm)
+# mcap, foxglove-sdk, jsonschema, websockets: the Foxglove export and bridge and their tests;
+# yourdfpy, mujoco: the URDF's test and the benchmark against MuJoCo (issues 17, 18).
+PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm
+             mcap foxglove-sdk jsonschema websockets yourdfpy mujoco)
 
 say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
@@ -55,7 +59,7 @@ if [[ ! -x "$VENV/bin/python" ]]; then
   "$PYTHON" -m venv "$VENV" || die "python3 -m venv failed: install python3-venv"
 fi
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
-if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm, mcap, foxglove, jsonschema, websockets, yourdfpy, mujoco" 2>/dev/null; then
   say "installing Python packages: ${PY_PACKAGES[*]}"
   "${PIP[@]}" install "${PY_PACKAGES[@]}" || die "pip install failed for ${PY_PACKAGES[*]}: is PyPI reachable?"
 fi
