@@ -19,6 +19,8 @@ COMMANDS = {
     "bench": "bench",
     "soak": "soak",
     "sweep": "sweep",
+    "foxglove": "foxglove",
+    "urdf": "urdf",
 }
 
 NOT_LANDED_EXIT = 3
