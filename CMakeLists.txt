@@ -116,6 +116,8 @@ add_subdirectory(lcmtypes)
 add_subdirectory(common)
 add_subdirectory(controller)
 add_subdirectory(simulator)
+# The log: lcm-logger records every run, with a deeper receive queue.
+add_subdirectory(tools/logger_queue)
 if(HEXAPOD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

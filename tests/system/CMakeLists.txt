@@ -64,3 +64,5 @@ hexapod_system_test(walking_convergence_from_random_phases test_walking.py test_
 # bit, and replay --check across the two builds.
 hexapod_system_test(two_builds_same_run test_two_builds.py "" integration)
 hexapod_system_test(falls test_falls.py "" integration)
+# A logger kept off the CPU loses nothing of a lock-step run (its deep queue), and the control with LCM's queue of 30 does.
+hexapod_system_test(logger_queue test_logger_queue.py "" integration)

@@ -29,9 +29,10 @@ LOG_NAME = "hexapod.lcmlog"
 # lcm-logger 1.3.1 keeps LCM's default subscription queue of 30 messages: when
 # its thread is kept off the CPU for a few milliseconds while a lock-step run
 # streams thousands of messages a second, the queue overflows and messages are
-# dropped inside the logger (the kernel's UDP counters show no loss). Real-time
-# priority for the logger keeps it ahead of the burst; without root the
-# completeness check below still catches any loss.
+# dropped inside the logger (the kernel's UDP counters show no loss). The
+# queue is made deep (logger_queue_prefix, below) for every user; real-time
+# priority for the logger, as root, keeps it ahead of the burst as well, and
+# the completeness check below still catches any loss.
 _CAN_CHRT = os.geteuid() == 0 and shutil.which("chrt") is not None
 LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
 # In lock-step the simulator and the controller run SCHED_FIFO too, one step
@@ -57,6 +58,23 @@ elif shutil.which("chrt") is not None:
 else:
     LOCKSTEP_PREFIX = []
 LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
+# lcm-logger's receive queue, in messages, raised from LCM's fixed 30 by a
+# library preloaded into it (tools/logger_queue/lcm_logger_queue.c says why):
+# 20000 messages are about 6600 control periods, over a minute of simulated
+# time, and at most ~14 MB of the largest message (HEXAPOD_STATE, 718 bytes)
+# with LCM's per-message overhead.
+LOGGER_QUEUE_MESSAGES = 20000
+
+
+def logger_queue_prefix() -> list:
+    """`env LD_PRELOAD=... HEXAPOD_LOGGER_QUEUE=N` for lcm-logger, or [] when the
+    build has no such library (built before it existed): then the logger keeps
+    LCM's queue of 30, and the run's completeness check still reports any loss."""
+    library = paths.build_dir() / "lib" / "liblcm_logger_queue.so"
+    messages = os.environ.get("HEXAPOD_LOGGER_QUEUE", str(LOGGER_QUEUE_MESSAGES))  # "0": LCM's 30
+    if not library.exists() or messages == "0":
+        return []
+    return ["env", f"LD_PRELOAD={library}", f"HEXAPOD_LOGGER_QUEUE={messages}"]
 
 
 def build_info(exe, timeout_s=30.0):
@@ -492,6 +510,7 @@ class Run:
         prefix = LOCKSTEP_LOGGER_PREFIX if self.args.mode == "lockstep" else LOGGER_PREFIX
         if self.cpus:
             prefix = [*pin_prefix(self.cpus[1]), *prefix]
+        prefix = [*prefix, *logger_queue_prefix()]
         logger = Process("logger", [*prefix, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
         self.processes["logger"] = logger
         deadline = time.monotonic() + 15.0

@@ -1,0 +1,82 @@
+"""lcm-logger loses nothing of a lock-step run while it is kept off the CPU:
+its receive queue is deep (tools/logger_queue), so a logger that falls behind
+catches up instead of dropping. The starvation is made, not waited for: the
+logger of this run is stopped for 40 ms every 120 ms (SIGSTOP/SIGCONT), which
+any user may do to their own process.
+
+The control case is the same run with LCM's own queue of 30
+(HEXAPOD_LOGGER_QUEUE=0): it must lose messages, or the pauses did not starve
+the logger and the first test showed nothing."""
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+from system_support import OUT, run, run_summary
+
+
+def loggers_of(log_path: Path) -> list:
+    """The pids of lcm-logger processes writing `log_path` (not another test's)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if argv and argv[0].endswith(b"lcm-logger") and str(log_path).encode() in argv:
+            pids.append(int(entry.name))
+    return pids
+
+
+def starve(log_path: Path, done: threading.Event, paused_s=0.040, running_s=0.080):
+    while not done.is_set():
+        pids = loggers_of(log_path)
+        for pid in pids:
+            os.kill(pid, signal.SIGSTOP)
+        time.sleep(paused_s)
+        for pid in pids:
+            os.kill(pid, signal.SIGCONT)
+        time.sleep(running_s)
+
+
+def starved_run(out: Path, queue=None):
+    env_before = os.environ.get("HEXAPOD_LOGGER_QUEUE")
+    if queue is not None:
+        os.environ["HEXAPOD_LOGGER_QUEUE"] = str(queue)
+    done = threading.Event()
+    pauser = threading.Thread(target=starve, args=(out / "hexapod.lcmlog", done), daemon=True)
+    pauser.start()
+    try:
+        return run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 10, "--quiet")
+    finally:
+        done.set()
+        pauser.join()
+        for pid in loggers_of(out / "hexapod.lcmlog"):   # never leave one stopped
+            os.kill(pid, signal.SIGCONT)
+        if queue is not None:
+            if env_before is None:
+                os.environ.pop("HEXAPOD_LOGGER_QUEUE")
+            else:
+                os.environ["HEXAPOD_LOGGER_QUEUE"] = env_before
+
+
+def losses(out: Path) -> list:
+    return run_summary(out)["losses"]
+
+
+def test_a_starved_logger_with_the_deep_queue_loses_nothing():
+    out = OUT / "logger_queue_deep"
+    result = starved_run(out)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert not losses(out), losses(out)
+
+
+def test_the_control_with_lcms_queue_of_30_does_lose_messages():
+    out = OUT / "logger_queue_lcm_default"
+    result = starved_run(out, queue=0)
+    assert result.returncode != 0 and losses(out), \
+        "the pauses did not make LCM's own queue overflow: the deep-queue test shows nothing\n" + result.stdout
