@@ -6,10 +6,11 @@
  * arrives while 30 are waiting for the logger's main thread, so a logger kept
  * off the CPU for ~10 control periods of a lock-step run (3 messages a period)
  * loses messages. Measured here as an unprivileged user, with the logger
- * stopped for 30 ms every 150 ms (tests/system/test_logger_queue.py): 2 of 2
- * 20 s lock-step runs lost 3-14 states at a time, and the kernel's UDP
- * counters showed no drop, so the loss was in that queue; with this library,
- * 0 of 2 lost any. Real-time priority for the logger (root) only makes the
+ * stopped for 30 ms of every 150 ms (SIGSTOP/SIGCONT): 2 of 2 20 s lock-step
+ * runs lost 3-14 states at a time while the kernel's UDP counters showed no
+ * drop, so the loss was in that queue; with this library, 0 of 2 lost any.
+ * tests/system/test_logger_queue.py repeats it (40 ms of every 120 ms), with
+ * LCM's queue as the control that must lose. Real-time priority for the logger (root) only makes the
  * starvation rarer; this removes the limit for every user.
  *
  * The capacity comes from HEXAPOD_LOGGER_QUEUE (messages); without it this
