@@ -60,7 +60,7 @@ def second_build():
     cache = [f"-D{k}={v}" for k, v in default_preset_cache().items()]
     configure = ["cmake", "-S", str(root), "-B", str(build), "-G", "Ninja", *cache,
                  "-DHEXAPOD_BUILD_TESTS=OFF", "-DHEXAPOD_BUILD_BENCHMARKS=OFF"]
-    for step in (configure, ["cmake", "--build", str(build), "--target", "hexapod-controller", "hexapod-simulator",
+    for step in (configure, ["cmake", "--build", str(build), "--target", "hexapod-controller", "hexapod-simulator", "lcm_logger_queue",
                              "hexapod_lcmtypes_python"]):
         result = subprocess.run(step, capture_output=True, text=True)
         assert result.returncode == 0, " ".join(step) + "\n" + result.stdout[-4000:] + result.stderr[-4000:]
