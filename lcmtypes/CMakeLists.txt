@@ -48,5 +48,25 @@ add_custom_command(
   VERBATIM)
 add_custom_target(hexapod_lcmtypes_jar ALL DEPENDS ${HEXAPOD_TYPES_JAR})
 add_custom_target(hexapod_lcmtypes_python ALL DEPENDS ${LCMTYPES_PY_FILES})
+
+# JSON Schemas of the same types, for MCAP export and the Foxglove bridge
+# (tools/hexapod_tools/lcm_jsonschema.py: field names, units from the comments,
+# fixed-size arrays as minItems/maxItems). The generator needs only the standard library.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(LCMTYPES_JSONSCHEMA_FILES)
+foreach(lcm_file ${HEXAPOD_LCM_FILES})
+  get_filename_component(type_name ${lcm_file} NAME_WE)
+  list(APPEND LCMTYPES_JSONSCHEMA_FILES ${LCMTYPES_OUT}/jsonschema/hexapod.${type_name}.json)
+endforeach()
+set(LCM_JSONSCHEMA_GENERATOR ${PROJECT_SOURCE_DIR}/tools/hexapod_tools/lcm_jsonschema.py)
+add_custom_command(
+  OUTPUT ${LCMTYPES_JSONSCHEMA_FILES}
+  COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_SOURCE_DIR}/tools
+          ${Python3_EXECUTABLE} -B -m hexapod_tools.lcm_jsonschema --out ${LCMTYPES_OUT}/jsonschema ${HEXAPOD_LCM_FILES}
+  COMMAND ${CMAKE_COMMAND} -E touch ${LCMTYPES_JSONSCHEMA_FILES}
+  DEPENDS ${HEXAPOD_LCM_FILES} ${LCM_JSONSCHEMA_GENERATOR} ${PROJECT_SOURCE_DIR}/tools/hexapod_tools/schema.py
+  COMMENT "lcm_jsonschema: JSON Schemas of the hexapod types"
+  VERBATIM)
+add_custom_target(hexapod_lcmtypes_jsonschema ALL DEPENDS ${LCMTYPES_JSONSCHEMA_FILES})
 set(HEXAPOD_TYPES_JAR ${HEXAPOD_TYPES_JAR} PARENT_SCOPE)
 set(HEXAPOD_LCMTYPES_PYTHON_DIR ${LCMTYPES_OUT}/python PARENT_SCOPE)

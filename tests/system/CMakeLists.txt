@@ -66,3 +66,8 @@ hexapod_system_test(two_builds_same_run test_two_builds.py "" integration)
 hexapod_system_test(falls test_falls.py "" integration)
 # A logger kept off the CPU loses nothing of a lock-step run (its deep queue), and the control with LCM's queue of 30 does.
 hexapod_system_test(logger_queue test_logger_queue.py "" integration)
+# Issue 17: the live bridge to Foxglove (tests/system/test_foxglove_bridge.py) and lcm-spy seen working under Xvfb.
+hexapod_system_test(foxglove_bridge_realtime test_foxglove_bridge.py test_a_client_gets_every_schema_and_the_states_of_a_realtime_run_and_a_client_that_never_reads_changes_nothing "integration;realtime")
+hexapod_system_test(foxglove_bridge_loopback test_foxglove_bridge.py test_binding_beyond_loopback_needs_allow_remote integration)
+hexapod_system_test(foxglove_bridge_playback test_foxglove_bridge.py test_a_log_played_back_reaches_a_client_whole integration)
+hexapod_system_test(lcm_spy_screenshot test_spy_screenshot.py "" integration)

@@ -1,4 +1,6 @@
-"""`tools/hexapod export LOG --format csv|npz`: one table per channel, units in the column names.
+"""`tools/hexapod export LOG --format csv|npz|mcap`: one table per channel, units in the column names;
+or MCAP for Foxglove (`mcap_export`: JSON messages with JSON Schemas from the .lcm files, and the
+robot as a 3-D scene).
 
 Columns are the message fields flattened: `body_pos_x_m`, `body_quat_w`,
 `q_3_rad`, `foot_pos_2_z_m`, `grf_0_z_N`, `tau_5_N_m`, `body_vel_x_m_per_s`,
@@ -17,15 +19,21 @@ import numpy as np
 from . import logread, schema
 from .progress import Progress, add_argument as add_progress_argument, resolve
 
-describe = "Write a log's channels as tables (CSV files in a directory, or one NPZ), units in column names."
+describe = ("Write a log's channels as tables (CSV files in a directory, or one NPZ), units in column names; "
+            "or as MCAP for Foxglove (JSON Schemas from the .lcm files, and a 3-D scene).")
+FORMATS = ("csv", "npz", "mcap")
 
 
 def add_arguments(parser):
     parser.add_argument("log", help="an LCM log, or a run directory holding hexapod.lcmlog")
-    parser.add_argument("--format", choices=("csv", "npz"), default="csv", help="csv (default) or npz")
+    parser.add_argument("--format", choices=FORMATS, default="csv", help="csv (default), npz or mcap")
     parser.add_argument("--out", help="csv: directory (default: export/ next to the log); "
-                                      "npz: file (default: hexapod.npz next to the log)")
+                                      "npz: file (default: hexapod.npz next to the log); "
+                                      "mcap: file (default: hexapod.mcap next to the log)")
     parser.add_argument("--channels", help="only channels whose whole name matches this regex")
+    parser.add_argument("--config", help="mcap: the robot's geometry for the 3-D scene "
+                                         "(default: config.yaml next to the log, else config/hexapod.yaml)")
+    parser.add_argument("--no-scene", action="store_true", help="mcap: leave out /tf and /scene")
     add_progress_argument(parser)
 
 
@@ -123,11 +131,18 @@ def write_npz(data, out_file, keep=lambda name: True, progress=False) -> list:
     return [out_file]
 
 
-def export_log(log, out=None, fmt="csv", channels=None, progress=False, data=None) -> list:
-    """Writes the tables and returns the paths written. `channels` is a regex on channel names."""
+def export_log(log, out=None, fmt="csv", channels=None, progress=False, data=None, config=None,
+               scene=True) -> list:
+    """Writes the tables (or the MCAP) and returns the paths written. `channels` is a regex on
+    channel names."""
     log = logread.log_path(log)
-    if fmt not in ("csv", "npz"):
-        raise ValueError(f"format must be csv or npz, not {fmt!r}")
+    if fmt not in FORMATS:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    if fmt == "mcap":
+        from . import mcap_export
+        path, _, _ = mcap_export.export_mcap(log, out or log.parent / "hexapod.mcap", config=config,
+                                             keep=logread.channel_filter(channels), progress=progress, scene=scene)
+        return [path]
     if data is None:
         data = logread.read_log(log, progress=progress)
     keep = logread.channel_filter(channels)
@@ -136,8 +151,30 @@ def export_log(log, out=None, fmt="csv", channels=None, progress=False, data=Non
     return write_npz(data, out or log.parent / "hexapod.npz", keep, progress)
 
 
+def run_mcap(args, log) -> int:
+    from . import mcap_export
+    path, counts, problems = mcap_export.export_mcap(
+        log, args.out or log.parent / "hexapod.mcap", config=args.config,
+        keep=logread.channel_filter(args.channels), progress=args.progress, scene=not args.no_scene)
+    if problems:
+        print(f"export: warning: the log is partial ({'; '.join(problems)}); exporting what was read")
+    for name, n in sorted(counts.unknown_channels.items()):
+        print(f"export: warning: {n} event(s) on {name}, not a project channel, left out (no schema)")
+    for name, n in sorted(counts.decode_errors.items()):
+        print(f"export: warning: {n} message(s) on {name} did not decode, left out")
+    if counts.nonfinite:
+        print(f"export: warning: {counts.nonfinite} non-finite value(s) written as null (JSON has no NaN)")
+    total = sum(counts.messages.values())
+    print(f"export: {total} messages on {len(counts.messages)} channels "
+          f"({', '.join(f'{k} {v}' for k, v in counts.messages.items())})")
+    print(f"export: {path}")
+    return 0
+
+
 def run(args) -> int:
     log = logread.log_path(args.log)
+    if args.format == "mcap":
+        return run_mcap(args, log)
     data = logread.read_log(log, progress=args.progress)
     if data.partial:
         print(f"export: warning: the log is partial ({data.error}); exporting what was read")
