@@ -136,6 +136,18 @@ def lockstep_cpus(allowed, irqs):
     return by_quiet[0], by_quiet[1]
 
 
+def udp_counters(pid) -> dict:
+    """The kernel's UDP counters (InDatagrams, RcvbufErrors, ...) of the network
+    namespace process `pid` is in, from /proc/PID/net/snmp; {} if unreadable. A
+    loss the counters do not show happened inside a receiving process."""
+    try:
+        lines = [line.split() for line in Path(f"/proc/{pid}/net/snmp").read_text().splitlines()
+                 if line.startswith("Udp:")]
+        return {k: int(v) for k, v in zip(lines[0][1:], lines[1][1:])}
+    except (OSError, IndexError, ValueError):
+        return {}
+
+
 def pin_prefix(cpu):
     return ["taskset", "-c", str(cpu)] if cpu is not None and shutil.which("taskset") else []
 # A simulator that held its command (watchdog) or refused the controller's
@@ -522,6 +534,7 @@ class Run:
                 raise RunFailed("lcm-logger did not record a probe message within 15 s")
             progress.publish_mark(mark)
             time.sleep(0.05)
+        self.udp_at_start = udp_counters(logger.proc.pid)
         say("logger ready")
 
     def supervise(self, progress):
@@ -577,6 +590,7 @@ class Run:
                 break
             progress.publish_mark(mark)
             time.sleep(0.1)
+        self.udp_at_end = udp_counters(logger.proc.pid)
         logger.stop(signal.SIGINT)
 
     def check_and_summarise(self, failed) -> int:
@@ -608,7 +622,14 @@ class Run:
                         losses.append(f"{channel}: {name} sent {sent[channel]}, the log holds {logged.get('count', 0)}")
                 elif proc is not None and proc.proc.returncode == 0:
                     losses.append(f"{channel}: {name} did not report how many it sent")
+        start, end = getattr(self, "udp_at_start", {}), getattr(self, "udp_at_end", {})
+        udp = {k: end[k] - start[k] for k in ("RcvbufErrors", "InErrors") if k in start and k in end}
+        if losses and udp:
+            # Namespace-wide: every receiver of the run's URL (the run's own progress listener too).
+            losses.append(f"kernel: {udp.get('RcvbufErrors', 0)} datagrams dropped at a full receive buffer, "
+                          f"{udp.get('InErrors', 0)} receive errors in all, in the run's network namespace")
         summary = self.summary(data, metrics, counts, losses, failed)
+        summary["udp_receive_errors"] = udp or None
         (self.out / "run.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
         self.print_summary(summary)
         print(f"log: {self.log_path}")
