@@ -8,7 +8,7 @@ import pytest
 
 import synthetic
 from hexapod_tools import logread
-from hexapod_tools.progress import Progress
+from hexapod_tools.cli import progress_bar
 
 
 @pytest.fixture(scope="module")
@@ -237,10 +237,11 @@ def test_progress_bar_draws_when_forced_and_stays_silent_off_a_terminal(log, cap
 
 def test_progress_redraws_are_throttled():
     stream = io.StringIO()
-    bar = Progress(1000, "x", enabled=True, stream=stream)
+    bar = progress_bar(1000, "x", True, stream=stream)
     for i in range(1000):
-        bar.update(i)
+        bar.update(1)
     bar.close()
     text = stream.getvalue()
     assert text.count("\r") <= 3                   # the first draw, maybe one more, and the final one
-    assert text.endswith("99.9% [" + "#" * 30 + "] 999 B / 1000 B\n")
+    last = text.split("\r")[-1]
+    assert last.startswith("x: 100.0%|") and "0.98kB/0.98kB" in last and last.endswith("]\n"), text

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import logread, metrics
-from .progress import Progress, add_argument as add_progress_argument, resolve
+from .cli import add_progress_argument, progress_bar, progress_enabled
 
 describe = "Draw the robot (body, legs, feet, ground forces) from a log into a GIF or an MP4."
 
@@ -151,7 +151,7 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     feet = np.asarray(st.foot_pos)
     grf = np.asarray(st.grf)
     contact = np.asarray(st.contact)
-    bar = Progress(len(frames), "animate", enabled=resolve(progress), unit="frames")
+    bar = progress_bar(len(frames), "animate", progress_enabled(progress), unit="frames")
 
     def draw(n):
         k = frames[n]
@@ -180,7 +180,7 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
         for i, g in enumerate(gy):
             ground[grid.size + i].set_data_3d([gx[0], gx[-1]], [g, g], [0, 0])
         title.set_text(f"t = {st.t[k]:6.2f} s    gait: {gait_at(st.t[k])}")
-        bar.update(n + 1)
+        bar.update(n + 1 - bar.n)
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import logread, schema
-from .progress import Progress, add_argument as add_progress_argument, resolve
+from .cli import add_progress_argument, progress_bar, progress_enabled
 
 describe = ("Write a log's channels as tables (CSV files in a directory, or one NPZ), units in column names; "
             "or as MCAP for Foxglove (JSON Schemas from the .lcm files, and a 3-D scene).")
@@ -84,7 +84,7 @@ def write_csv(data, out_dir, keep=lambda name: True, progress=False) -> list:
     channels = [ch for name, ch in data.channels.items() if keep(name)]
     total = sum(len(ch) for ch in channels)
     written, done = [], 0
-    with Progress(total, "export csv", enabled=resolve(progress), unit="rows") as bar:
+    with progress_bar(total, "export csv", progress_enabled(progress), unit="rows") as bar:
         for ch in channels:
             table = channel_table(ch)
             path = out_dir / f"{ch.name}.csv"
@@ -95,9 +95,9 @@ def write_csv(data, out_dir, keep=lambda name: True, progress=False) -> list:
                 for i in range(len(ch)):
                     w.writerow([_cell(col[i]) for col in columns])
                     if i % 1000 == 0:
-                        bar.update(done + i)
+                        bar.update(done + i - bar.n)
             done += len(ch)
-            bar.update(done)
+            bar.update(done - bar.n)
             written.append(path)
     return written
 
@@ -123,10 +123,10 @@ def write_npz(data, out_file, keep=lambda name: True, progress=False) -> list:
     out_file.parent.mkdir(parents=True, exist_ok=True)
     channels = [ch for name, ch in data.channels.items() if keep(name)]
     arrays = {}
-    with Progress(len(channels), "export npz", enabled=resolve(progress), unit="channels") as bar:
+    with progress_bar(len(channels), "export npz", progress_enabled(progress), unit="channels") as bar:
         for i, ch in enumerate(channels):
             arrays[ch.name] = _structured(channel_table(ch))
-            bar.update(i + 1)
+            bar.update(1)
     np.savez(out_file, **arrays)
     return [out_file]
 

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from . import cli, paths, schema
-from .progress import Progress, resolve
+from .cli import progress_bar, progress_enabled
 
 SYNC = 0xEDA1DA01
 _HEADER = struct.Struct(">IqqII")   # sync, event number, timestamp (us), channel length, data length
@@ -101,7 +101,7 @@ class EventReader:
         self.offset = 0
         self.problems = []
         self.truncated = False
-        self._progress_enabled = resolve(progress)
+        self._progress_enabled = progress_enabled(progress)
         self._label = label or f"read {self.path.name}"
 
     @property
@@ -160,7 +160,7 @@ class EventReader:
 
     def _read(self, events):
         self.events, self.offset, self.problems, self.truncated = 0, 0, [], False
-        progress = Progress(self.size, self._label, enabled=self._progress_enabled and events)
+        progress = progress_bar(self.size, self._label, self._progress_enabled and events)
         try:
             with open(self.path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
                 yield from self._frames(buf, events, progress)
@@ -219,9 +219,9 @@ class EventReader:
             self.events += 1
             self.offset = pos
             if self.events % 2000 == 0:
-                progress.update(pos)
+                progress.update(pos - progress.n)
         self.offset = pos
-        progress.update(self.offset)
+        progress.update(self.offset - progress.n)
 
 
 def check(path) -> EventReader:

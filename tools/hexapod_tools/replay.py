@@ -24,7 +24,7 @@ from pathlib import Path
 
 from . import logread, paths
 from . import run as run_module
-from .progress import Progress, add_argument as add_progress_argument, resolve
+from .cli import add_progress_argument
 
 describe = "Republish a log onto an LCM URL at a chosen speed; --check re-runs the controller on it."
 

@@ -36,8 +36,8 @@ def add_arguments(parser):
     parser.add_argument("--end", type=float, help="window end, simulation time in s (default: last state)")
     parser.add_argument("--settle", type=float, default=0.0,
                         help="seconds skipped at the start of each gait segment for its metrics (default 0)")
-    from .progress import add_argument
-    add_argument(parser)
+    from .cli import add_progress_argument
+    add_progress_argument(parser)
 
 
 def _pyplot():

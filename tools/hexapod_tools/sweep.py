@@ -805,8 +805,8 @@ def add_arguments(parser):
     parser.add_argument("--resume", action="store_true",
                         help="keep the results already in --out/results.jsonl and run only the rest")
     parser.add_argument("--list", action="store_true", help="print the cases and the runs, run nothing")
-    from .progress import add_argument
-    add_argument(parser)
+    from .cli import add_progress_argument
+    add_progress_argument(parser)
 
 
 ENVELOPE_HELP = """\
@@ -959,7 +959,7 @@ def _line(result, cases_by_id) -> str:
 
 def run(args) -> int:
     from . import logread  # noqa: F401 - the generated types must load before the pool forks
-    from .progress import resolve
+    from .cli import progress_enabled
     try:
         base, fixed, cases = _prepare(args)
     except Refused as err:
@@ -1016,7 +1016,7 @@ def run(args) -> int:
           f"runs in {out}", flush=True)
     from tqdm import tqdm
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), unit="run", desc="sweep",
-               disable=not resolve(args.progress), dynamic_ncols=True)
+               disable=not progress_enabled(args.progress), dynamic_ncols=True)
     show = (lambda text: tqdm.write(text)) if not bar.disable else (lambda text: print(text, flush=True))
 
     def passed():
