@@ -85,6 +85,8 @@ endif()
 # Dependencies: found, never vendored.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+# The executables' command lines (header-only; Debian libcli11-dev).
+find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(SUNDIALS REQUIRED)
 # CVODES: CVODE's integrator with quadrature states (the step's impulse).
 if(NOT TARGET SUNDIALS::cvodes)

@@ -14,7 +14,7 @@ add_library(hexapod_sim
 target_include_directories(hexapod_sim PUBLIC include)
 target_link_libraries(hexapod_sim
   PUBLIC hexapod_common hexapod_messages hexapod_lcmtypes PkgConfig::ODE Eigen3::Eigen
-  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial_shared)
+  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial_shared CLI11::CLI11)
 
 add_executable(hexapod-simulator app/main.cpp)
 target_link_libraries(hexapod-simulator PRIVATE hexapod_sim)

@@ -31,4 +31,4 @@ endif()
 
 # Offline trainer: writes the gait library file the controller loads.
 add_executable(hexapod-train src/hexapod_train_main.cpp)
-target_link_libraries(hexapod-train PRIVATE hexapod_motion)
+target_link_libraries(hexapod-train PRIVATE hexapod_motion CLI11::CLI11)

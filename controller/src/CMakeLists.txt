@@ -7,4 +7,4 @@ target_include_directories(hexapod_controller_node PUBLIC ${CMAKE_CURRENT_SOURCE
 target_link_libraries(hexapod_controller_node PUBLIC hexapod_motion hexapod_messages hexapod_lcmtypes)
 
 add_executable(hexapod-controller main.cpp)
-target_link_libraries(hexapod-controller PRIVATE hexapod_controller_node)
+target_link_libraries(hexapod-controller PRIVATE hexapod_controller_node CLI11::CLI11)

@@ -3,46 +3,23 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <random>
 #include <string>
 
 #include "controller_loops.hpp"
-#include "hexapod/build_info.hpp"
+#include "hexapod/command_line.hpp"
 #include "hexapod/periodic_loop.hpp"
 #include "hexapod/motion/gait_library.hpp"
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: hexapod-controller [options]
+constexpr const char* kDescription =
+    "Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.";
 
-Runs the CPG and the twelve rhythmic DMPs and publishes joint targets over LCM.
-
-  --mode realtime|lockstep   realtime: own clock at controller.rate_hz (default);
-                             lockstep: one tick per HEXAPOD_STATE, on its time
-  --lcm-url URL              LCM URL (default: LCM's own default)
-  --config FILE              robot, gains and rates (default: config/hexapod.yaml)
-  --gait-library FILE        trained DMPs from `tools/hexapod train` (default: train at start-up)
-  --gait NAME                initial gait: tripod, ripple, wave or stand (default: the config's)
-  --period S                 initial gait period in seconds (default: the config's)
-  --schedule LIST            gait changes in controller time, e.g. "0:tripod,10:ripple,20:wave"
-  --duration S               realtime: stop after S seconds (default: run until SIGINT/SIGTERM)
-  --loop-cpu N|auto|none     realtime: the CPU the loop runs on alone; LCM's receive thread
-                             runs on the others (default auto: of two or more CPUs, the one
-                             that has served the fewest device interrupts; none: let the
-                             scheduler place both)
-  --random-phases SEED       start the six CPG phases at random (uniform in [0, 2 pi),
-                             std::mt19937 seeded with SEED) instead of on the initial
-                             gait's limit cycle; the coupling then pulls them in (Fig 4.5)
-  --check-log LOG            feed a lock-step log's states to a fresh controller and compare
-                             its targets with the logged ones bit for bit; exit 1 on a difference
-  --build-info               print the instruction level and flags of this build (JSON), then exit
-  --help                     this text
-
+constexpr const char* kFooter = R"(
 Channels: publishes HEXAPOD_JOINT_TARGETS and HEXAPOD_CPG every tick and
 HEXAPOD_CONTROLLER_STATS about once a second; listens on HEXAPOD_STATE and
-HEXAPOD_GAIT_COMMAND. Exit codes: 0 done, 1 runtime failure, 2 bad input.
-)";
+HEXAPOD_GAIT_COMMAND. Exit codes: 0 done, 1 runtime failure, 2 bad input.)";
 
 [[noreturn]] void badUsage(const std::string& message) {
   std::fprintf(stderr, "hexapod-controller: %s\n(see --help)\n", message.c_str());
@@ -63,52 +40,59 @@ struct Arguments {
   int loop_cpu = hexapod::kAutoLoopCpu;
 };
 
-double parseSeconds(const char* flag, const std::string& text) {
+// "auto", "none" or a CPU number in [0, 1024).
+int parseLoopCpu(const std::string& value) {
+  if (value == "auto") return hexapod::kAutoLoopCpu;
+  if (value == "none") return hexapod::kNoLoopCpu;
   char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || *end != '\0' || !(v >= 0)) badUsage(std::string(flag) + " needs a number of seconds >= 0, got '" + text + "'");
-  return v;
+  const long cpu = std::strtol(value.c_str(), &end, 10);
+  if (end != value.c_str() && *end == '\0' && cpu >= 0 && cpu < 1024) return static_cast<int>(cpu);
+  throw CLI::ValidationError("--loop-cpu", "needs a CPU number, auto or none, got '" + value + "'");
 }
 
 Arguments parseArguments(int argc, char** argv) {
   Arguments a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (flag == "--help" || flag == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    }
-    if (flag == "--build-info") {
-      std::printf("%s\n", hexapod::buildInfoJson().c_str());
-      std::exit(0);
-    }
-    if (i + 1 >= argc) badUsage("unknown option or missing value: " + flag);
-    const std::string value = argv[++i];
-    if (flag == "--mode") a.mode = value;
-    else if (flag == "--lcm-url") a.lcm_url = value;
-    else if (flag == "--config") a.config_path = value;
-    else if (flag == "--gait-library") a.library_path = value;
-    else if (flag == "--gait") a.gait = value;
-    else if (flag == "--period") a.period_s = parseSeconds("--period", value);
-    else if (flag == "--schedule") a.schedule = value;
-    else if (flag == "--duration") a.duration_s = parseSeconds("--duration", value);
-    else if (flag == "--check-log") a.check_log = value;
-    else if (flag == "--loop-cpu") {
-      char* end = nullptr;
-      const long cpu = std::strtol(value.c_str(), &end, 10);
-      if (value == "auto") a.loop_cpu = hexapod::kAutoLoopCpu;
-      else if (value == "none") a.loop_cpu = hexapod::kNoLoopCpu;
-      else if (end != value.c_str() && *end == '\0' && cpu >= 0 && cpu < 1024) a.loop_cpu = static_cast<int>(cpu);
-      else badUsage("--loop-cpu needs a CPU number, auto or none, got '" + value + "'");
-    }
-    else if (flag == "--random-phases") {
-      char* end = nullptr;
-      a.random_phases_seed = std::strtol(value.c_str(), &end, 10);
-      if (end == value.c_str() || *end != '\0' || a.random_phases_seed < 0) badUsage("--random-phases needs a seed >= 0, got '" + value + "'");
-    }
-    else badUsage("unknown option: " + flag);
-  }
-  if (a.mode != "realtime" && a.mode != "lockstep") badUsage("--mode must be realtime or lockstep, got '" + a.mode + "'");
+  CLI::App app(kDescription, "hexapod-controller");
+  app.footer(kFooter);
+  hexapod::addStandardFlags(app);
+  app.add_option("--mode", a.mode,
+                 "realtime: own clock at controller.rate_hz (default);\n"
+                 "lockstep: one tick per HEXAPOD_STATE, on its time")
+      ->type_name("realtime|lockstep")
+      ->check(CLI::IsMember({"realtime", "lockstep"}).description(""));
+  app.add_option("--lcm-url", a.lcm_url, "LCM URL (default: LCM's own default)")->type_name("URL");
+  app.add_option("--config", a.config_path, "robot, gains and rates (default: config/hexapod.yaml)")->type_name("FILE");
+  app.add_option("--gait-library", a.library_path,
+                 "trained DMPs from `tools/hexapod train` (default: train at start-up)")
+      ->type_name("FILE");
+  app.add_option("--gait", a.gait, "initial gait: tripod, ripple, wave or stand (default: the config's)")
+      ->type_name("NAME");
+  app.add_option("--period", a.period_s, "initial gait period in seconds (default: the config's)")
+      ->type_name("S")
+      ->check(hexapod::nonNegativeSeconds());
+  app.add_option("--schedule", a.schedule, "gait changes in controller time, e.g. \"0:tripod,10:ripple,20:wave\"")
+      ->type_name("LIST");
+  app.add_option("--duration", a.duration_s, "realtime: stop after S seconds (default: run until SIGINT/SIGTERM)")
+      ->type_name("S")
+      ->check(hexapod::nonNegativeSeconds());
+  app.add_option_function<std::string>(
+         "--loop-cpu", [&a](const std::string& value) { a.loop_cpu = parseLoopCpu(value); },
+         "realtime: the CPU the loop runs on alone; LCM's receive thread\n"
+         "runs on the others (default auto: of two or more CPUs, the one\n"
+         "that has served the fewest device interrupts; none: let the\n"
+         "scheduler place both)")
+      ->type_name("N|auto|none");
+  app.add_option("--random-phases", a.random_phases_seed,
+                 "start the six CPG phases at random (uniform in [0, 2 pi),\n"
+                 "std::mt19937 seeded with SEED) instead of on the initial\n"
+                 "gait's limit cycle; the coupling then pulls them in (Fig 4.5)")
+      ->type_name("SEED")
+      ->check(hexapod::nonNegativeInteger());
+  app.add_option("--check-log", a.check_log,
+                 "feed a lock-step log's states to a fresh controller and compare\n"
+                 "its targets with the logged ones bit for bit; exit 1 on a difference")
+      ->type_name("LOG");
+  if (const auto code = hexapod::parseOrExitCode(app, argc, argv)) std::exit(*code);
   return a;
 }
 

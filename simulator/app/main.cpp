@@ -2,7 +2,6 @@
 #include <csignal>
 #include <cstdio>
 
-#include "hexapod/build_info.hpp"
 #include "hexapod/sim/cli.hpp"
 
 namespace {
@@ -13,13 +12,7 @@ void onSignal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   using namespace hexapod;
   sim::CliOptions opt;
-  std::string error;
-  switch (sim::parseCommandLine(argc, argv, opt, error)) {
-    case sim::CliResult::Help: std::fputs(sim::usage(), stdout); return 0;
-    case sim::CliResult::BuildInfo: std::printf("%s\n", buildInfoJson().c_str()); return 0;
-    case sim::CliResult::Error: std::fprintf(stderr, "hexapod-simulator: %s\n%s", error.c_str(), sim::usage()); return 2;
-    case sim::CliResult::Run: break;
-  }
+  if (const auto code = sim::parseCommandLine(argc, argv, opt)) return *code;
   sim::SimModel model;
   try {
     model = sim::SimModel::fromConfig(loadConfig(opt.config_path));

@@ -1,84 +1,75 @@
 #include "hexapod/sim/cli.hpp"
 
 #include <cmath>
-#include <cstdlib>
+
+#include "hexapod/command_line.hpp"
 
 namespace hexapod::sim {
 
-const char* usage() {
-  return "usage: hexapod-simulator [--config FILE] [--lcm-url URL] [--mode lockstep|realtime]\n"
-         "                         [--duration S] [--drop-targets FRACTION] [--drop-seed N] [--build-info] [--help]\n"
-         "  --config FILE   config file (default: the shipped config/hexapod.yaml)\n"
-         "  --lcm-url URL   LCM provider URL (default: LCM's default)\n"
-         "  --mode M        lockstep (default): one control period per target; realtime: wall clock\n"
-         "  --duration S    simulated seconds to run; 0 (default) = until SIGINT/SIGTERM\n"
-         "  --drop-targets FRACTION\n"
-         "                  fault injection: drop this share (0..1, default 0) of the valid targets on\n"
-         "                  receipt, as if lost on the wire; chosen per target tick from --drop-seed,\n"
-         "                  so a lock-step run stays deterministic. In lock-step a dropped tick still\n"
-         "                  advances one control period on the previous segment (no stall, no re-send)\n"
-         "  --drop-seed N   seed of the drop choice (default 0)\n"
-         "  --build-info    print the instruction level and flags of this build (JSON), then exit\n";
+namespace {
+
+// A finite number >= 0 of seconds.
+CLI::Validator finiteSeconds() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(text, &used);
+          if (used == text.size() && std::isfinite(v) && v >= 0) return {};
+        } catch (const std::exception&) {
+        }
+        return "must be a number of seconds >= 0, got '" + text + "'";
+      },
+      "", "seconds");
 }
 
-CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, std::string& error) {
+CLI::Validator fraction() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(text, &used);
+          if (used == text.size() && v >= 0 && v <= 1) return {};
+        } catch (const std::exception&) {
+        }
+        return "must be a fraction in [0, 1], got '" + text + "'";
+      },
+      "", "fraction");
+}
+}  // namespace
+
+std::optional<int> parseCommandLine(int argc, const char* const* argv, CliOptions& out) {
   out = CliOptions{};
   out.config_path = defaultConfigPath();
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") return CliResult::Help;
-    if (a == "--build-info") return CliResult::BuildInfo;
-    if (i + 1 >= argc) {
-      error = a == "--config" || a == "--lcm-url" || a == "--mode" || a == "--duration" ||
-                      a == "--drop-targets" || a == "--drop-seed"
-                  ? a + " needs a value"
-                  : "unknown argument '" + a + "'";
-      return CliResult::Error;
-    }
-    const std::string v = argv[++i];
-    if (a == "--config") {
-      out.config_path = v;
-    } else if (a == "--lcm-url") {
-      out.lcm_url = v;
-    } else if (a == "--mode") {
-      if (v == "lockstep") {
-        out.mode = Mode::Lockstep;
-      } else if (v == "realtime") {
-        out.mode = Mode::Realtime;
-      } else {
-        error = "--mode must be lockstep or realtime, got '" + v + "'";
-        return CliResult::Error;
-      }
-    } else if (a == "--duration") {
-      char* end = nullptr;
-      const double d = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !std::isfinite(d) || d < 0) {
-        error = "--duration must be a number of seconds >= 0, got '" + v + "'";
-        return CliResult::Error;
-      }
-      out.duration_s = d;
-    } else if (a == "--drop-targets") {
-      char* end = nullptr;
-      const double f = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(f >= 0 && f <= 1)) {
-        error = "--drop-targets must be a fraction in [0, 1], got '" + v + "'";
-        return CliResult::Error;
-      }
-      out.faults.drop_targets = f;
-    } else if (a == "--drop-seed") {
-      char* end = nullptr;
-      const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
-      if (end == v.c_str() || *end != '\0' || v[0] == '-') {
-        error = "--drop-seed must be a non-negative integer, got '" + v + "'";
-        return CliResult::Error;
-      }
-      out.faults.drop_seed = n;
-    } else {
-      error = "unknown argument '" + a + "'";
-      return CliResult::Error;
-    }
-  }
-  return CliResult::Run;
+  CLI::App app("Steps the ODE model of the robot, tracks the controller's joint targets with PD control\n"
+               "and publishes its state over LCM.",
+               "hexapod-simulator");
+  app.footer(std::string("\nChannels: listens on ") + kTargetsChannel + "; publishes " + kStateChannel +
+             " every control period\nand " + kStatsChannel +
+             " about once a second. Exit codes: 0 done, 1 runtime failure, 2 bad input.");
+  addStandardFlags(app);
+  app.add_option("--config", out.config_path, "config file (default: the shipped config/hexapod.yaml)")
+      ->type_name("FILE");
+  app.add_option("--lcm-url", out.lcm_url, "LCM provider URL (default: LCM's default)")->type_name("URL");
+  app.add_option_function<std::string>(
+         "--mode", [&out](const std::string& mode) { out.mode = mode == "realtime" ? Mode::Realtime : Mode::Lockstep; },
+         "lockstep (default): one control period per target; realtime: wall clock")
+      ->type_name("lockstep|realtime")
+      ->check(CLI::IsMember({"lockstep", "realtime"}).description(""));
+  app.add_option("--duration", out.duration_s, "simulated seconds to run; 0 (default) = until SIGINT/SIGTERM")
+      ->type_name("S")
+      ->check(finiteSeconds());
+  app.add_option("--drop-targets", out.faults.drop_targets,
+                 "fault injection: drop this share (0..1, default 0) of the valid targets on\n"
+                 "receipt, as if lost on the wire; chosen per target tick from --drop-seed,\n"
+                 "so a lock-step run stays deterministic. In lock-step a dropped tick still\n"
+                 "advances one control period on the previous segment (no stall, no re-send)")
+      ->type_name("FRACTION")
+      ->check(fraction());
+  app.add_option("--drop-seed", out.faults.drop_seed, "seed of the drop choice (default 0)")
+      ->type_name("N")
+      ->check(nonNegativeInteger());
+  return parseOrExitCode(app, argc, argv);
 }
 
 }  // namespace hexapod::sim

@@ -3,61 +3,39 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <string>
 
-#include "hexapod/build_info.hpp"
+#include "hexapod/command_line.hpp"
 #include "hexapod/motion/gait_library.hpp"
 
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-void printUsage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: hexapod-train [--config FILE] --out FILE\n"
-               "  Trains the hip and knee DMPs (ELANFIS forcing terms) of tripod, ripple and\n"
-               "  wave from the config and writes the gait library text file. The file records\n"
-               "  every config value the training read (format %d); hexapod-controller\n"
-               "  --gait-library refuses it, naming the field, against a config that differs.\n"
-               "  --config FILE  config file (default: %s)\n"
-               "  --out FILE     where to write the gait library\n"
-               "  --build-info   print the instruction level and flags of this build (JSON)\n"
-               "  --help         this text\n"
-               "Prints the fit RMS per gait and joint. Exit 0 on success, 2 on bad input.\n",
-               hexapod::motion::GaitLibrary::kFormatVersion, hexapod::defaultConfigPath().c_str());
-}
-
-int usageError(const std::string& message) {
-  std::fprintf(stderr, "hexapod-train: %s\n", message.c_str());
-  printUsage(stderr);
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string config_path = hexapod::defaultConfigPath();
   std::string out_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      printUsage(stdout);
-      return 0;
-    }
-    if (arg == "--build-info") {
-      std::printf("%s\n", hexapod::buildInfoJson().c_str());
-      return 0;
-    }
-    if (arg == "--config" || arg == "--out") {
-      if (i + 1 >= argc) return usageError(arg + " needs a file name");
-      (arg == "--config" ? config_path : out_path) = argv[++i];
-      continue;
-    }
-    return usageError("unknown argument '" + arg + "'");
+  CLI::App app(
+      "Trains the hip and knee DMPs (ELANFIS forcing terms) of tripod, ripple and\n"
+      "wave from the config and writes the gait library text file. The file records\n"
+      "every config value the training read (format " +
+          std::to_string(hexapod::motion::GaitLibrary::kFormatVersion) +
+          "); hexapod-controller\n"
+          "--gait-library refuses it, naming the field, against a config that differs.",
+      "hexapod-train");
+  app.footer("\nPrints the fit RMS per gait and joint. Exit 0 on success, 2 on bad input.");
+  hexapod::addStandardFlags(app);
+  app.add_option("--config", config_path, "config file (default: " + config_path + ")")->type_name("FILE");
+  // Required, but checked after parsing, so that --build-info alone still answers.
+  app.add_option("--out", out_path, "where to write the gait library (required)")->type_name("FILE");
+  if (const auto code = hexapod::parseOrExitCode(app, argc, argv)) return *code;
+  if (out_path.empty()) {
+    std::fprintf(stderr, "hexapod-train: --out FILE is required\n(see --help)\n");
+    return 2;
   }
-  if (out_path.empty()) return usageError("--out FILE is required");
 
   hexapod::Config config;
   try {

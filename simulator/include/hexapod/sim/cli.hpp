@@ -1,6 +1,7 @@
-// hexapod-simulator's command line.
+// hexapod-simulator's command line (CLI11).
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "hexapod/sim/sim_node.hpp"
@@ -15,10 +16,9 @@ struct CliOptions {
   FaultInjection faults;    // --drop-targets, --drop-seed
 };
 
-enum class CliResult { Run, Help, BuildInfo, Error };
-
-const char* usage();
-// On Error, `error` says what was wrong.
-CliResult parseCommandLine(int argc, const char* const* argv, CliOptions& out, std::string& error);
+// Fills `out` and returns nothing when the simulator should run; otherwise
+// returns the exit code after printing what was asked or what was wrong:
+// 0 after --help or --build-info, 2 on a bad option (one line on stderr).
+std::optional<int> parseCommandLine(int argc, const char* const* argv, CliOptions& out);
 
 }  // namespace hexapod::sim
