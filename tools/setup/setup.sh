@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One idempotent setup step for a fresh Debian 12 machine: the apt packages for
 # the build and the tools, a Python virtual environment (.venv) with the lcm
-# module, numpy, matplotlib and pytest, and Java for lcm-spy. When everything is
-# already there it finishes in about a second.
+# module, numpy, matplotlib and pytest, the tools package (tools/pyproject.toml,
+# editable), and Java for lcm-spy. When everything is already there it finishes
+# in about a second.
 #
 # LCM: Debian 12's 1.3.1 everywhere. C++ links Debian's liblcm, lcm-gen,
 # lcm-logger and lcm-spy are Debian's, and the Python module is built from the
@@ -97,11 +98,28 @@ EOF
   "$VENV/bin/python" -c "import lcm; lcm.LCM('memq://')" || die "the lcm Python module does not load"
 fi
 
-# The tools package and the generated types are found through a .pth file, so
-# `python -m hexapod_tools` works from any directory.
+# --- the tools package (tools/pyproject.toml) ---------------------------------
+# Installed editable, so that `python -m hexapod_tools` runs this checkout's
+# sources from any directory and pip checks the dependencies' lower bounds. A
+# venv shared by several checkouts (HEXAPOD_VENV) runs the tools of the one
+# that ran setup last: setup from another checkout re-points it. The stamp
+# (checkout and pyproject.toml's hash) keeps a second run to one import check.
 site=$("$VENV/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
-pth="$site/hexapod.pth"
 want="$ROOT/tools"
-[[ -f "$pth" && "$(cat "$pth")" == "$want" ]] || printf '%s\n' "$want" >"$pth"
+stamp="$VENV/hexapod-tools.installed"
+record="$want $(sha256sum "$want/pyproject.toml" | cut -d' ' -f1)"
+installed_here() {
+  [[ "$(cat "$stamp" 2>/dev/null)" == "$record" ]] &&
+    (cd / && "$VENV/bin/python" -c 'import os, sys, hexapod_tools as t
+sys.exit(os.path.realpath(os.path.dirname(t.__file__)) != os.path.realpath(sys.argv[1]))' "$want/hexapod_tools") 2>/dev/null
+}
+if ! installed_here; then
+  say "installing the tools package (editable) from $want"
+  "${PIP[@]}" install --no-build-isolation -e "$want[test,bench]" >/dev/null ||
+    die "pip install -e $want failed (see the lower bounds in $want/pyproject.toml)"
+  rm -f "$site/hexapod.pth"  # how the tools were found before they were a package
+  printf '%s\n' "$record" >"$stamp"
+  installed_here || die "the tools package does not import from $want after its install"
+fi
 
 say "ready (LCM $(pkg-config --modversion lcm), $("$VENV/bin/python" --version), $(java -version 2>&1 | head -n1))"
