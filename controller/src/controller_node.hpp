@@ -15,20 +15,13 @@
 #include <vector>
 
 #include "gait_schedule.hpp"
+#include "hexapod/channels.hpp"
 #include "hexapod/config.hpp"
 #include "hexapod/message_checks.hpp"
 #include "hexapod/motion/locomotion_controller.hpp"
 #include "hexapod/periodic_loop.hpp"
 
 namespace hexapod {
-
-namespace channels {
-constexpr const char* kJointTargets = "HEXAPOD_JOINT_TARGETS";
-constexpr const char* kState = "HEXAPOD_STATE";
-constexpr const char* kCpg = "HEXAPOD_CPG";
-constexpr const char* kGaitCommand = "HEXAPOD_GAIT_COMMAND";
-constexpr const char* kControllerStats = "HEXAPOD_CONTROLLER_STATS";
-}  // namespace channels
 
 class MessageSink {
  public:

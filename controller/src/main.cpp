@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
 
   // Real-time policy before LCM starts its receive thread, so the thread
   // inherits it and states and commands are not delivered late.
-  const std::string realtime = args.mode == "realtime" ? requestRealtime(80) : std::string();
+  const std::string realtime = args.mode == "realtime" ? requestRealtime(kControllerFifoPriority) : std::string();
   lcm::LCM lcm(args.lcm_url);
   if (!lcm.good()) {
     std::fprintf(stderr, "hexapod-controller: cannot open LCM on '%s' (is there a multicast route? see README)\n",
@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
   // The loop thread one step above LCM's receive thread: that thread wakes for
   // every packet on the group, the process's own looped-back messages too, and
   // at equal priority it delays the loop's wake-up.
-  if (args.mode == "realtime") raiseThreadPriority(1);
+  if (args.mode == "realtime") raiseThreadPriority(kControllerLoopPriorityStep);
   installStopHandlers();
   std::printf("controller: %s at %.0f Hz on '%s', gait %s, library %s\n", args.mode.c_str(),
               config.controller.rate_hz, args.lcm_url.empty() ? "(LCM default)" : args.lcm_url.c_str(),

@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 
+#include "hexapod/channels.hpp"
 #include "hexapod/sim/cli.hpp"
 
 namespace {
@@ -24,7 +25,7 @@ int main(int argc, char** argv) {
   // real-time policy: a normal-priority receive thread on a loaded machine
   // delivered targets tens of ms late and tripped the watchdog.
   const bool lockstep = opt.mode == sim::Mode::Lockstep;
-  const std::string realtime = lockstep ? std::string() : requestRealtime(10);
+  const std::string realtime = lockstep ? std::string() : requestRealtime(kSimulatorFifoPriority);
   lcm::LCM lcm(opt.lcm_url);
   if (!lcm.good()) {
     std::fprintf(stderr, "hexapod-simulator: cannot open LCM at '%s'\n", opt.lcm_url.c_str());
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(c.wrong_type_messages), static_cast<long long>(c.dropped_targets),
               static_cast<long long>(c.states_published), static_cast<long long>(c.sessions));
   // For the end-of-run completeness check in tools/hexapod run.
-  std::printf("simulator: sent %s=%lld %s=%lld\n", sim::kStateChannel, static_cast<long long>(c.states_published),
-              sim::kStatsChannel, static_cast<long long>(c.stats_published));
+  std::printf("simulator: sent %s=%lld %s=%lld\n", channels::kState, static_cast<long long>(c.states_published),
+              channels::kSimStats, static_cast<long long>(c.stats_published));
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "hexapod/channels.hpp"
 #include "hexapod/command_line.hpp"
 
 namespace hexapod::sim {
@@ -44,8 +45,8 @@ std::optional<int> parseCommandLine(int argc, const char* const* argv, CliOption
   CLI::App app("Steps the ODE model of the robot, tracks the controller's joint targets with PD control\n"
                "and publishes its state over LCM.",
                "hexapod-simulator");
-  app.footer(std::string("\nChannels: listens on ") + kTargetsChannel + "; publishes " + kStateChannel +
-             " every control period\nand " + kStatsChannel +
+  app.footer(std::string("\nChannels: listens on ") + channels::kJointTargets + "; publishes " + channels::kState +
+             " every control period\nand " + channels::kSimStats +
              " about once a second. Exit codes: 0 done, 1 runtime failure, 2 bad input.");
   addStandardFlags(app);
   app.add_option("--config", out.config_path, "config file (default: the shipped config/hexapod.yaml)")

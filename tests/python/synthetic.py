@@ -19,7 +19,7 @@ import lcm
 import yaml
 
 import hexapod
-from hexapod_tools import paths
+from hexapod_tools import constants, paths
 
 DEG = math.pi / 180.0
 
@@ -34,7 +34,6 @@ ALPHA = {
     "ripple": [0, math.pi / 2, math.pi, 0, math.pi / 2, math.pi],
     "wave": [0, math.pi / 3, 2 * math.pi / 3, 0, math.pi / 3, 2 * math.pi / 3],
 }
-GAIT_ID = {"tripod": 0, "ripple": 1, "wave": 2, "stand": 3}
 HIP_X = [0.25, 0.0, -0.25, 0.25, 0.0, -0.25]
 HIP_Y = [0.15, 0.15, 0.15, -0.15, -0.15, -0.15]
 BASE_UTIME = 1_700_000_000_000_000
@@ -166,7 +165,7 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
         if gait != last_gait:
             cmd = hexapod.gait_command_t()
             cmd.utime, cmd.gait, cmd.period, cmd.transition_s = utime, gait, period, 0.0
-            log.write_event(utime, "HEXAPOD_GAIT_COMMAND", cmd.encode())
+            log.write_event(utime, constants.GAIT_COMMAND, cmd.encode())
             last_gait = gait
 
         s = hexapod.robot_state_t()
@@ -207,17 +206,17 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
             grf.append([0.1 * fzn, 0.0, fzn])
         s.q, s.qd, s.tau, s.foot_pos, s.grf, s.contact = q, qd, tau, feet, grf, contact
         if seq["state"] not in p.drop_state_seqs:
-            log.write_event(utime, "HEXAPOD_STATE", s.encode())
+            log.write_event(utime, constants.STATE, s.encode())
             n_states += 1
         seq["state"] += 1
 
         jt = hexapod.joint_targets_t()
         _, _, phi_next = phases(t + p.dt_s)
-        jt.utime, jt.seq, jt.gait = utime + 200, seq["targets"], GAIT_ID[gait]
+        jt.utime, jt.seq, jt.gait = utime + 200, seq["targets"], constants.gait_ids()[gait]
         jt.t = t + p.controller_clock_offset_s
         jt.q = [v for i in range(6) for v in (0.3 * math.cos(phi_next[i]), -1.0 + 0.3 * math.sin(phi_next[i]))]
         jt.qd = [0.0] * 12
-        log.write_event(utime + 200, "HEXAPOD_JOINT_TARGETS", jt.encode())
+        log.write_event(utime + 200, constants.JOINT_TARGETS, jt.encode())
         seq["targets"] += 1
 
         if p.cpg:
@@ -226,12 +225,12 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
             c.phase = phi
             c.alpha = [a % (2 * math.pi) for a in ALPHA[gait]]
             c.omega = [2 * math.pi / period] * 6
-            c.gait, c.duty_factor = GAIT_ID[gait], beta
-            log.write_event(utime + 300, "HEXAPOD_CPG", c.encode())
+            c.gait, c.duty_factor = constants.gait_ids()[gait], beta
+            log.write_event(utime + 300, constants.CPG, c.encode())
             seq["cpg"] += 1
 
         if p.stats and k > 0 and k % int(round(1.0 / p.dt_s)) == 0:
-            for key, channel in (("cstats", "HEXAPOD_CONTROLLER_STATS"), ("sstats", "HEXAPOD_SIM_STATS")):
+            for key, channel in (("cstats", constants.CONTROLLER_STATS), ("sstats", constants.SIM_STATS)):
                 ls = hexapod.loop_stats_t()
                 j = seq[key]
                 ls.utime, ls.seq, ls.t = utime + 400, j, t

@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 import synthetic
-from hexapod_tools import animate, export, logread, replay, report
+from hexapod_tools import animate, constants, export, logread, replay, report
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -131,12 +131,12 @@ def test_export_npz_holds_one_table_per_channel(run_dir, tmp_path):
     (path,) = export.export_log(d, tmp_path / "x.npz", "npz", data=data)
     with np.load(path) as z:
         assert set(z.files) == set(data.channels)
-        st = z["HEXAPOD_STATE"]
+        st = z[constants.STATE]
         assert np.array_equal(st["grf_3_z_N"], data.state.grf[:, 3, 2])
-        assert np.array_equal(st["phase_0_rad"] if "phase_0_rad" in st.dtype.names else z["HEXAPOD_CPG"]["phase_0_rad"],
+        assert np.array_equal(st["phase_0_rad"] if "phase_0_rad" in st.dtype.names else z[constants.CPG]["phase_0_rad"],
                               data.cpg.phase[:, 0])
-        assert list(z["HEXAPOD_GAIT_COMMAND"]["gait"]) == ["tripod", "ripple"]
-        assert z["HEXAPOD_SIM_STATS"]["wake_latency_p99_ns"].dtype == np.int64
+        assert list(z[constants.GAIT_COMMAND]["gait"]) == ["tripod", "ripple"]
+        assert z[constants.SIM_STATS]["wake_latency_p99_ns"].dtype == np.int64
 
 
 def test_export_channel_filter_and_command_line(run_dir, tmp_path):
@@ -165,7 +165,7 @@ def test_replay_publishes_every_event_in_order_onto_the_given_lcm(run_dir):
     drain(lc)
     logged = [(ev.channel, ev.data) for ev in logread.EventReader(d / "hexapod.lcmlog")]
     assert got == logged
-    assert counts["HEXAPOD_STATE"] == 801 and counts["SOMETHING_ELSE"] == 3
+    assert counts[constants.STATE] == 801 and counts["SOMETHING_ELSE"] == 3
     assert not reader.partial
 
 
@@ -176,7 +176,7 @@ def test_replay_filters_channels_by_a_whole_name_regex(run_dir):
     lc.subscribe(".*", lambda channel, data: got.append(channel))
     counts, _ = replay.publish_log(d, lc, speed=0, channels="HEXAPOD_STATE|HEXAPOD_CPG")
     drain(lc)
-    assert set(got) == {"HEXAPOD_STATE", "HEXAPOD_CPG"} and len(got) == 2 * 801
+    assert set(got) == {constants.STATE, constants.CPG} and len(got) == 2 * 801
     counts, _ = replay.publish_log(d, lc, speed=0, channels="HEXAPOD_STAT")     # a prefix is not a match
     assert counts == {}
 
@@ -193,7 +193,7 @@ def test_replay_paces_by_the_log_timestamps_divided_by_speed(run_dir):
     def sleep(s):
         now[0] += s
 
-    replay.publish_log(d, Recorder(), speed=4.0, channels="HEXAPOD_STATE", sleep=sleep, clock=lambda: now[0])
+    replay.publish_log(d, Recorder(), speed=4.0, channels=constants.STATE, sleep=sleep, clock=lambda: now[0])
     assert publish_times[-1] == pytest.approx(8.0 / 4.0, abs=1e-6)
     assert np.diff(publish_times) == pytest.approx(np.full(800, 0.01 / 4.0), abs=1e-6)
 

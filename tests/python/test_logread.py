@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import synthetic
-from hexapod_tools import logread
+from hexapod_tools import constants, logread
 from hexapod_tools.cli import progress_bar
 
 
@@ -217,12 +217,12 @@ def test_seq_gaps_and_message_counts_name_the_missing_messages(tmp_path):
     synthetic.write_log(path, synthetic.Params(duration_s=2.0, drop_state_seqs=(100, 101, 150)))
     data = logread.read_log(path, progress=False)
     gaps = logread.seq_gaps(data)
-    assert gaps["HEXAPOD_STATE"] == [(99, 102), (149, 151)]
-    assert gaps["HEXAPOD_JOINT_TARGETS"] == [] and gaps["HEXAPOD_CPG"] == []
+    assert gaps[constants.STATE] == [(99, 102), (149, 151)]
+    assert gaps[constants.JOINT_TARGETS] == [] and gaps[constants.CPG] == []
     counts = logread.channel_counts(data)
-    assert counts["HEXAPOD_STATE"] == {"count": 198, "first": 0, "last": 200, "missing": 3,
+    assert counts[constants.STATE] == {"count": 198, "first": 0, "last": 200, "missing": 3,
                                        "gaps": [[99, 102], [149, 151]]}
-    assert counts["HEXAPOD_GAIT_COMMAND"] == {"count": 1}
+    assert counts[constants.GAIT_COMMAND] == {"count": 1}
     assert counts["SOMETHING_ELSE"] == {"count": 3, "unknown": True}
 
 

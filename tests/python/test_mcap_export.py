@@ -20,7 +20,7 @@ import pytest
 from mcap.reader import make_reader
 
 import synthetic
-from hexapod_tools import animate, lcm_jsonschema, logread, schema, scene
+from hexapod_tools import animate, constants, lcm_jsonschema, logread, scene, schema
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "system"))
@@ -98,7 +98,7 @@ def check_export(log, mcap_path):
             assert rebuilt.encode() == data, name
 
     # Times: a state at its t; everything else at the t of the last state before it.
-    states = messages["HEXAPOD_STATE"]
+    states = messages[constants.STATE]
     for log_time, publish_time, body in states:
         assert log_time == publish_time == round(body["t"] * 1e9)
     order = []   # (topic, log_time) in the log's event order
@@ -110,7 +110,7 @@ def check_export(log, mcap_path):
             continue
         i = cursor[channel]
         cursor[channel] += 1
-        if channel == "HEXAPOD_STATE":
+        if channel == constants.STATE:
             sim_ns = round(messages[channel][i][2]["t"] * 1e9)
         expected[channel].append(sim_ns)
     for name in schema.CHANNELS:
@@ -138,7 +138,7 @@ def compose(transforms):
 
 
 def check_scene(messages, config):
-    states = messages["HEXAPOD_STATE"]
+    states = messages[constants.STATE]
     tfs = defaultdict(list)
     for log_time, _, tf in messages[scene.TF_TOPIC]:
         tfs[log_time].append(tf)
@@ -211,7 +211,7 @@ def test_channels_and_no_scene_select_what_is_written(synthetic_log, tmp_path):
                   "--no-scene")
     assert result.returncode == 0, result.stderr
     messages, _, _ = read_mcap(out)
-    assert set(messages) == {"HEXAPOD_STATE", "HEXAPOD_CPG"}
+    assert set(messages) == {constants.STATE, constants.CPG}
 
 
 def test_the_scene_schemas_name_only_fields_that_the_foxglove_sdk_types_have():
@@ -255,10 +255,10 @@ def test_an_mcap_of_a_real_lockstep_run_reads_back_whole_exact_and_with_the_feet
     result = tool("export", lockstep_run, "--format", "mcap", "--out", out)
     assert result.returncode == 0, result.stdout + result.stderr
     messages = check_export(lockstep_run / "hexapod.lcmlog", out)
-    for name in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_SIM_STATS"):
+    for name in (constants.STATE, constants.JOINT_TARGETS, constants.CPG, constants.SIM_STATS):
         assert len(messages[name]) > 0, name
     worst = check_scene(messages, logread.load_config(lockstep_run))
-    print(f"{len(messages['HEXAPOD_STATE'])} states; worst foot frame vs foot_pos {worst:.3g} m")
+    print(f"{len(messages[constants.STATE])} states; worst foot frame vs foot_pos {worst:.3g} m")
     # In lock-step the controller's t is the simulation time: a target's log time is its own t.
-    for log_time, _, target in messages["HEXAPOD_JOINT_TARGETS"]:
+    for log_time, _, target in messages[constants.JOINT_TARGETS]:
         assert log_time == round(target["t"] * 1e9)

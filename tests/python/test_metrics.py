@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import synthetic
-from hexapod_tools import logread, metrics
+from hexapod_tools import constants, logread, metrics
 
 
 def measure(tmp_path, params=None, **kwargs):
@@ -305,7 +305,7 @@ def test_no_states_gives_an_error_entry_not_an_exception(tmp_path):
     log = lcm.EventLog(str(path), "w", overwrite=True)
     cmd = hexapod.gait_command_t()
     cmd.utime, cmd.gait, cmd.period, cmd.transition_s = synthetic.BASE_UTIME, "ripple", 0.0, 1.0
-    log.write_event(synthetic.BASE_UTIME, "HEXAPOD_GAIT_COMMAND", cmd.encode())
+    log.write_event(synthetic.BASE_UTIME, constants.GAIT_COMMAND, cmd.encode())
     log.close()
     data = logread.read_log(path, progress=False)
     m = metrics.gait_metrics(data, logread.load_config(path))

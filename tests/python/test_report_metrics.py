@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import synthetic
-from hexapod_tools import report
+from hexapod_tools import constants, report
 
 SCHEDULE = [(0.0, "tripod"), (4.0, "ripple")]
 DURATION_S = 8.0
@@ -87,14 +87,14 @@ def test_channel_counts_and_loop_timing_are_the_logs(reported):
     assert summary["config"] == str(d / "config.yaml")
     steps = int(round(DURATION_S / p.dt_s)) + 1
     windows = int(round(DURATION_S / STATS_EVERY_S))
-    state = summary["channels"]["HEXAPOD_STATE"]
+    state = summary["channels"][constants.STATE]
     assert state["count"] == steps - len(DROPPED)
     assert (state["first"], state["last"]) == (0, steps - 1)
     assert state["missing"] == len(DROPPED)
     assert state["gaps"] == [[109, 112], [559, 561]]
-    for name in ("HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"):
+    for name in (constants.JOINT_TARGETS, constants.CPG):
         assert summary["channels"][name]["count"] == steps and summary["channels"][name]["missing"] == 0, name
-    assert summary["channels"]["HEXAPOD_GAIT_COMMAND"]["count"] == len(SCHEDULE)
+    assert summary["channels"][constants.GAIT_COMMAND]["count"] == len(SCHEDULE)
     assert summary["channels"]["SOMETHING_ELSE"] == {"count": p.unknown_events, "unknown": True}
     assert summary["events"] == (steps - len(DROPPED)) + 2 * steps + len(SCHEDULE) + 2 * windows + p.unknown_events
     # synthetic.write_log's stats: window j (0, 1, ...) has 1 / dt cycles, j % 2 overruns,

@@ -15,7 +15,7 @@ import pytest
 
 from system_support import OUT, config_with, load_log, run, run_summary
 
-from hexapod_tools import run as run_tool
+from hexapod_tools import constants, run as run_tool
 
 # Deterministic lock-step runs, short enough for a shared 2-core machine.
 DURATION_S = 10
@@ -48,7 +48,7 @@ def lowest_points(data, config):
     l1, l2 = r["thigh"]["length_m"], r["shank"]["length_m"]
     margin = 0.5 * l2
     hips = [(r["hip_x_m"][leg % 3], r["hip_y_m"] if leg < 3 else -r["hip_y_m"], r["hip_z_m"]) for leg in range(6)]
-    st = data.channels["HEXAPOD_STATE"]
+    st = data.channels[constants.STATE]
     body_low, any_low, error = [], [], []
     for pos, quat, q, feet in zip(st.body_pos, st.body_quat, st.q, st.foot_pos):
         R = _rotation(quat)
@@ -117,7 +117,7 @@ def assert_the_verdict_matches_the_log(record, data):
     slack = error + 1e-7
     under = (body_low < -1e-7) | (any_low < -slack)
     below = np.nonzero(under[:-1])[0]
-    t = data.channels["HEXAPOD_STATE"].t
+    t = data.channels[constants.STATE].t
     print(f"log: lowest collision-box point {any_low.min():.5f} m, body's {body_low.min():.5f} m, "
           f"kinematics within {error.max():.1e} m of the logged feet; run.json: {falls}")
     if len(below):
@@ -159,7 +159,7 @@ def test_joints_too_weak_to_carry_the_robot_make_it_fall_onto_its_knees_and_the_
     body_low, any_low, _ = assert_the_verdict_matches_the_log(record, data)
     # On the ground, not through it.
     assert any_low.min() >= -deepest_m(data)
-    assert data.channels["HEXAPOD_STATE"].body_pos[-1][2] > 0
+    assert data.channels[constants.STATE].body_pos[-1][2] > 0
 
 
 def test_the_faster_tripod_of_issue_14_is_flagged_as_the_log_shows_it():

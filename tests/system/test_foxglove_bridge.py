@@ -117,7 +117,7 @@ def _session(ws, seconds, never_read):
             if left:
                 result["samples"].setdefault(topic, []).append(payload.decode())
                 samples_left[topic] = left - 1
-            if topic == "HEXAPOD_STATE":
+            if topic == constants.STATE:
                 result["state_seq"].append(json.loads(payload)["seq"])
     result["subprotocol"] = ws.subprotocol
     return result
@@ -136,13 +136,13 @@ import pytest  # noqa: E402
 
 from system_support import OUT, ROOT, load_log, run, run_command, run_summary  # noqa: E402
 
-from hexapod_tools import lcm_jsonschema, logread, netns  # noqa: E402
+from hexapod_tools import constants, lcm_jsonschema, logread, netns  # noqa: E402
 
 PORT = 8765
 URL = f"ws://127.0.0.1:{PORT}"
 ENV = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
-PROJECT_TOPICS = {"HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_GAIT_COMMAND",
-                  "HEXAPOD_CONTROLLER_STATS", "HEXAPOD_SIM_STATS", "/tf", "/scene"}
+PROJECT_TOPICS = {constants.STATE, constants.JOINT_TARGETS, constants.CPG, constants.GAIT_COMMAND,
+                  constants.CONTROLLER_STATS, constants.SIM_STATS, "/tf", "/scene"}
 RUN_S = 10
 
 
@@ -198,8 +198,8 @@ def run_figures(out):
     summary = run_summary(out)
     gaps = logread.seq_gaps(data)
     complete = (summary["losses"] == [] and not data.partial
-                and all(gaps[c] == [] for c in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"))
-                and all(data.channels[c].seq[0] == 0 for c in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS")))
+                and all(gaps[c] == [] for c in (constants.STATE, constants.JOINT_TARGETS, constants.CPG))
+                and all(data.channels[c].seq[0] == 0 for c in (constants.STATE, constants.JOINT_TARGETS)))
     ctl, sim = data.controller_stats, data.sim_stats
     return {"overruns": int(np.sum(ctl.overruns)), "cycles": int(np.sum(ctl.cycles)),
             "missed": int(np.sum(ctl.missed_cycles)) + int(np.sum(sim.missed_cycles)),
@@ -269,7 +269,7 @@ def test_a_client_gets_every_schema_and_the_states_of_a_realtime_run_and_a_clien
     check_schemas(slow_result)
     validate_samples(result, advertised)
     states = bridged["states"]
-    got = result["counts"].get("HEXAPOD_STATE", 0)
+    got = result["counts"].get(constants.STATE, 0)
     assert got >= 0.9 * states, f"the client got {got} of the run's {states} states"
     assert len(set(result["state_seq"])) == got, "no state twice"
     assert result["counts"].get("/scene", 0) >= 0.9 * states
@@ -333,5 +333,5 @@ def test_a_log_played_back_reaches_a_client_whole(namespace, tmp_path):
     validate_samples(got, advertised)
     expected = {name: len(ch) for name, ch in data.channels.items() if len(ch)}
     assert {k: v for k, v in got["counts"].items() if k.startswith("HEXAPOD_")} == expected, bridge_out
-    assert got["counts"]["/scene"] == expected["HEXAPOD_STATE"]
-    assert got["counts"]["/tf"] == 19 * expected["HEXAPOD_STATE"]
+    assert got["counts"]["/scene"] == expected[constants.STATE]
+    assert got["counts"]["/tf"] == 19 * expected[constants.STATE]

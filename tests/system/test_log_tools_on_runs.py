@@ -11,7 +11,7 @@ import pytest
 
 from system_support import OUT, ROOT, load_log, run, run_summary
 
-from hexapod_tools import logread, replay, report
+from hexapod_tools import constants, logread, replay, report
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_replay_check_names_the_first_tick_that_differs(lockstep_run, tmp_path, 
     target_seq = 250
     for event in reader:
         data = event.data
-        if event.channel == "HEXAPOD_JOINT_TARGETS":
+        if event.channel == constants.JOINT_TARGETS:
             msg = hexapod.joint_targets_t.decode(data)
             if msg.seq == target_seq:
                 msg.q = list(msg.q)
@@ -96,9 +96,9 @@ def test_lcm_spy_decodes_every_project_channel_of_a_run(lockstep_run):
     assert result.returncode == 0, result.stdout + result.stderr
     decoded = dict(line.split() for line in result.stdout.splitlines() if line.startswith("HEXAPOD_"))
     assert decoded == {
-        "HEXAPOD_STATE": "hexapod.robot_state_t",
-        "HEXAPOD_JOINT_TARGETS": "hexapod.joint_targets_t",
-        "HEXAPOD_CPG": "hexapod.cpg_state_t",
-        "HEXAPOD_CONTROLLER_STATS": "hexapod.loop_stats_t",
-        "HEXAPOD_SIM_STATS": "hexapod.loop_stats_t",
+        constants.STATE: "hexapod.robot_state_t",
+        constants.JOINT_TARGETS: "hexapod.joint_targets_t",
+        constants.CPG: "hexapod.cpg_state_t",
+        constants.CONTROLLER_STATS: "hexapod.loop_stats_t",
+        constants.SIM_STATS: "hexapod.loop_stats_t",
     }

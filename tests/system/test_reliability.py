@@ -25,7 +25,7 @@ import yaml  # noqa: E402
 
 from system_support import OUT, ROOT, load_log, run, run_summary  # noqa: E402
 
-from hexapod_tools import netns, paths  # noqa: E402
+from hexapod_tools import constants, netns, paths  # noqa: E402
 
 URL = netns.PRIVATE_URL
 WATCHDOG = {"waiting": 0, "ok": 1, "holding": 2, "standing": 3}
@@ -91,7 +91,7 @@ def start_logger(ns, out_dir):
         log.unlink()
     # Real-time priority for the logger where it can be had (root): on a loaded
     # machine a normal-priority logger drops bursts of a fast lock-step run.
-    prefix = ("chrt", "-f", "20") if netns.is_root() and shutil.which("chrt") else ()
+    prefix = ("chrt", "-f", str(constants.LOGGER_FIFO_PRIORITY)) if netns.is_root() and shutil.which("chrt") else ()
     logger = Proc(ns, "logger", out_dir, "lcm-logger", "--lcm-url", URL, "-f", log, prefix=prefix)
     helper(ns, "mark", log, f"start {os.getpid()} {time.time_ns()}")
     return logger
@@ -327,8 +327,8 @@ def inject(url):
         except ValueError:
             pass
 
-    lc.subscribe("HEXAPOD_STATE", on_state)
-    lc.subscribe("HEXAPOD_JOINT_TARGETS", on_target)
+    lc.subscribe(constants.STATE, on_state)
+    lc.subscribe(constants.JOINT_TARGETS, on_target)
     deadline = time.monotonic() + 90
     while not ("state" in latest and "target" in latest and latest["state"].t >= 1.0):
         lc.handle_timeout(50)
@@ -384,11 +384,11 @@ def inject(url):
                         command("ripple", transition=float("inf"))]
     commands_wrong = [state_raw]
     for payload in targets_invalid + targets_wrong:
-        lc.publish("HEXAPOD_JOINT_TARGETS", payload)
+        lc.publish(constants.JOINT_TARGETS, payload)
     for payload in states_invalid + states_wrong:
-        lc.publish("HEXAPOD_STATE", payload)
+        lc.publish(constants.STATE, payload)
     for payload in commands_invalid + commands_wrong:
-        lc.publish("HEXAPOD_GAIT_COMMAND", payload)
+        lc.publish(constants.GAIT_COMMAND, payload)
     print(json.dumps({"sent_at_state_t": now, "targets_invalid": len(targets_invalid),
                       "targets_wrong_type": len(targets_wrong), "states_invalid": len(states_invalid),
                       "states_wrong_type": len(states_wrong), "commands_invalid": len(commands_invalid),
@@ -514,7 +514,7 @@ def burst(url, count, wait_s):
     for i in range(int(count)):
         c = hexapod.gait_command_t()
         c.utime, c.gait, c.period, c.transition_s = int(time.time() * 1e6), ("ripple", "tripod")[i % 2], 0.0, 1.0
-        lc.publish("HEXAPOD_GAIT_COMMAND", c.encode())
+        lc.publish(constants.GAIT_COMMAND, c.encode())
     print(json.dumps({"sent": int(count), "seconds": time.monotonic() - t0}))
 
 
@@ -524,7 +524,7 @@ def mark(url, log, text):
     lc = lcm.LCM(url)
     deadline = time.monotonic() + 15
     while True:
-        lc.publish("HEXAPOD_RUN_MARK", text.encode())
+        lc.publish(constants.RUN_MARK, text.encode())
         time.sleep(0.05)
         try:
             if text.encode() in Path(log).read_bytes():

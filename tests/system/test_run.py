@@ -12,7 +12,7 @@ import pytest
 from system_support import OUT, ROOT, config_with, load_log, run, run_command, run_summary
 
 import hexapod  # the build's generated LCM types (system_support puts them on the path)
-from hexapod_tools import logread, metrics, netns
+from hexapod_tools import constants, logread, metrics, netns
 
 # Start-up (the controller's amplitude ramp-in, 1 s, and the first steps) is left
 # out of the speed and height checks, as in test_walking.py.
@@ -22,7 +22,7 @@ SETTLE_S = 4.0
 def assert_complete(out_dir):
     summary = run_summary(out_dir)
     assert summary["losses"] == [], summary["losses"]
-    for channel in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"):
+    for channel in (constants.STATE, constants.JOINT_TARGETS, constants.CPG):
         assert summary["messages"][channel]["count"] > 0, channel
     return summary
 
@@ -30,7 +30,7 @@ def assert_complete(out_dir):
 def assert_every_message_in_the_log(data):
     """Read from the log itself, not from run.json: each state, target and CPG
     message from seq 0 to the last, none missing or repeated."""
-    for name in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG"):
+    for name in (constants.STATE, constants.JOINT_TARGETS, constants.CPG):
         seq = data.channels[name].seq
         assert len(seq) > 0 and seq[0] == 0, f"{name}: first seq {seq[:1]}"
         assert logread.seq_gaps(data)[name] == [], f"{name}: seq gaps {logread.seq_gaps(data)[name][:5]}"
@@ -158,7 +158,7 @@ msg.utime = int(time.time() * 1e6)
 msg.gait = "wave"
 msg.period = 0.0
 msg.transition_s = 1.0
-lcm.LCM(sys.argv[2]).publish("HEXAPOD_GAIT_COMMAND", msg.encode())
+lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
 """
 
 
@@ -170,7 +170,7 @@ def test_a_gait_command_from_python_changes_the_gait(namespace):
                         "--lcm-url", url, "--quiet")
     time.sleep(4.0)
     types = str(paths.build_dir() / "lcmtypes" / "python")
-    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url), check=True, timeout=20)
+    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND), check=True, timeout=20)
     output, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, output
     data = load_log(out)
@@ -210,4 +210,4 @@ def test_ten_runs_back_to_back_each_log_every_message():
         result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 2, "--quiet")
         assert result.returncode == 0, f"run {i}:\n{result.stdout}{result.stderr}"
         summary = assert_complete(out)
-        assert summary["messages"]["HEXAPOD_STATE"]["missing"] == 0
+        assert summary["messages"][constants.STATE]["missing"] == 0

@@ -32,7 +32,7 @@ import pytest
 
 from system_support import OUT, ROOT, run_command
 
-from hexapod_tools import netns, paths, schema
+from hexapod_tools import constants, netns, paths, schema
 
 ENV = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
 # lcm-spy shows the decoded class by its simple name (robot_state_t); one it cannot decode as "?? HEX".
@@ -141,7 +141,7 @@ msg.utime = int(time.time() * 1e6)
 msg.gait = "tripod"
 msg.period = 0.0
 msg.transition_s = 0.0
-lcm.LCM(sys.argv[2]).publish("HEXAPOD_GAIT_COMMAND", msg.encode())
+lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
 """
 
 
@@ -261,7 +261,7 @@ def test_lcm_spy_window_lists_every_project_channel_with_its_decoded_type(xvfb, 
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=ENV)
         time.sleep(3.0)
         types = str(paths.build_dir() / "lcmtypes" / "python")
-        subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url), check=True, timeout=30,
+        subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND), check=True, timeout=30,
                        env=ENV)
         # Until the table holds every project channel (stats arrive once a second).
         deadline, dump = time.time() + 30, None

@@ -17,7 +17,7 @@ import pytest
 
 from system_support import OUT, ROOT, run
 
-from hexapod_tools import paths
+from hexapod_tools import constants, paths
 
 
 # What a clone does not have: build trees, the venv, caches, run outputs.
@@ -92,7 +92,7 @@ def physics(log: Path, channel: str) -> list:
 def test_a_second_clone_walks_the_same_run_bit_for_bit(second_build):
     first = lockstep(OUT / "two_builds_first", paths.build_dir())
     second = lockstep(OUT / "two_builds_second", second_build)
-    for channel in ("HEXAPOD_STATE", "HEXAPOD_JOINT_TARGETS"):
+    for channel in (constants.STATE, constants.JOINT_TARGETS):
         a, b = physics(first, channel), physics(second, channel)
         assert len(a) > 400, channel  # 5 s at 100 Hz
         assert len(a) == len(b), channel

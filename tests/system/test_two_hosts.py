@@ -12,7 +12,7 @@ import pytest
 
 from system_support import OUT, ROOT, run_command, run_summary
 
-from hexapod_tools import netns
+from hexapod_tools import constants, netns
 
 URL = "udpm://239.255.76.67:7667?ttl=1&recv_buf_size=2097152"
 DESK_ADDR, ROBOT_ADDR = "10.213.7.1/24", "10.213.7.2/24"
@@ -119,5 +119,5 @@ def test_controller_on_another_host_walks_the_robot_with_a_complete_log(two_host
     assert result.returncode == 0, result.stdout + result.stderr
     summary = run_summary(out)
     assert summary["losses"] == []
-    assert summary["messages"]["HEXAPOD_JOINT_TARGETS"]["count"] >= 1000  # they crossed the veth
+    assert summary["messages"][constants.JOINT_TARGETS]["count"] >= 1000  # they crossed the veth
     assert summary["metrics"]["forward_speed_m_s"] > 0.05

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-GAITS = {0: "tripod", 1: "ripple", 2: "wave", 3: "stand"}
-GAIT_IDS = {name: num for num, name in GAITS.items()}
+from . import constants
+
 
 # Table 4.1: the pseudo-phase offsets alpha per leg.
 ALPHA = {
@@ -42,10 +42,10 @@ CHATTER_S = 0.030
 
 def gait_name(gait) -> str:
     if isinstance(gait, str):
-        if gait not in GAIT_IDS:
-            raise ValueError(f"unknown gait {gait!r}; expected one of {sorted(GAIT_IDS)}")
+        if gait not in constants.gait_ids():
+            raise ValueError(f"unknown gait {gait!r}; expected one of {sorted(constants.gait_ids())}")
         return gait
-    return GAITS.get(int(gait), f"gait{int(gait)}")
+    return constants.gait_names().get(int(gait), f"gait{int(gait)}")
 
 
 def expected_lags_deg(gait):

@@ -17,14 +17,14 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from . import netns, paths
+from . import constants, netns, paths
 
 describe = "Start the logger, the simulator and the controller on one LCM URL; log and check the run."
 
 TOUR_SCHEDULE = "0:tripod,8:ripple,16:wave,24:tripod"
 TOUR_DURATION_S = 30.0
 DEFAULT_DURATION_S = 10.0
-MARK_CHANNEL = "HEXAPOD_RUN_MARK"
+MARK_CHANNEL = constants.RUN_MARK
 LOG_NAME = "hexapod.lcmlog"
 # lcm-logger 1.3.1 keeps LCM's default subscription queue of 30 messages: when
 # its thread is kept off the CPU for a few milliseconds while a lock-step run
@@ -34,7 +34,7 @@ LOG_NAME = "hexapod.lcmlog"
 # priority for the logger, as root, keeps it ahead of the burst as well, and
 # the completeness check below still catches any loss.
 _CAN_CHRT = os.geteuid() == 0 and shutil.which("chrt") is not None
-LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
+LOGGER_PREFIX = ["chrt", "-f", str(constants.LOGGER_FIFO_PRIORITY)] if _CAN_CHRT else []
 # In lock-step the simulator and the controller run SCHED_FIFO too, one step
 # below the logger. At normal priority, under a real-time logger that
 # preempts them on each of the three messages a tick, the whole stack ran 28x
@@ -52,12 +52,12 @@ LOGGER_PREFIX = ["chrt", "-f", "20"] if _CAN_CHRT else []
 # states; as SCHED_IDLE four runs lost none (4.5-5.9x real time under that
 # load; on a quiet machine idle CPU is there for them).
 if _CAN_CHRT:
-    LOCKSTEP_PREFIX = ["chrt", "-f", "30"]
+    LOCKSTEP_PREFIX = ["chrt", "-f", str(constants.LOCKSTEP_FIFO_PRIORITY)]
 elif shutil.which("chrt") is not None:
     LOCKSTEP_PREFIX = ["chrt", "--idle", "0"]
 else:
     LOCKSTEP_PREFIX = []
-LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", "31"] if _CAN_CHRT else []
+LOCKSTEP_LOGGER_PREFIX = ["chrt", "-f", str(constants.LOCKSTEP_LOGGER_FIFO_PRIORITY)] if _CAN_CHRT else []
 # lcm-logger's receive queue, in messages, raised from LCM's fixed 30 by a
 # library preloaded into it (tools/logger_queue/lcm_logger_queue.c says why):
 # 20000 messages are about 6600 control periods, over a minute of simulated
@@ -235,8 +235,8 @@ def target_verdicts(accepted, rejected, held_steps, steps, limit=HELD_OR_REJECTE
 
 
 CHANNELS_BY_PROCESS = {
-    "simulator": ["HEXAPOD_STATE", "HEXAPOD_SIM_STATS"],
-    "controller": ["HEXAPOD_JOINT_TARGETS", "HEXAPOD_CPG", "HEXAPOD_CONTROLLER_STATS"],
+    "simulator": [constants.STATE, constants.SIM_STATS],
+    "controller": [constants.JOINT_TARGETS, constants.CPG, constants.CONTROLLER_STATS],
 }
 
 
@@ -409,7 +409,7 @@ class Progress:
         # Decoding every state in Python takes CPU from the processes on a
         # 2-core machine; a quiet run only publishes its marks.
         if not quiet:
-            self.lcm.subscribe("HEXAPOD_STATE", self.on_state)
+            self.lcm.subscribe(constants.STATE, self.on_state)
         self.stop_flag = False
         self.thread = threading.Thread(target=self.loop, daemon=True)
         self.thread.start()
@@ -649,7 +649,7 @@ class Run:
         verdict = fall_verdict(falls)
         if verdict:
             failures.append(verdict)
-        stats = data.channels.get("HEXAPOD_SIM_STATS")
+        stats = data.channels.get(constants.SIM_STATS)
         if stats is not None and stats.count:
             accepted, rejected = int(stats.messages_received[-1]), int(stats.rejected_messages[-1])
         else:

@@ -11,16 +11,16 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from . import paths
+from . import constants, paths
 
 # channel -> (attribute on LogData, lcm type name)
 CHANNELS = {
-    "HEXAPOD_STATE": ("state", "robot_state_t"),
-    "HEXAPOD_JOINT_TARGETS": ("targets", "joint_targets_t"),
-    "HEXAPOD_CPG": ("cpg", "cpg_state_t"),
-    "HEXAPOD_GAIT_COMMAND": ("commands", "gait_command_t"),
-    "HEXAPOD_CONTROLLER_STATS": ("controller_stats", "loop_stats_t"),
-    "HEXAPOD_SIM_STATS": ("sim_stats", "loop_stats_t"),
+    constants.STATE: ("state", "robot_state_t"),
+    constants.JOINT_TARGETS: ("targets", "joint_targets_t"),
+    constants.CPG: ("cpg", "cpg_state_t"),
+    constants.GAIT_COMMAND: ("commands", "gait_command_t"),
+    constants.CONTROLLER_STATS: ("controller_stats", "loop_stats_t"),
+    constants.SIM_STATS: ("sim_stats", "loop_stats_t"),
 }
 
 # Units that may appear first in a field comment; anything else is prose, not a unit.

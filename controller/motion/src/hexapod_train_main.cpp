@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
           "); hexapod-controller\n"
           "--gait-library refuses it, naming the field, against a config that differs.",
       "hexapod-train");
-  app.footer("\nPrints the fit RMS per gait and joint. Exit 0 on success, 2 on bad input.");
+  app.footer("\nPrints the fit RMS per gait and joint. Exit codes: 0 written, 2 bad input or training failed.");
   hexapod::addStandardFlags(app);
   app.add_option("--config", config_path, "config file (default: " + config_path + ")")->type_name("FILE");
   // Required, but checked after parsing, so that --build-info alone still answers.

@@ -1,0 +1,49 @@
+"""The values the tools and the tests share with each other and with the C++
+processes, each in one place on the Python side: LCM channel names, gait ids,
+and the SCHED_FIFO priorities `tools/hexapod run` gives the processes it starts.
+
+The C++ side has its own one home, common/include/hexapod/channels.hpp, and
+tests/python/test_one_home.py checks that the two agree and that no other file
+of tools/ or tests/ spells a channel name out (docs and comments may).
+"""
+import functools
+
+# LCM channels (README, "Channels").
+JOINT_TARGETS = "HEXAPOD_JOINT_TARGETS"        # hexapod.joint_targets_t, controller -> simulator
+STATE = "HEXAPOD_STATE"                        # hexapod.robot_state_t, simulator -> everyone
+CPG = "HEXAPOD_CPG"                            # hexapod.cpg_state_t, controller -> everyone
+GAIT_COMMAND = "HEXAPOD_GAIT_COMMAND"          # hexapod.gait_command_t, anyone -> controller
+CONTROLLER_STATS = "HEXAPOD_CONTROLLER_STATS"  # hexapod.loop_stats_t, about 1 Hz
+SIM_STATS = "HEXAPOD_SIM_STATS"                # hexapod.loop_stats_t, about 1 Hz
+# tools/hexapod run's marks at a run's start and end (raw bytes, not an LCM type).
+RUN_MARK = "HEXAPOD_RUN_MARK"
+
+# Every channel the processes publish or listen on, in the README's order.
+CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, CONTROLLER_STATS, SIM_STATS)
+
+# SCHED_FIFO priorities of what `run` starts under chrt (as root). The processes'
+# own requests are in common/include/hexapod/channels.hpp (controller 80, its
+# loop one above, simulator 10 in real time). The logger is put above the
+# simulator in real time and above both producers in lock-step, so that a burst
+# is written before the next one comes (run.py says what was measured).
+LOGGER_FIFO_PRIORITY = 20
+LOCKSTEP_FIFO_PRIORITY = 30
+LOCKSTEP_LOGGER_FIFO_PRIORITY = 31
+
+
+@functools.lru_cache(maxsize=None)
+def gait_ids() -> dict:
+    """{"tripod": 0, ...} from the generated type's constants (joint_targets_t.TRIPOD, ...).
+
+    A function, not a module constant, so that importing this module does not
+    need a build (`tools/hexapod COMMAND --help` works before one).
+    """
+    from . import paths
+    paths.use_generated_types()
+    from hexapod import joint_targets_t
+    return {name.lower(): getattr(joint_targets_t, name) for name in ("TRIPOD", "RIPPLE", "WAVE", "STAND")}
+
+
+def gait_names() -> dict:
+    """{0: "tripod", ...}: gait_ids() inverted."""
+    return {num: name for name, num in gait_ids().items()}
