@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iostream>
+#include <random>
 #include <sstream>
 #include <vector>
 
@@ -73,6 +75,107 @@ TEST(Elanfis, AGaitsHipAndKneeShareOnePremiseAndTheSharedEvaluationMatches) {
   const auto& tripod = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(Gait::Tripod).hip.forcingTerm());
   const auto& wave = dynamic_cast<const Elanfis&>(defaultLibrary().dmps(Gait::Wave).hip.forcingTerm());
   EXPECT_FALSE(tripod.sharesPremiseWith(wave));
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// A von Mises rule base with random centres and widths in [width_min,
+// width_max], and consequents of either sign (no fit: the evaluation is what
+// is tested).
+ElanfisPremise randomVonMisesPremise(int rules, double width_min, double width_max, std::mt19937& generator) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  ElanfisPremise premise;
+  premise.center_rad.resize(rules);
+  premise.width.resize(rules);
+  premise.exponent = Eigen::ArrayXd::Ones(rules);
+  for (int i = 0; i < rules; ++i) {
+    premise.center_rad[i] = kTwoPi * unit(generator);
+    premise.width[i] = width_min + (width_max - width_min) * unit(generator);
+  }
+  return premise;
+}
+
+Elanfis withRandomConsequents(const ElanfisPremise& premise, std::mt19937& generator) {
+  std::uniform_real_distribution<double> consequent(-40.0, 40.0);
+  Eigen::ArrayXd p(premise.rules()), q(premise.rules()), r(premise.rules());
+  for (int i = 0; i < premise.rules(); ++i) {
+    p[i] = consequent(generator);
+    q[i] = consequent(generator);
+    r[i] = consequent(generator);
+  }
+  return Elanfis(premise, p, q, r);
+}
+
+Elanfis randomVonMises(int rules, double width_min, double width_max, std::mt19937& generator) {
+  return withRandomConsequents(randomVonMisesPremise(rules, width_min, width_max, generator), generator);
+}
+
+// The controller's one-pass evaluation (elanfis.cpp) claims the result of the
+// Eigen array expressions to the bit: on the circle and anywhere in the unit
+// square, for every rule count around the SIMD packet sizes, at the shipped
+// widths and at the widest the pass accepts (exponent arguments up to +-700).
+TEST(Elanfis, OnePassEvaluationIsBitIdenticalToTheArrayExpressions) {
+  std::mt19937 generator(20261215);
+  std::uniform_real_distribution<double> square(-1.0, 1.0);
+  const ElanfisParams shipped = defaultConfig().elanfis;
+  long compared = 0, differing = 0;
+  for (int rules = 1; rules <= 70; ++rules) {
+    for (const auto& [width_min, width_max] :
+         {std::pair{shipped.width_min, shipped.width_max}, std::pair{0.01, 289.0}}) {
+      // One premise, two consequent sets: a gait's hip and knee.
+      const ElanfisPremise premise = randomVonMisesPremise(rules, width_min, width_max, generator);
+      const Elanfis first = withRandomConsequents(premise, generator);
+      const Elanfis second = withRandomConsequents(premise, generator);
+      ASSERT_TRUE(first.sharesPremiseWith(second));
+      if (!first.onePassEvaluation()) {
+        GTEST_SKIP() << "this build's SIMD packet (or Eigen version) is not one the one-pass evaluation covers: "
+                        "every call takes the array expressions";
+      }
+      for (int k = 0; k < 400; ++k) {
+        double x1, x2;
+        if (k % 2 == 0) {
+          const double phase = kTwoPi * k / 400.0 + 1e-3 * square(generator);
+          x1 = std::cos(phase);
+          x2 = std::sin(phase);
+        } else {
+          x1 = square(generator);
+          x2 = square(generator);
+        }
+        double a = 0, b = 0, a_ref = 0, b_ref = 0;
+        Elanfis::predictSharedPremise(first, second, x1, x2, a, b);
+        Elanfis::predictSharedPremiseWithArrays(first, second, x1, x2, a_ref, b_ref);
+        const double single = second.predictOnCircle(x1, x2), single_ref = second.predictOnCircleWithArrays(x1, x2);
+        compared += 3;
+        const int bad = !sameBits(a, a_ref) + !sameBits(b, b_ref) + !sameBits(single, single_ref);
+        differing += bad;
+        if (bad) {
+          ADD_FAILURE() << rules << " rules, widths [" << width_min << ", " << width_max << "], x = (" << x1 << ", "
+                        << x2 << "): " << a << " vs " << a_ref << ", " << b << " vs " << b_ref << ", " << single
+                        << " vs " << single_ref;
+          return;
+        }
+      }
+    }
+  }
+  std::cout << "[ one-pass against array expressions: " << differing << " of " << compared
+            << " results differ in any bit ]\n";
+}
+
+TEST(Elanfis, OnePassEvaluationIsOnlyTakenWhereItIsExact) {
+  std::mt19937 generator(7);
+  const Elanfis shipped_widths = randomVonMises(30, 10.0, 30.0, generator);
+  const Elanfis too_wide = randomVonMises(30, 300.0, 400.0, generator);  // arguments beyond +-700
+  EXPECT_FALSE(too_wide.onePassEvaluation());
+  // Off the unit square or not a number: the array expressions, whatever the build.
+  for (const auto& [x1, x2] : {std::pair{1.5, 0.0}, std::pair{0.0, -2.0}, std::pair{std::nan(""), 0.0}}) {
+    const double one = shipped_widths.predictOnCircle(x1, x2), ref = shipped_widths.predictOnCircleWithArrays(x1, x2);
+    EXPECT_TRUE(sameBits(one, ref) || (std::isnan(one) && std::isnan(ref))) << x1 << ", " << x2;
+  }
+  Config bell = defaultConfig();
+  bell.elanfis.membership = "bell";
+  const Elanfis bell_rules(drawElanfisPremise(bell.elanfis, 3), Eigen::ArrayXd::Ones(30), Eigen::ArrayXd::Ones(30),
+                           Eigen::ArrayXd::Ones(30));
+  EXPECT_FALSE(bell_rules.onePassEvaluation());
 }
 
 TEST(Elanfis, RealTimePredictionEqualsBatchPrediction) {

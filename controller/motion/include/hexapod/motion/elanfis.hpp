@@ -80,6 +80,17 @@ class Elanfis final : public FunctionApproximator {
   static void predictSharedPremise(const Elanfis& first, const Elanfis& second, double cos_phase,
                                    double sin_phase, double& out_first, double& out_second);
 
+  // predictSharedPremise and predictOnCircle take one pass over the rules
+  // (elanfis.cpp) when onePassEvaluation() and |cos_phase|, |sin_phase| <= 1:
+  // von Mises rules whose exponent arguments stay within +-700, in a build
+  // whose SIMD packet the pass covers. Its result is, to the bit, that of the
+  // Eigen array expressions below, which every other case takes; the tests
+  // compare the two.
+  bool onePassEvaluation() const { return one_pass_evaluation_; }
+  static void predictSharedPremiseWithArrays(const Elanfis& first, const Elanfis& second, double cos_phase,
+                                             double sin_phase, double& out_first, double& out_second);
+  double predictOnCircleWithArrays(double cos_phase, double sin_phase) const;
+
   std::unique_ptr<FunctionApproximator> clone() const override;
   std::string typeName() const override { return "elanfis"; }
   int basisCount() const override { return premise_.rules(); }
@@ -95,12 +106,16 @@ class Elanfis final : public FunctionApproximator {
 
  private:
   void firingStrengths(double x1, double x2, Eigen::ArrayXd& w) const;
+  // The one-pass evaluation (elanfis.cpp) gives the array expressions' result
+  // to the bit for this model and input.
+  bool onePassApplies(double cos_phase, double sin_phase) const;
 
   ElanfisPremise premise_;
   Eigen::ArrayXd center_cos_, center_sin_;  // derived from the centres
   Eigen::ArrayXd scaled_cos_, scaled_sin_;  // h_i cos c_i, h_i sin c_i
   Eigen::ArrayXd p_, q_, r_;                 // consequents
   mutable Eigen::ArrayXd scratch_;           // firing strengths, sized once
+  bool one_pass_evaluation_ = false;             // von Mises, this build, every rule's exponent bounded
 };
 
 }  // namespace hexapod::motion
