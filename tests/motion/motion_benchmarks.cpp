@@ -37,6 +37,25 @@ void BM_ControllerStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerStep)->Arg(10)->Arg(30)->Arg(50);
 
+// Steady walking in each gait at 30 rules (arg: 0 tripod, 1 ripple, 2 wave).
+// Legs on the same phase share one evaluation of the forcing terms, so a
+// tripod (two phases) costs least and wave (six phases) most.
+void BM_ControllerStepSteadyGait(benchmark::State& state) {
+  Config config = withRules(30);
+  config.gait.initial_gait = static_cast<Gait>(state.range(0));
+  const GaitLibrary library = GaitLibrary::train(config);
+  LocomotionController controller(config, library);
+  JointTargets out;
+  CpgOutput cpg;
+  for (int k = 0; k < 500; ++k) controller.step(out, cpg);  // past the start-up ramp
+  for (auto _ : state) {
+    controller.step(out, cpg);
+    benchmark::DoNotOptimize(out);
+  }
+  state.SetLabel(gaitName(static_cast<Gait>(state.range(0))));
+}
+BENCHMARK(BM_ControllerStepSteadyGait)->DenseRange(0, 2);
+
 // The same during a gait transition (two gaits' forcing terms blended).
 void BM_ControllerStepDuringTransition(benchmark::State& state) {
   const Config config = withRules(static_cast<int>(state.range(0)));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "hexapod/kinematics.hpp"
@@ -13,6 +14,9 @@ namespace {
 
 // C1 ramp from 0 to 1: no step in any blended quantity's rate at either end.
 double smoothstep(double s) { return s * s * (3.0 - 2.0 * s); }
+
+// Bitwise, not ==: the same bits give the same forcing terms (0.0 and -0.0 need not).
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 std::array<double, kNumWalkingGaits> oneHot(Gait gait) {
   std::array<double, kNumWalkingGaits> w{};
@@ -129,6 +133,26 @@ void LocomotionController::setStrideScale(double scale) {
   stride_scale_target_ = std::clamp(scale, 0.0, kMaxStrideScale);
 }
 
+std::array<double, 2> LocomotionController::blendedForcing(double phase) const {
+  const double cos_phase = std::cos(phase), sin_phase = std::sin(phase);
+  std::array<double, 2> forcing{};
+  for (int g = 0; g < kNumWalkingGaits; ++g) {
+    const double w = current_.forcing_weight[g];
+    if (w == 0.0) continue;
+    std::array<double, 2> f{};
+    if (shared_premise_[g]) {
+      Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
+                                    static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
+                                    sin_phase, f[kHip], f[kKnee]);
+    } else {
+      for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
+    }
+    forcing[kHip] += w * f[kHip];
+    forcing[kKnee] += w * f[kKnee];
+  }
+  return forcing;
+}
+
 void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   if (progress_ < 1.0) {
     progress_ = std::min(1.0, progress_ + dt_ / duration_s_);
@@ -153,28 +177,21 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   // Sub-steps keep every DMP step within the trained one (Eq 3.3-3.6; rhythmic_dmp.hpp).
   const int substeps = substepsPerTick(dt_, tau, trained_step_);
   const double dt_sub = dt_ / substeps;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    for (int s = 0; s < substeps; ++s) {
+  // Each leg's DMPs step on their own, so sub-step by sub-step over the legs
+  // is the same arithmetic as leg by leg; it lets legs on the same phase (a
+  // tripod's three legs in steady walking) share one evaluation of the forcing
+  // terms, which depend on the phase alone within a tick.
+  LegArray phase{};
+  std::array<std::array<double, 2>, kNumLegs> forcing{};
+  for (int s = 0; s < substeps; ++s) {
+    for (int leg = 0; leg < kNumLegs; ++leg) {
       // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
-      const double phase = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * phase_rate_[leg];
-      const double cos_phase = std::cos(phase), sin_phase = std::sin(phase);
-      std::array<double, 2> forcing{};
-      for (int g = 0; g < kNumWalkingGaits; ++g) {
-        const double w = current_.forcing_weight[g];
-        if (w == 0.0) continue;
-        std::array<double, 2> f{};
-        if (shared_premise_[g]) {
-          Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
-                                        static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
-                                        sin_phase, f[kHip], f[kKnee]);
-        } else {
-          for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
-        }
-        forcing[kHip] += w * f[kHip];
-        forcing[kKnee] += w * f[kKnee];
-      }
+      phase[leg] = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * phase_rate_[leg];
+      int same = 0;
+      while (same < leg && !sameBits(phase[same], phase[leg])) ++same;
+      forcing[leg] = same < leg ? forcing[same] : blendedForcing(phase[leg]);
       for (int joint : {kHip, kKnee}) {
-        stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[joint], dt_sub,
+        stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[leg][joint], dt_sub,
                                  dmp_[2 * leg + joint]);
       }
     }

@@ -87,6 +87,8 @@ class LocomotionController {
     double duty_factor = 0;
   };
   Blend blendAt(double weight) const;
+  // The current blend of the gaits' hip and knee forcing terms at a phase.
+  std::array<double, 2> blendedForcing(double phase) const;
   void startTransition(const Blend& target, double duration_s);
 
   // Model: fixed at construction.
