@@ -16,6 +16,18 @@ namespace hexapod::sim {
 
 namespace {
 
+// Velocities are error-tested against the position tolerance per millisecond:
+// cvode_atol_m (m) times this (1/s) is their absolute tolerance (m/s).
+constexpr double kVelocityAtolPerPositionAtol = 1e3;
+// CVODE's limit on internal steps per call (one call is one step here).
+constexpr long kMaxInternalStepsPerCall = 20000;
+// Calls of CVode (one internal step each) per physics step before giving up
+// (the step then falls back to the explicit force and is counted).
+constexpr int kMaxCvodeCallsPerStep = 100000;
+// CVODE stops at the stop time to rounding: an end time this far (relative)
+// short of h is a failure.
+constexpr double kStopTimeRelTolerance = 1e-12;
+
 // Force and its derivatives d f / d p and d f / d v (3 x 3, row-major).
 void forceAndJacobian(const GroundParams& g, const FootContact& c, const double p[3],
                       const double v[3], double f[3], double* dfdp, double* dfdv) {
@@ -39,7 +51,7 @@ void forceAndJacobian(const GroundParams& g, const FootContact& c, const double 
     ft[a] = -g.kx_n_per_m * (p[a] - c.anchor[a]) - g.bx_n_s_per_m * v[a];
   }
   const double limit = g.mu * std::max(fn, 0.0);
-  const double mag = std::hypot(ft[0], ft[1]);
+  const double mag = g.mu > 0 ? std::hypot(ft[0], ft[1]) : 0.0;  // without a cone, not needed
   if (g.mu > 0 && mag > limit && mag > 0) {
     // Saturated: f_t = limit * u, u = ft / |ft|.
     const double u[2] = {ft[0] / mag, ft[1] / mag};
@@ -71,6 +83,15 @@ void forceAndJacobian(const GroundParams& g, const FootContact& c, const double 
     dfdp[8] = dfn_dz;
     dfdv[8] = dfn_dvz;
   }
+}
+
+// What the force's Jacobian depends on when there is no friction cone: 0
+// unanchored (no force), 1 anchored, 2 anchored with the normal force clamped
+// at zero (forceAndJacobian's test).
+int contactMode(const GroundParams& g, const FootContact& c, const double p[3], const double v[3]) {
+  if (!c.anchored) return 0;
+  const double fn = -g.ky_n_per_m * p[2] - g.by_n_s_per_m * v[2];
+  return g.clamp_normal && fn < 0 ? 2 : 1;
 }
 
 // LU with partial pivoting of an n x n matrix, n <= 3 kMaxFeet, in place.
@@ -204,10 +225,12 @@ struct GroundForceIntegrator::Solver {
   SmallLu lu;
   std::array<double, SmallLu::kMax> rhs_y{}, kpb{};
   std::array<double, 9 * kMaxFeet> kp{}, kv{};  // the Jacobian's force blocks at the last setup
+  std::array<int, kMaxFeet> modes{};             // the feet's contact modes at the last setup (mu = 0)
   double gamma = 0;
   double h_next = 0;           // CVODE's step size at the end of the last physics step (0: let CVODE estimate)
   bool factored = false;       // false: the mobility or the contacts changed, refactor at the next solve
   int64_t factorisations = 0;  // LU factorisations of S, for the stats
+  long counted_steps = 0, counted_rhs_evals = 0;  // CVODE's counts already in the stats
   Work* work = nullptr;
 
   // CVODE calls no setup for a matrix-embedded solver: each solve reads the
@@ -221,18 +244,36 @@ struct GroundForceIntegrator::Solver {
     N_Vector ycur = nullptr;
     if (CVodeGetCurrentGamma(mem, &g) < 0 || CVodeGetCurrentState(mem, &ycur) < 0) return -1;
     const double* Y = N_VGetArrayPointer(ycur);
-    std::array<double, 9 * kMaxFeet> np, nv;
-    double f[3];
-    for (int i = 0; i < k; ++i) {
-      forceAndJacobian(*w.params, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, &np[9 * i], &nv[9 * i]);
-    }
-    if (factored && g == gamma && std::equal(np.begin(), np.begin() + 9 * k, kp.begin()) &&
-        std::equal(nv.begin(), nv.begin() + 9 * k, kv.begin())) {
-      return 0;
+    const GroundParams& gp = *w.params;
+    if (gp.mu <= 0) {
+      // Without a friction cone each foot's Jacobian blocks are constants of
+      // its mode (unanchored, anchored, anchored with the normal force
+      // clamped): the same modes give the same blocks.
+      bool same = factored && g == gamma;
+      for (int i = 0; i < k; ++i) {
+        const int m = contactMode(gp, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i);
+        same = same && m == modes[i];
+        modes[i] = m;
+      }
+      if (same) return 0;
+      double f[3];
+      for (int i = 0; i < k; ++i) {
+        forceAndJacobian(gp, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, &kp[9 * i], &kv[9 * i]);
+      }
+    } else {
+      std::array<double, 9 * kMaxFeet> np, nv;
+      double f[3];
+      for (int i = 0; i < k; ++i) {
+        forceAndJacobian(gp, (*w.contacts)[w.foot[i]], Y + 3 * i, Y + n3 + 3 * i, f, &np[9 * i], &nv[9 * i]);
+      }
+      if (factored && g == gamma && std::equal(np.begin(), np.begin() + 9 * k, kp.begin()) &&
+          std::equal(nv.begin(), nv.begin() + 9 * k, kv.begin())) {
+        return 0;
+      }
+      std::copy(np.begin(), np.begin() + 9 * k, kp.begin());
+      std::copy(nv.begin(), nv.begin() + 9 * k, kv.begin());
     }
     gamma = g;
-    std::copy(np.begin(), np.begin() + 9 * k, kp.begin());
-    std::copy(nv.begin(), nv.begin() + 9 * k, kv.begin());
     const double g2 = g * g;
     // S = I - A D, D block-diagonal: D_j = gamma Kv_j + gamma^2 Kp_j.
     constexpr int kStride = SmallLu::kMax;
@@ -295,7 +336,7 @@ struct GroundForceIntegrator::Solver {
     return 0;
   }
 
-  Solver(int k_, SUNContext c, Work* work_, const GroundParams& p)
+  Solver(int k_, SUNContext c, Work* work_, const GroundParams& p, VectorKernels kernels)
       : k(k_), ctx(c), work(work_) {
     // State: positions (3k) and velocities (3k). The step's impulse (3k) is a
     // quadrature: integrated by the same BDF steps from the converged states,
@@ -310,13 +351,20 @@ struct GroundForceIntegrator::Solver {
     ytmp = N_VNew_Serial(n, ctx);
     atol = N_VNew_Serial(n, ctx);
     impulse = N_VNew_Serial(3 * k, ctx);
-    for (N_Vector v : {y, ytmp, atol, impulse}) useProjectVectorKernels(v);
+    // CVODE clones its work vectors from these, with their operations.
+    for (N_Vector v : {y, ytmp, atol, impulse}) {
+      if (kernels == VectorKernels::Project) {
+        useProjectVectorKernels(v);
+      } else if (kernels == VectorKernels::SundialsFused) {
+        N_VEnableFusedOps_Serial(v, SUNTRUE);
+      }
+    }
     N_VConst(0.0, y);
     N_VConst(0.0, ytmp);
     N_VConst(0.0, impulse);
     // m on positions; on velocities the same figure per millisecond (m/s).
     double* at = N_VGetArrayPointer(atol);
-    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : 1e3 * p.cvode_atol_m;
+    for (int i = 0; i < n; ++i) at[i] = i < 3 * k ? p.cvode_atol_m : kVelocityAtolPerPositionAtol * p.cvode_atol_m;
     mem = CVodeCreate(CV_BDF, ctx);
     if (!mem) throw std::runtime_error("CVodeCreate failed");
     check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
@@ -331,7 +379,7 @@ struct GroundForceIntegrator::Solver {
     ls->ops->solve = lsSolve;
     check(CVodeSetLinearSolver(mem, ls, nullptr), "linear solver");
     check(CVodeRootInit(mem, k, root), "root finding");
-    check(CVodeSetMaxNumSteps(mem, 20000), "max steps");
+    check(CVodeSetMaxNumSteps(mem, kMaxInternalStepsPerCall), "max steps");
     check(CVodeSetNoInactiveRootWarn(mem), "root warning");
   }
   ~Solver() {
@@ -344,14 +392,14 @@ struct GroundForceIntegrator::Solver {
   }
 };
 
-GroundForceIntegrator::GroundForceIntegrator(const GroundParams& params, int num_feet)
+GroundForceIntegrator::GroundForceIntegrator(const GroundParams& params, int num_feet, VectorKernels kernels)
     : params_(params), num_feet_(num_feet), work_(std::make_unique<Work>()) {
   if (num_feet < 1 || num_feet > kMaxFeet) throw std::invalid_argument("GroundForceIntegrator: num_feet");
   SUNContext ctx = nullptr;
   if (SUNContext_Create(nullptr, &ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
   sundials_context_ = ctx;
   work_->params = &params_;
-  for (int k = 1; k <= num_feet; ++k) solvers_[k] = std::make_unique<Solver>(k, ctx, work_.get(), params_);
+  for (int k = 1; k <= num_feet; ++k) solvers_[k] = std::make_unique<Solver>(k, ctx, work_.get(), params_, kernels);
 }
 
 GroundForceIntegrator::~GroundForceIntegrator() {
@@ -364,8 +412,29 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
                                       std::array<FootContact, kMaxFeet>& contacts, GroundResult& result) {
   ++stats_.steps;
   const int n = std::min(problem.num_feet, num_feet_);
-  Work& w = *work_;
-  w.k = 0;
+  catchCrossingsOfTheRigidBodyStep(problem, n, contacts);
+  selectActiveFeet(problem, h, n, contacts);
+  setBallisticResult(problem, h, n, result);
+  if (work_->k == 0) return;
+  ++stats_.cvode_calls;
+  loadActiveFeet(problem, contacts);
+  Solver& sv = *solvers_[work_->k];
+  bool ok = integrateActiveFeet(sv, h, contacts);
+  addSolverStats(sv);
+  if (ok) ok = storeImpulseAndEndState(sv, h, result);
+  if (!ok) {
+    // Never silently: counted, and the step falls back to the explicit force.
+    ++stats_.cvode_failures;
+    for (int i = 0; i < work_->k; ++i) {
+      const int f = work_->foot[i];
+      groundForce(params_, contacts[f], problem.feet[f].p, problem.feet[f].v, &result.mean_force[3 * f]);
+    }
+  }
+  reanchorSlipsAndSetEndForces(contacts, result);
+}
+
+void GroundForceIntegrator::catchCrossingsOfTheRigidBodyStep(const GroundProblem& problem, int n,
+                                                             std::array<FootContact, kMaxFeet>& contacts) {
   for (int i = 0; i < n; ++i) {
     const FootPointState& s = problem.feet[i];
     FootContact& c = contacts[i];
@@ -385,15 +454,27 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
       c.anchored = false;
       ++stats_.late_liftoffs;
     }
-    // An unanchored foot moves ballistically in the sub-model; it needs CVODE
-    // only if it can reach the ground within the step.
+  }
+}
+
+void GroundForceIntegrator::selectActiveFeet(const GroundProblem& problem, double h, int n,
+                                             const std::array<FootContact, kMaxFeet>& contacts) {
+  // An unanchored foot moves ballistically in the sub-model; it needs CVODE
+  // only if it can reach the ground within the step (falling at least as
+  // fast as it does now, under the step's downward acceleration).
+  Work& w = *work_;
+  w.k = 0;
+  for (int i = 0; i < n; ++i) {
+    const FootPointState& s = problem.feet[i];
     const double az = std::min(problem.accel_ext[3 * i + 2], 0.0);
     const double z_end = s.p[2] + std::min(s.v[2], 0.0) * h + 0.5 * az * h * h;
-    if (c.anchored || z_end < 0) w.foot[w.k++] = i;
+    if (contacts[i].anchored || z_end < 0) w.foot[w.k++] = i;
   }
+}
 
+void GroundForceIntegrator::setBallisticResult(const GroundProblem& problem, double h, int n, GroundResult& result) {
   for (int i = 0; i < 3 * kMaxFeet; ++i) result.mean_force[i] = result.end_force[i] = 0;
-  for (int i = 0; i < n; ++i) {  // default: ballistic end state
+  for (int i = 0; i < n; ++i) {
     const FootPointState& s = problem.feet[i];
     for (int a = 0; a < 3; ++a) {
       const double acc = problem.accel_ext[3 * i + a];
@@ -401,9 +482,12 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
       result.end_state[i].v[a] = s.v[a] + acc * h;
     }
   }
-  if (w.k == 0) return;
-  ++stats_.cvode_calls;
+}
 
+void GroundForceIntegrator::loadActiveFeet(const GroundProblem& problem, std::array<FootContact, kMaxFeet>& contacts) {
+  // The active feet's block of the mobility and free acceleration, and their
+  // states as CVODE's initial state: positions (3k), then velocities (3k).
+  Work& w = *work_;
   const int k = w.k, n3 = 3 * k;
   for (int r = 0; r < n3; ++r) {
     const int fr = 3 * w.foot[r / 3] + r % 3;
@@ -411,9 +495,7 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     for (int c = 0; c < n3; ++c) w.A[r * n3 + c] = problem.A(fr, 3 * w.foot[c / 3] + c % 3);
   }
   w.contacts = &contacts;
-
-  Solver& sv = *solvers_[k];
-  double* Y = N_VGetArrayPointer(sv.y);
+  double* Y = N_VGetArrayPointer(solvers_[k]->y);
   for (int i = 0; i < k; ++i) {
     const FootPointState& s = problem.feet[w.foot[i]];
     for (int a = 0; a < 3; ++a) {
@@ -421,106 +503,111 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
       Y[n3 + 3 * i + a] = s.v[a];
     }
   }
+}
 
-  auto setDirections = [&]() {
-    for (int i = 0; i < k; ++i) sv.direction[i] = contacts[w.foot[i]].anchored ? +1 : -1;
-    CVodeSetRootDirection(sv.mem, sv.direction.data());
-  };
-
-  // One internal BDF step at a time (roots are handled as they come); stop
-  // exactly at h.
+// CVODE restarted at t0 from the state in sv.y and the impulse in sv.impulse
+// (its BDF history dropped), to stop at t_stop, looking for the roots in the
+// directions the contacts give: an unanchored foot's height crossing zero
+// downwards, an anchored foot's upwards.
+bool GroundForceIntegrator::restartSolver(Solver& sv, double t0, double t_stop, double first_step,
+                                          const std::array<FootContact, kMaxFeet>& contacts) {
   ++stats_.reinits;
+  addSolverStats(sv);
+  for (int i = 0; i < sv.k; ++i) sv.direction[i] = contacts[work_->foot[i]].anchored ? +1 : -1;
+  const bool ok = CVodeSetInitStep(sv.mem, first_step) >= 0 && CVodeReInit(sv.mem, t0, sv.y) >= 0 &&
+                  CVodeQuadReInit(sv.mem, sv.impulse) >= 0 && CVodeSetStopTime(sv.mem, t_stop) >= 0;
+  sv.counted_steps = sv.counted_rhs_evals = 0;  // CVodeReInit resets CVODE's counts
+  CVodeSetRootDirection(sv.mem, sv.direction.data());
+  return ok;
+}
+
+bool GroundForceIntegrator::integrateActiveFeet(Solver& sv, double h, std::array<FootContact, kMaxFeet>& contacts) {
   sv.factored = false;  // a new mobility
+  N_VConst(0.0, sv.impulse);
   // Start with the step size CVODE had reached at the end of the last
   // physics step on this system (the dynamics change little from one step to
   // the next) instead of its estimate from scratch; CVODE shrinks it if the
   // error test fails.
-  N_VConst(0.0, sv.impulse);
-  bool ok = CVodeSetInitStep(sv.mem, std::min(sv.h_next, h)) >= 0 && CVodeReInit(sv.mem, 0.0, sv.y) >= 0 &&
-            CVodeQuadReInit(sv.mem, sv.impulse) >= 0 && CVodeSetStopTime(sv.mem, h) >= 0;
-  setDirections();
+  bool ok = restartSolver(sv, 0.0, h, std::min(sv.h_next, h), contacts);
   bool rooted = false;
   double t = 0;
-  for (int guard = 0; ok && t < h && guard < 100000; ++guard) {
+  // One internal BDF step at a time (roots are handled as they come); CVODE
+  // stops exactly at h.
+  for (int call = 0; ok && t < h && call < kMaxCvodeCallsPerStep; ++call) {
     const int flag = CVode(sv.mem, h, sv.y, &t, CV_ONE_STEP);
     if (flag < 0) {
       ok = false;
-      break;
-    }
-    if (flag == CV_ROOT_RETURN) {
-      CVodeGetRootInfo(sv.mem, sv.roots.data());
-      for (int i = 0; i < k; ++i) {
-        if (sv.roots[i] == 0) continue;
-        FootContact& c = contacts[w.foot[i]];
-        if (!c.anchored && sv.roots[i] < 0) {
-          c.anchored = true;
-          c.anchor[0] = Y[3 * i];
-          c.anchor[1] = Y[3 * i + 1];
-          ++stats_.touchdowns;
-        } else if (c.anchored && sv.roots[i] > 0) {
-          c.anchored = false;
-          ++stats_.liftoffs;
-        }
-      }
-      // The force law changed: restart the BDF history from here, the first
-      // step size estimated afresh.
-      ++stats_.reinits;
+    } else if (flag == CV_ROOT_RETURN) {
       rooted = true;
-      // The impulse so far carries over.
-      double tq = 0;
-      if (CVodeGetQuad(sv.mem, &tq, sv.impulse) < 0 || CVodeSetInitStep(sv.mem, 0.0) < 0 ||
-          CVodeReInit(sv.mem, t, sv.y) < 0 || CVodeQuadReInit(sv.mem, sv.impulse) < 0 ||
-          CVodeSetStopTime(sv.mem, h) < 0) {
-        ok = false;
-        break;
-      }
-      setDirections();
+      double t_quad = 0;
+      ok = toggleContactsAtRoots(sv, contacts) && CVodeGetQuad(sv.mem, &t_quad, sv.impulse) >= 0 &&
+           // The force law changed: the BDF history restarts from here (the
+           // impulse so far carries over), its first step estimated afresh.
+           restartSolver(sv, t, h, 0.0, contacts);
     }
   }
-  if (ok && t < h * (1 - 1e-12)) ok = false;
-  {
-    double hcur = 0;
-    sv.h_next = ok && !rooted && CVodeGetCurrentStep(sv.mem, &hcur) >= 0 ? hcur : 0.0;
-  }
-  {
-    long ns = 0, nf = 0, nj = 0, nsetup = 0;
-    (void)nsetup;
-    stats_.lu_setups += sv.factorisations;
-    sv.factorisations = 0;
-    CVodeGetNumSteps(sv.mem, &ns);
-    CVodeGetNumRhsEvals(sv.mem, &nf);
-    CVodeGetNumJacEvals(sv.mem, &nj);
-    stats_.internal_steps += ns;
-    stats_.rhs_evals += nf;
-    stats_.jac_evals += nj;
-  }
+  ok = ok && t >= h * (1 - kStopTimeRelTolerance);
+  double h_last = 0;
+  sv.h_next = ok && !rooted && CVodeGetCurrentStep(sv.mem, &h_last) >= 0 ? h_last : 0.0;
+  return ok;
+}
 
-  if (ok) {
-    double tq = 0;
-    ok = CVodeGetQuad(sv.mem, &tq, sv.impulse) >= 0;
-  }
-  if (ok) {
-    const double* Q = N_VGetArrayPointer(sv.impulse);
-    for (int i = 0; i < k; ++i) {
-      const int f = w.foot[i];
-      for (int a = 0; a < 3; ++a) {
-        result.mean_force[3 * f + a] = Q[3 * i + a] / h;
-        result.end_state[f].p[a] = Y[3 * i + a];
-        result.end_state[f].v[a] = Y[n3 + 3 * i + a];
-      }
-    }
-  } else {
-    // Never silently: counted, and the step falls back to the explicit force.
-    ++stats_.cvode_failures;
-    for (int i = 0; i < k; ++i) {
-      const int f = w.foot[i];
-      groundForce(params_, contacts[f], problem.feet[f].p, problem.feet[f].v, &result.mean_force[3 * f]);
+bool GroundForceIntegrator::toggleContactsAtRoots(Solver& sv, std::array<FootContact, kMaxFeet>& contacts) {
+  if (CVodeGetRootInfo(sv.mem, sv.roots.data()) < 0) return false;
+  const double* Y = N_VGetArrayPointer(sv.y);
+  for (int i = 0; i < sv.k; ++i) {
+    if (sv.roots[i] == 0) continue;
+    FootContact& c = contacts[work_->foot[i]];
+    if (!c.anchored && sv.roots[i] < 0) {
+      c.anchored = true;  // touchdown: anchored at the root's (x, y)
+      c.anchor[0] = Y[3 * i];
+      c.anchor[1] = Y[3 * i + 1];
+      ++stats_.touchdowns;
+    } else if (c.anchored && sv.roots[i] > 0) {
+      c.anchored = false;
+      ++stats_.liftoffs;
     }
   }
+  return true;
+}
 
-  // End-of-step force and Coulomb re-anchoring.
-  for (int i = 0; i < k; ++i) {
+void GroundForceIntegrator::addSolverStats(Solver& sv) {
+  // CVODE counts from its last (re)initialisation: this adds what it counted
+  // since the last call, before each CVodeReInit (which resets the counts)
+  // and at the end of the step.
+  long steps = 0, rhs = 0;
+  CVodeGetNumSteps(sv.mem, &steps);
+  CVodeGetNumRhsEvals(sv.mem, &rhs);
+  stats_.internal_steps += steps - sv.counted_steps;
+  stats_.rhs_evals += rhs - sv.counted_rhs_evals;
+  sv.counted_steps = steps;
+  sv.counted_rhs_evals = rhs;
+  stats_.lu_setups += sv.factorisations;
+  sv.factorisations = 0;
+}
+
+bool GroundForceIntegrator::storeImpulseAndEndState(Solver& sv, double h, GroundResult& result) {
+  double t_quad = 0;
+  if (CVodeGetQuad(sv.mem, &t_quad, sv.impulse) < 0) return false;
+  const Work& w = *work_;
+  const int n3 = 3 * w.k;
+  const double* Q = N_VGetArrayPointer(sv.impulse);
+  const double* Y = N_VGetArrayPointer(sv.y);
+  for (int i = 0; i < w.k; ++i) {
     const int f = w.foot[i];
+    for (int a = 0; a < 3; ++a) {
+      result.mean_force[3 * f + a] = Q[3 * i + a] / h;
+      result.end_state[f].p[a] = Y[3 * i + a];
+      result.end_state[f].v[a] = Y[n3 + 3 * i + a];
+    }
+  }
+  return true;
+}
+
+void GroundForceIntegrator::reanchorSlipsAndSetEndForces(std::array<FootContact, kMaxFeet>& contacts,
+                                                         GroundResult& result) {
+  for (int i = 0; i < work_->k; ++i) {
+    const int f = work_->foot[i];
     FootContact& c = contacts[f];
     const FootPointState& e = result.end_state[f];
     if (c.anchored && params_.mu > 0 && params_.kx_n_per_m > 0) {

@@ -279,7 +279,7 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundPro
   footMobility(tau, std::array<double, kNumJoints>{}, problem);
 }
 
-void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
+void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& pd_mass,
                             GroundProblem& problem) const {
   using Vec3 = Eigen::Vector3d;
   auto vec = [](const dReal* p) { return Vec3(p[0], p[1], p[2]); };
@@ -347,9 +347,9 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
     // angular a), so M_ll and M_lb are a few dot products, not J^T W J.
     const Vec3 vth = ah.cross(t.c - oh), vsh = ah.cross(s.c - oh), vsk = ak.cross(s.c - ok);
     const Vec3 Ith = t.times(ah), Ish = s.times(ah), Isk = s.times(ak);
-    const double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + damping_h[hip];
+    const double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + pd_mass[hip];
     const double m10 = s.m * vsh.dot(vsk) + ak.dot(Ish);
-    const double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + damping_h[knee];
+    const double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + pd_mass[knee];
     // Joint rows of M's base coupling, linear then angular; its linear part
     // is also the joint's lever on gravity.
     const Vec3 hip_lin = t.m * vth + s.m * vsh, knee_lin = s.m * vsk;

@@ -10,7 +10,7 @@ namespace hexapod::sim {
 Simulation::Simulation(const SimModel& model, WorldOptions options)
     : model_(model),
       world_(std::make_unique<SimWorld>(model, options)),
-      ground_(std::make_unique<GroundForceIntegrator>(model.config.ground, kNumLegs)) {
+      ground_(std::make_unique<GroundForceIntegrator>(model.config.ground, kNumLegs, model.vector_kernels)) {
   for (int j = 0; j < kNumJoints; ++j) segments_[j] = holdSegment(0.0, model.stand_q[j]);
 }
 
@@ -56,7 +56,7 @@ void Simulation::groundStep(double h) {
       problem_.num_feet = kNumLegs;
       for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
       const int64_t m0 = monotonicNs();
-      world_->footMobility(tau_, damping_h_, problem_);  // for the implicit joint damper
+      world_->footMobility(tau_, pd_mass_, problem_);  // for the implicit PD
       mobility_ns_ = monotonicNs() - m0;
       explicitGroundForce(g, problem_, contacts_, result_);
       break;
@@ -64,12 +64,13 @@ void Simulation::groundStep(double h) {
     case GroundModel::Cvode: {
       problem_.num_feet = kNumLegs;
       for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
-      // The mobility and free acceleration with the implicit joint damper
-      // (M + h Kd): the sub-model sees the step's other forces (gravity, joint
-      // torques, the damper) as ODE will, so the ground resists them inside
-      // the step and both end the step with the same foot velocities.
+      // The mobility and free acceleration with the implicit PD (M + pd_mass
+      // on the joints' diagonal): the sub-model sees the step's other forces
+      // (gravity, joint torques, the PD's implicit part) as ODE will, so the
+      // ground resists them inside the step and both end the step with the
+      // same foot velocities.
       const int64_t m0 = monotonicNs();
-      world_->footMobility(tau_, damping_h_, problem_);
+      world_->footMobility(tau_, pd_mass_, problem_);
       mobility_ns_ = monotonicNs() - m0;
       ground_->integrate(problem_, h, contacts_, result_);
       break;
@@ -84,11 +85,12 @@ void Simulation::step() {
   world_->jointState(q, qd);
   const double t = time();
   const double limit = model_.torque_limit_n_m;
-  for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], t, qc[j], qdc[j]);
-  // The PD law kp (q_cmd - q) + kd (qd_cmd - qd_new): the spring at the step's
-  // start (explicit), the damper at the step's end (implicit, qd_new = qd + h
-  // qdd), within the torque limit. A joint whose start-of-step torque is
-  // already at the limit is held there (its damper has no effect).
+  const bool implicit_spring = model_.implicit_pd_spring && model_.ground_model != GroundModel::OdeSoftContact;
+  // The command at the step's end for the implicit spring (backward Euler:
+  // the PD aims at where the segment is when the step ends), at its start for
+  // the explicit one.
+  const double t_cmd = implicit_spring ? t + h : t;
+  for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], t_cmd, qc[j], qdc[j]);
   if (model_.ground_model == GroundModel::OdeSoftContact) {
     // The contact force is inside ODE's step: ODE's hinge motor is the PD,
     // kd (v - qd_new) with v = qd_cmd + kp / kd (q_cmd - q).
@@ -100,22 +102,32 @@ void Simulation::step() {
     }
     world_->setJointMotors(v, kd, limit);
   } else {
+    // The PD law kp (q_cmd - q_new) + kd (qd_cmd - qd_new) at the step's end,
+    // with ODE's update qd_new = qd + h qdd, q_new = q + h qd_new:
+    //   tau = tau0 - (h kd + h^2 kp) qdd,  tau0 = kp (q_cmd - q - h qd) + kd (qd_cmd - qd),
+    // tau0 the PD at the step's end had the joint not accelerated. The qdd
+    // term is a mass on the joint's diagonal (pd_mass_), which the mobility
+    // and the joint accelerations include. The explicit spring (the damper
+    // alone implicit): tau0 = kp (q_cmd - q) + kd (qd_cmd - qd), mass h kd. A
+    // joint whose tau0 is already beyond the limit is held there (mass 0).
     for (int j = 0; j < kNumJoints; ++j) {
-      const double tau0 = model_.kp[j] * (qc[j] - q[j]) + model_.kd[j] * (qdc[j] - qd[j]);
+      const double kp = model_.kp[j], kd = model_.kd[j];
+      const double q_end = implicit_spring ? q[j] + h * qd[j] : q[j];
+      const double tau0 = kp * (qc[j] - q_end) + kd * (qdc[j] - qd[j]);
       const bool saturated = std::abs(tau0) > limit;
       tau_[j] = saturated ? std::clamp(tau0, -limit, limit) : tau0;
-      damping_h_[j] = saturated ? 0.0 : h * model_.kd[j];
+      pd_mass_[j] = saturated ? 0.0 : h * kd + (implicit_spring ? h * h * kp : 0.0);
     }
   }
   const int64_t t1 = monotonicNs();
   groundStep(h);
   if (model_.ground_model != GroundModel::OdeSoftContact) {
-    // The damper's torque at the step's end, from the joint accelerations under
-    // the ground force just found: tau = tau0 - h kd qdd.
+    // The PD's torque at the step's end, from the joint accelerations under
+    // the ground force just found: tau = tau0 - pd_mass qdd.
     std::array<double, kNumJoints> qdd;
     world_->jointAccelerations(result_.mean_force, qdd);
     for (int j = 0; j < kNumJoints; ++j) {
-      if (damping_h_[j] > 0) tau_[j] = std::clamp(tau_[j] - damping_h_[j] * qdd[j], -limit, limit);
+      if (pd_mass_[j] > 0) tau_[j] = std::clamp(tau_[j] - pd_mass_[j] * qdd[j], -limit, limit);
     }
     for (int leg = 0; leg < kNumLegs; ++leg) {
       const double* f = &result_.mean_force[3 * leg];

@@ -71,3 +71,10 @@ add_executable(test_simulator_falls test_falls.cpp)
 target_include_directories(test_simulator_falls PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_simulator_falls PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
 gtest_discover_tests(test_simulator_falls PROPERTIES LABELS integration)
+
+# Nothing allocates in the step loop (operator new and malloc counted).
+add_executable(test_simulator_allocations test_allocations.cpp ${PROJECT_SOURCE_DIR}/tests/controller/allocation_counter.cpp)
+target_include_directories(test_simulator_allocations PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
+target_link_libraries(test_simulator_allocations PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+gtest_discover_tests(test_simulator_allocations PROPERTIES LABELS integration)
+

@@ -2,11 +2,15 @@
 // driven by the motion library's controller in-process, standing, an open-loop
 // hip swing): physics steps per
 // second, the real-time factor, and where a step's time goes (ODE against the
-// ground-force integration). Run: build/<preset>/bin/bench_simulator
+// ground-force integration). real_time_factor is per CPU second (Google
+// Benchmark's rate), real_time_factor_wall per wall-clock second. Run:
+// build/<preset>/bin/bench_simulator
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 #include <map>
+#include <utility>
 
 #include "hexapod/sim/simulation.hpp"
 #include "tripod_drive.hpp"
@@ -14,13 +18,15 @@
 namespace hexapod::sim {
 namespace {
 
-const SimModel& model(const std::string& ground) {
-  static std::map<std::string, SimModel> models;
-  auto it = models.find(ground);
+const SimModel& model(const std::string& ground, VectorKernels kernels = VectorKernels::Project) {
+  static std::map<std::pair<std::string, VectorKernels>, SimModel> models;
+  auto it = models.find({ground, kernels});
   if (it == models.end()) {
     Config c = loadConfig(defaultConfigPath());
     c.ground.model = ground;
-    it = models.emplace(ground, SimModel::fromConfig(c)).first;
+    SimModel m = SimModel::fromConfig(c);
+    m.vector_kernels = kernels;
+    it = models.emplace(std::make_pair(ground, kernels), m).first;
   }
   return it->second;
 }
@@ -39,8 +45,9 @@ void swingTargets(const SimModel& m, double t, std::array<double, kNumJoints>& q
 
 enum class Drive { Stand, Swing, Tripod };
 
-void runSteps(benchmark::State& state, const std::string& ground, Drive drive) {
-  const SimModel& m = model(ground);
+void runSteps(benchmark::State& state, const std::string& ground, Drive drive,
+              VectorKernels kernels = VectorKernels::Project) {
+  const SimModel& m = model(ground, kernels);
   Simulation sim(m);
   std::unique_ptr<motion::LocomotionController> ctl;
   if (drive == Drive::Tripod) {
@@ -69,17 +76,20 @@ void runSteps(benchmark::State& state, const std::string& ground, Drive drive) {
   const StepTiming before = sim.timing();
   const GroundStats gbefore = sim.groundStats();
   int64_t steps = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     control();
     sim.step();
     ++steps;
   }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const StepTiming& t = sim.timing();
   const GroundStats& g = sim.groundStats();
   const double n = static_cast<double>(t.steps - before.steps);
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
   state.counters["real_time_factor"] =
       benchmark::Counter(static_cast<double>(steps) * m.physics_dt_s, benchmark::Counter::kIsRate);
+  state.counters["real_time_factor_wall"] = wall > 0 ? static_cast<double>(steps) * m.physics_dt_s / wall : 0.0;
   state.counters["ode_us"] = (t.ode_ns - before.ode_ns) / n * 1e-3;
   state.counters["ground_us"] = (t.ground_ns - before.ground_ns) / n * 1e-3;
   state.counters["mobility_us"] = (t.mobility_ns - before.mobility_ns) / n * 1e-3;
@@ -102,6 +112,18 @@ BENCHMARK(BM_PhysicsStep_WalkingTripod_Cvode)->Unit(benchmark::kMicrosecond)->Mi
 BENCHMARK(BM_PhysicsStep_Standing_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 BENCHMARK(BM_PhysicsStep_Swinging_Cvode)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 BENCHMARK(BM_PhysicsStep_Standing_OdeSoftContact)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+
+// The walking tripod with SUNDIALS's own serial vector kernels instead of the
+// project's (nvector_kernels.hpp), with its fused operations on and off: the
+// comparison that keeps the project's kernels (docs/simulator.md, Benchmark).
+void BM_TripodStep_SundialsFusedVectorKernels(benchmark::State& s) {
+  runSteps(s, "cvode", Drive::Tripod, VectorKernels::SundialsFused);
+}
+void BM_TripodStep_SundialsVectorKernels(benchmark::State& s) {
+  runSteps(s, "cvode", Drive::Tripod, VectorKernels::Sundials);
+}
+BENCHMARK(BM_TripodStep_SundialsFusedVectorKernels)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+BENCHMARK(BM_TripodStep_SundialsVectorKernels)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
 // The ground-force unit alone: one foot dropped and resting, one step per iteration.
 void BM_GroundForce_OneFoot(benchmark::State& state) {

@@ -81,5 +81,17 @@ TEST(Determinism, StatesAreBitIdenticalWhereverTheHeapAndStackPutTheData) {
   EXPECT_EQ(layouts, (test::kHeapShiftEnd / test::kHeapShiftStep) * (test::kStackShiftEnd / test::kStackShiftStep));
 }
 
+// The project's N_Vector kernels (nvector_kernels.hpp) do SUNDIALS's serial
+// kernels' arithmetic in the same order: the same states to the last bit as
+// SUNDIALS's own kernels, with and without its fused operations.
+TEST(Determinism, ProjectVectorKernelsGiveTheStatesOfSundialsOwn) {
+  SimModel model = SimModel::fromConfig(loadConfig(defaultConfigPath()));
+  const auto project = swingHips(model);
+  model.vector_kernels = VectorKernels::SundialsFused;
+  EXPECT_EQ(-1, firstDifference(project, swingHips(model)));
+  model.vector_kernels = VectorKernels::Sundials;
+  EXPECT_EQ(-1, firstDifference(project, swingHips(model)));
+}
+
 }  // namespace
 }  // namespace hexapod::sim

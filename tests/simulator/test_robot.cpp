@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <vector>
 
 #include "hexapod/kinematics.hpp"
 #include "hexapod/sim/simulation.hpp"
@@ -195,13 +196,19 @@ TEST(RobotStanding, ExplicitGroundForceAt1msDoesNotStand) {
 }
 
 // PD step response of one hip, body welded in the air, through the configured
-// interpolation. Spec (docs/simulator.md): 10-90 % rise <= 40 ms, overshoot
-// <= 15 %, within 5 % of the step around the target from 0.25 s on,
-// steady-state error <= 0.01 rad (gravity on a PD without integral action
-// leaves about 3 % of this step).
-TEST(JointControl, HipStepResponseMeetsTheSpec) {
-  const Config cfg = defaultConfig();
-  const SimModel model = SimModel::fromConfig(cfg);
+// interpolation: the hip's angle after every physics step, and the figures of
+// the spec (docs/simulator.md): 10-90 % rise <= 40 ms, overshoot <= 15 %,
+// within 5 % of the step around the target from 0.25 s on, steady-state error
+// <= 0.01 rad (gravity on a PD without integral action leaves about 3 % of
+// this step).
+struct StepResponse {
+  std::vector<double> t, q;  // s, rad: after each physics step
+  double rise = -1, overshoot = 0, settling = 0, steady_error = 0;
+  double final_range = 0;    // rad, the hip's range over the last 0.1 s
+  double knee_final_range = 0;  // rad, the same leg's knee's
+};
+
+StepResponse hipStepResponse(SimModel model, double seconds = 0.5) {
   WorldOptions opt;
   opt.fixed_base = true;
   Simulation sim(model, opt);
@@ -212,27 +219,98 @@ TEST(JointControl, HipStepResponseMeetsTheSpec) {
   std::array<double, kNumJoints> target = model.stand_q, zero{};
   target[joint] = q0 + step;
   sim.setTargets(target, zero);
-  double t10 = -1, t90 = -1, peak = 0, t_settle = 0;
+  StepResponse r;
+  double t10 = -1, t90 = -1, peak = 0, lo = 1e9, hi = -1e9, klo = 1e9, khi = -1e9;
   std::array<double, kNumJoints> q, qd;
-  const int n = static_cast<int>(0.5 / model.physics_dt_s);
+  const int n = static_cast<int>(std::lround(seconds / model.physics_dt_s));
   for (int i = 1; i <= n; ++i) {
     sim.step();
     sim.world().jointState(q, qd);
     const double y = (q[joint] - q0) / step, t = sim.time();
+    r.t.push_back(t);
+    r.q.push_back(q[joint]);
     if (t10 < 0 && y >= 0.1) t10 = t;
     if (t90 < 0 && y >= 0.9) t90 = t;
     peak = std::max(peak, y);
-    if (std::abs(y - 1) > 0.05) t_settle = t;
+    if (std::abs(y - 1) > 0.05) r.settling = t;
+    if (t > seconds - 0.1) {
+      lo = std::min(lo, q[joint]);
+      hi = std::max(hi, q[joint]);
+      klo = std::min(klo, q[kneeIndex(0)]);
+      khi = std::max(khi, q[kneeIndex(0)]);
+    }
   }
-  const double ss_err = std::abs(q[joint] - target[joint]);
-  std::printf("hip step 0.3 rad: rise 10-90%% %.1f ms, overshoot %.2f%%, 5%% settling %.1f ms, "
-              "steady error %.4f rad\n", 1e3 * (t90 - t10), 100 * (peak - 1), 1e3 * t_settle, ss_err);
-  ASSERT_GT(t10, 0);
-  ASSERT_GT(t90, 0);
-  EXPECT_LE(t90 - t10, 0.040);
-  EXPECT_LE(peak - 1, 0.15);
-  EXPECT_LE(t_settle, 0.25);
-  EXPECT_LE(ss_err, 0.01);
+  if (t10 > 0 && t90 > 0) r.rise = t90 - t10;
+  r.overshoot = peak - 1;
+  r.steady_error = std::abs(q[joint] - target[joint]);
+  r.final_range = hi - lo;
+  r.knee_final_range = khi - klo;
+  return r;
+}
+
+void expectPdSpec(const StepResponse& r, const char* what) {
+  std::printf("%s: hip step 0.3 rad: rise 10-90%% %.1f ms, overshoot %.2f%%, 5%% settling %.1f ms, "
+              "steady error %.4f rad\n", what, 1e3 * r.rise, 100 * r.overshoot, 1e3 * r.settling, r.steady_error);
+  ASSERT_GT(r.rise, 0);
+  EXPECT_LE(r.rise, 0.040);
+  EXPECT_LE(r.overshoot, 0.15);
+  EXPECT_LE(r.settling, 0.25);
+  EXPECT_LE(r.steady_error, 0.01);
+}
+
+TEST(JointControl, HipStepResponseMeetsTheSpec) {
+  expectPdSpec(hipStepResponse(SimModel::fromConfig(defaultConfig())), "explicit spring (shipped)");
+}
+
+TEST(JointControl, ImplicitSpringMeetsTheSpecAtTheConfiguredStep) {
+  SimModel model = SimModel::fromConfig(defaultConfig());
+  model.implicit_pd_spring = true;
+  expectPdSpec(hipStepResponse(model), "implicit spring");
+}
+
+// Both forms of the PD spring are first order in the step and converge to the
+// same motion: at 0.25 ms the hip's step responses agree to 1 % of the step
+// at every instant (at the configured step they differ by more, printed).
+TEST(JointControl, ImplicitSpringMatchesTheExplicitOneAtASmallStep) {
+  Config cfg = defaultConfig();
+  auto largestDifference = [&](double h) {
+    cfg.simulator.physics_dt_s = h;
+    SimModel explicit_model = SimModel::fromConfig(cfg);
+    SimModel implicit_model = explicit_model;
+    implicit_model.implicit_pd_spring = true;
+    const StepResponse a = hipStepResponse(explicit_model), b = hipStepResponse(implicit_model);
+    double d = 0;
+    for (std::size_t i = 0; i < a.q.size(); ++i) d = std::max(d, std::abs(a.q[i] - b.q[i]));
+    return d;
+  };
+  const double configured = cfg.simulator.physics_dt_s;
+  const double small = largestDifference(0.00025), at_configured = largestDifference(configured);
+  std::printf("hip step 0.3 rad, implicit against explicit spring: largest difference %.4f rad at 0.25 ms, "
+              "%.4f rad at %.4g ms\n", small, at_configured, 1e3 * configured);
+  EXPECT_LT(small, 0.01 * 0.3);
+}
+
+// The explicit spring with the implicit damper is stable for
+// kp < (4 I + 2 h kd) / h^2 (I the joint's inertia): at the configured 5 ms and
+// kd 2.5, about 1700 N m/rad for a knee (I ~ 0.004 kg m^2 about its hinge).
+// At kp = 3000 on both joints (the torque limit lifted, so the PD is linear)
+// the explicit spring lets the knee oscillate without bound while the hip
+// steps; the implicit spring is stable at any kp and settles both.
+TEST(JointControl, ImplicitSpringIsStableWhereTheExplicitOneIsNot) {
+  Config cfg = defaultConfig();
+  cfg.joint_control.hip_kp_n_m_per_rad = cfg.joint_control.knee_kp_n_m_per_rad = 3000.0;
+  cfg.joint_control.torque_limit_n_m = 1e6;
+  SimModel model = SimModel::fromConfig(cfg);
+  const StepResponse expl = hipStepResponse(model, 1.0);
+  model.implicit_pd_spring = true;
+  const StepResponse impl = hipStepResponse(model, 1.0);
+  std::printf("kp 3000 at %.4g ms: knee's range over the last 0.1 s explicit %.3g rad, implicit %.3g rad; hip's %.3g, "
+              "%.3g rad; implicit hip error %.4f rad\n", 1e3 * model.physics_dt_s, expl.knee_final_range,
+              impl.knee_final_range, expl.final_range, impl.final_range, impl.steady_error);
+  EXPECT_FALSE(expl.knee_final_range < 0.1);  // NaN counts as unstable
+  EXPECT_LT(impl.knee_final_range, 1e-4);
+  EXPECT_LT(impl.final_range, 1e-4);
+  EXPECT_LT(impl.steady_error, 0.01);
 }
 
 }  // namespace

@@ -6,7 +6,8 @@
 //
 //     p' = v,   v' = a_ext + A F(p, v),
 //
-// with SUNDIALS CVODE (BDF, dense direct solver, analytic Jacobian), locating
+// with SUNDIALS CVODES (BDF, the Newton matrix solved through its Schur
+// complement, analytic Jacobian, the impulse as a quadrature), locating
 // touchdown (z = 0 going down) and lift-off (z = 0 going up) inside the step by
 // CVODE's root finding. It returns the impulse-averaged force of each foot,
 // (1/h) * integral of F dt, which the caller hands to the rigid-body engine as a
@@ -58,9 +59,8 @@ struct GroundStats {
   int64_t late_liftoffs = 0;    // found above ground at a step's start, anchored: released
   int64_t slips = 0;          // Coulomb re-anchorings
   int64_t cvode_failures = 0; // integration errors (the force then falls back to explicit)
-  int64_t internal_steps = 0; // CVODE's own steps, summed
+  int64_t internal_steps = 0; // CVODE's own steps, summed (those before a root's restart too)
   int64_t rhs_evals = 0;      // right-hand side evaluations, summed
-  int64_t jac_evals = 0;      // Jacobian evaluations
   int64_t lu_setups = 0;      // LU factorisations of the Newton matrix (its 3n x 3n Schur complement)
   int64_t reinits = 0;        // CVodeReInit calls (a step's start, a touchdown or lift-off)
 };
@@ -86,11 +86,16 @@ struct GroundResult {
   std::array<FootPointState, kMaxFeet> end_state{};  // the sub-model's foot states at the step's end
 };
 
+// CVODE's vector arithmetic: the project's kernels (nvector_kernels.hpp, the
+// default: measured faster, docs/simulator.md "Benchmark"), or the serial
+// N_Vector's own, with or without its fused operations (for the benchmark).
+enum class VectorKernels { Project, SundialsFused, Sundials };
+
 // Stiff integrator. All CVODE memory is made in the constructor, one solver per
 // possible number of active feet, so integrate() never allocates.
 class GroundForceIntegrator {
  public:
-  GroundForceIntegrator(const GroundParams& params, int num_feet);
+  GroundForceIntegrator(const GroundParams& params, int num_feet, VectorKernels kernels = VectorKernels::Project);
   ~GroundForceIntegrator();
   GroundForceIntegrator(const GroundForceIntegrator&) = delete;
   GroundForceIntegrator& operator=(const GroundForceIntegrator&) = delete;
@@ -107,6 +112,29 @@ class GroundForceIntegrator {
   struct Work;    // the problem as the CVODE callbacks see it
 
  private:
+  // The steps of integrate(), in order.
+  // Feet that ODE's step moved across the ground without the sub-model's root
+  // finder seeing it: anchored (below) or released (above).
+  void catchCrossingsOfTheRigidBodyStep(const GroundProblem& problem, int n,
+                                        std::array<FootContact, kMaxFeet>& contacts);
+  // The feet CVODE integrates: anchored, or able to reach the ground in the step.
+  void selectActiveFeet(const GroundProblem& problem, double h, int n,
+                        const std::array<FootContact, kMaxFeet>& contacts);
+  // No force, every foot ballistic: what the inactive feet keep.
+  void setBallisticResult(const GroundProblem& problem, double h, int n, GroundResult& result);
+  // The active feet's mobility block, free acceleration and initial state.
+  void loadActiveFeet(const GroundProblem& problem, std::array<FootContact, kMaxFeet>& contacts);
+  // CVODE over [0, h], toggling contacts at roots. False if CVODE failed.
+  bool integrateActiveFeet(Solver& sv, double h, std::array<FootContact, kMaxFeet>& contacts);
+  bool restartSolver(Solver& sv, double t0, double t_stop, double first_step,
+                     const std::array<FootContact, kMaxFeet>& contacts);
+  bool toggleContactsAtRoots(Solver& sv, std::array<FootContact, kMaxFeet>& contacts);
+  void addSolverStats(Solver& sv);
+  // The impulse-averaged force and the end state of the active feet.
+  bool storeImpulseAndEndState(Solver& sv, double h, GroundResult& result);
+  // Coulomb re-anchoring of slipping feet, and each active foot's end force.
+  void reanchorSlipsAndSetEndForces(std::array<FootContact, kMaxFeet>& contacts, GroundResult& result);
+
   GroundParams params_;
   int num_feet_;
   GroundStats stats_;

@@ -6,6 +6,7 @@
 #include <array>
 
 #include "hexapod/config.hpp"
+#include "hexapod/sim/ground_force.hpp"
 
 namespace hexapod::sim {
 
@@ -25,6 +26,15 @@ struct SimModel {
   std::array<double, kNumJoints> q_min{}, q_max{};  // rad, joint limits
   std::array<double, kNumJoints> kp{}, kd{};  // PD gains per joint
   double torque_limit_n_m = 0;
+  // The PD spring at the step's end (implicit, as the damper is), the command
+  // taken at the step's end: kp (q_cmd - q_new) with q_new = q + h qd_new.
+  // False (the default, fromConfig): the spring at the step's start. Measured
+  // (docs/simulator.md "Joint control"): it lets no larger step walk (at 10 ms
+  // the ripple falls) and at 5 ms it moves the tuned gaits' touchdown lags
+  // past the walking tests' 10 degrees, so it is not the default.
+  bool implicit_pd_spring = false;
+  // CVODE's vector kernels (ground_force.hpp); the project's by default.
+  VectorKernels vector_kernels = VectorKernels::Project;
   double total_mass_kg = 0;
   double body_start_z_m = 0;      // body centre height at start: feet on the ground + initial drop
 

@@ -63,15 +63,16 @@ class SimWorld {
   // current configuration; and the feet's free acceleration under gravity and
   // the joint torques tau, J M^-1 Q (velocity-product terms neglected).
   void footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const;
-  // The same with an implicit joint damper: damping_h[j] = h kd_j is added to
-  // joint j's diagonal of M (the damper kd (qd_cmd - qd_new) with qd_new = qd + h qdd
-  // is kd (qd_cmd - qd) - h kd qdd: a mass term). Keeps the factorisation for
-  // jointAccelerations().
-  void footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& damping_h,
+  // The same with the implicit PD: pd_mass[j] is added to joint j's diagonal
+  // of M. The damper kd (qd_cmd - qd_new) with qd_new = qd + h qdd is
+  // kd (qd_cmd - qd) - h kd qdd, a mass term h kd; the implicit spring
+  // kp (q_cmd - q_new) with q_new = q + h qd_new adds h^2 kp (Simulation::step).
+  // Keeps the factorisation for jointAccelerations().
+  void footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& pd_mass,
                     GroundProblem& problem) const;
-  // After footMobility: the joint accelerations under tau, the implicit damper
+  // After footMobility: the joint accelerations under tau, the implicit PD
   // and the given constant force on each foot (3 per leg, world):
-  // (M + h Kd) qdd = Q + J^T F.
+  // (M + diag(pd_mass)) qdd = Q + J^T F.
   void jointAccelerations(const std::array<double, 3 * kMaxFeet>& foot_forces,
                           std::array<double, kNumJoints>& qdd) const;
 

@@ -87,7 +87,9 @@ class Simulation {
   std::array<FootContact, kMaxFeet> contacts_{};
   std::array<CubicSegment, kNumJoints> segments_{};
   std::array<double, kNumJoints> tau_{};
-  std::array<double, kNumJoints> damping_h_{};  // h kd per joint this step (0: at the torque limit)
+  // The implicit PD's mass per joint this step: h kd (+ h^2 kp with the
+  // implicit spring); 0 for a joint held at the torque limit.
+  std::array<double, kNumJoints> pd_mass_{};
   std::array<double, 3 * kMaxFeet> grf_{};
   std::array<bool, kNumLegs> loaded_{};
   GroundProblem problem_;
