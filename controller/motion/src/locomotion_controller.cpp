@@ -190,6 +190,8 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
       int same = 0;
       while (same < leg && !sameBits(phase[same], phase[leg])) ++same;
       forcing[leg] = same < leg ? forcing[same] : blendedForcing(phase[leg]);
+    }
+    for (int leg = 0; leg < kNumLegs; ++leg) {
       for (int joint : {kHip, kKnee}) {
         stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[leg][joint], dt_sub,
                                  dmp_[2 * leg + joint]);
