@@ -26,12 +26,7 @@ CPP_HOME = ROOT / "common" / "include" / "hexapod" / "channels.hpp"
 CHANNEL_NAMES = set(constants.CHANNELS) | {constants.RUN_MARK}
 GAIT_NAMES = {"tripod", "ripple", "wave", "stand"}
 # Files that still hold a copy, each with the reason it is not moved yet. Keep this short.
-KNOWN_CPP_COPIES = {
-    # Its kTargetsChannel/kStateChannel/kStatsChannel are the simulator's own
-    # (sim_node.cpp publishes on them); the simulator was being reworked by
-    # another engineer while channels.hpp was made. To do: alias channels::k*.
-    "simulator/include/hexapod/sim/sim_node.hpp",
-}
+KNOWN_CPP_COPIES = set()
 
 
 def python_files():
@@ -123,12 +118,14 @@ def test_no_cpp_source_spells_a_channel_name_out():
     assert not copies, "channel names belong in common/include/hexapod/channels.hpp:\n" + "\n".join(copies)
 
 
-@pytest.mark.parametrize("path", sorted(KNOWN_CPP_COPIES))
-def test_each_known_cpp_copy_is_still_a_copy_and_agrees(path):
-    """An exception that is no longer needed is taken off the list; one that is must agree with the home."""
-    found = {value for _, value in cpp_channel_literals(ROOT / path)}
-    assert found, f"{path} holds no channel name any more: take it off KNOWN_CPP_COPIES"
-    assert found <= set(constants.CHANNELS), f"{path} names a channel the homes do not: {found - set(constants.CHANNELS)}"
+def test_each_known_cpp_copy_is_still_a_copy_and_agrees():
+    """An exception that is no longer needed is taken off the list; one that is must agree with the home.
+    (One test over the list, not one per entry: an empty list is a pass, not a skip.)"""
+    for path in sorted(KNOWN_CPP_COPIES):
+        found = {value for _, value in cpp_channel_literals(ROOT / path)}
+        assert found, f"{path} holds no channel name any more: take it off KNOWN_CPP_COPIES"
+        assert found <= set(constants.CHANNELS), \
+            f"{path} names a channel the homes do not: {found - set(constants.CHANNELS)}"
 
 
 def test_the_cpp_home_and_the_python_home_name_the_same_channels():

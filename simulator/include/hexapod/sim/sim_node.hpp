@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <string>
 
+#include "hexapod/channels.hpp"
 #include "hexapod/periodic_loop.hpp"
 #include "hexapod/sim/simulation.hpp"
 #include "hexapod/sim/target_validation.hpp"
@@ -20,9 +21,9 @@
 
 namespace hexapod::sim {
 
-inline constexpr const char* kTargetsChannel = "HEXAPOD_JOINT_TARGETS";
-inline constexpr const char* kStateChannel = "HEXAPOD_STATE";
-inline constexpr const char* kStatsChannel = "HEXAPOD_SIM_STATS";
+inline constexpr const char* kTargetsChannel = channels::kJointTargets;
+inline constexpr const char* kStateChannel = channels::kState;
+inline constexpr const char* kStatsChannel = channels::kSimStats;
 
 enum class Mode { Lockstep, Realtime };
 
