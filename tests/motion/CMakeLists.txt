@@ -25,4 +25,8 @@ gtest_discover_tests(motion_realtime_test PROPERTIES LABELS unit)
 if(HEXAPOD_BUILD_BENCHMARKS)
   add_executable(motion_benchmarks motion_benchmarks.cpp)
   target_link_libraries(motion_benchmarks PRIVATE hexapod_motion benchmark::benchmark)
+  # Instructions per tick under callgrind, and a bit-for-bit output hash to
+  # compare commits (docs/motion-benchmarks.md).
+  add_executable(motion_tick_driver tick_driver.cpp)
+  target_link_libraries(motion_tick_driver PRIVATE hexapod_motion CLI11::CLI11)
 endif()
