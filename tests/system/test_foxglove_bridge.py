@@ -124,6 +124,9 @@ def _session(ws, seconds, never_read):
 
 
 if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "client":
+    # The client process imports only what it needs; the channel names' one home is light.
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+    from hexapod_tools import constants  # noqa: E402
     client_main(sys.argv[2], sys.argv[3], float(sys.argv[4]), "--never-read" in sys.argv)
     sys.exit(0)
 

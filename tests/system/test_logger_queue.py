@@ -1,7 +1,8 @@
 """lcm-logger loses nothing of a lock-step run while it is kept off the CPU:
 its receive queue is deep (tools/logger_queue), so a logger that falls behind
 catches up instead of dropping. The starvation is made, not waited for: the
-logger of this run is stopped for 40 ms every 120 ms (SIGSTOP/SIGCONT), which
+logger of this run is stopped again and again (SIGSTOP/SIGCONT) for as long as the
+run takes to send about 200 messages, which
 any user may do to their own process.
 
 The control case is the same run with LCM's own queue of 30
@@ -32,15 +33,34 @@ def loggers_of(log_path: Path) -> list:
     return pids
 
 
-def starve(log_path: Path, done: threading.Event, paused_s=0.040, running_s=0.080):
+# Each pause holds back about BURST_MESSAGES messages at the speed the run
+# has, measured from the log's growth while the logger runs, and never more
+# than MAX_PAUSE_S: far more than LCM's queue of 30 (which overflows when the
+# logger drains them at once), and less than the kernel's receive buffer holds
+# (2 MB asked; ~1700 datagrams of this size) even if the stack speeds up to
+# the 40x of a quiet machine during the pause (12000 messages a second). A
+# fixed 40 ms pause did not overflow LCM's queue while a CI run and a build
+# slowed the stack to a few times real time; a 1 s pause after a slow start
+# overflowed the kernel's buffer (428 datagrams, RcvbufErrors).
+BURST_MESSAGES = 200
+MEAN_LOGGED_BYTES = 400    # a logged state, target and CPG message with its event header, on average
+MAX_PAUSE_S = 0.1
+MIN_RATE_B_PER_S = 50e3    # below this the run is starting or ending: no pause
+
+
+def starve(log_path: Path, done: threading.Event, running_s=0.100):
     while not done.is_set():
+        size = log_path.stat().st_size if log_path.exists() else 0
+        time.sleep(running_s)
+        rate = ((log_path.stat().st_size if log_path.exists() else 0) - size) / running_s
+        if rate < MIN_RATE_B_PER_S:
+            continue
         pids = loggers_of(log_path)
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
-        time.sleep(paused_s)
+        time.sleep(min(MAX_PAUSE_S, max(0.02, BURST_MESSAGES * MEAN_LOGGED_BYTES / rate)))
         for pid in pids:
             os.kill(pid, signal.SIGCONT)
-        time.sleep(running_s)
 
 
 def starved_run(out: Path, queue=None):

@@ -9,7 +9,7 @@
  * stopped for 30 ms of every 150 ms (SIGSTOP/SIGCONT): 2 of 2 20 s lock-step
  * runs lost 3-14 states at a time while the kernel's UDP counters showed no
  * drop, so the loss was in that queue; with this library, 0 of 2 lost any.
- * tests/system/test_logger_queue.py repeats it (40 ms of every 120 ms), with
+ * tests/system/test_logger_queue.py repeats it (pauses of ~200 messages), with
  * LCM's queue as the control that must lose. Real-time priority for the logger (root) only makes the
  * starvation rarer; this removes the limit for every user.
  *
