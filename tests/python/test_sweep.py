@@ -265,7 +265,11 @@ def test_ctrl_c_stops_the_runs_and_writes_what_is_done(tmp_path):
     for k in range(4):
         cmd += ["--case", f"c{k}:"]
     before = set(subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split())
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # SIGINT back to its default in the sweep: a suite started in the background by a shell
+    # without job control inherits SIGINT ignored, and Python then never raises
+    # KeyboardInterrupt (the fresh-clone CI run, started so, saw the sweep finish and exit 0).
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     results = tmp_path / "runs" / "results.jsonl"
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
