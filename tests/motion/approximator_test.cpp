@@ -164,7 +164,8 @@ TEST(Elanfis, OnePassEvaluationIsBitIdenticalToTheArrayExpressions) {
 TEST(Elanfis, OnePassEvaluationIsOnlyTakenWhereItIsExact) {
   std::mt19937 generator(7);
   const Elanfis shipped_widths = randomVonMises(30, 10.0, 30.0, generator);
-  const Elanfis too_wide = randomVonMises(30, 300.0, 400.0, generator);  // arguments beyond +-700
+  // h (1 + |cos c| + |sin c|) >= 2 h >= 720: arguments beyond +-700 are possible.
+  const Elanfis too_wide = randomVonMises(30, 360.0, 400.0, generator);
   EXPECT_FALSE(too_wide.onePassEvaluation());
   // Off the unit square or not a number: the array expressions, whatever the build.
   for (const auto& [x1, x2] : {std::pair{1.5, 0.0}, std::pair{0.0, -2.0}, std::pair{std::nan(""), 0.0}}) {
