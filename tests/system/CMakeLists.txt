@@ -70,4 +70,5 @@ hexapod_system_test(logger_queue test_logger_queue.py "" integration)
 hexapod_system_test(foxglove_bridge_realtime test_foxglove_bridge.py test_a_client_gets_every_schema_and_the_states_of_a_realtime_run_and_a_client_that_never_reads_changes_nothing "integration;realtime")
 hexapod_system_test(foxglove_bridge_loopback test_foxglove_bridge.py test_binding_beyond_loopback_needs_allow_remote integration)
 hexapod_system_test(foxglove_bridge_playback test_foxglove_bridge.py test_a_log_played_back_reaches_a_client_whole integration)
-hexapod_system_test(lcm_spy_screenshot test_spy_screenshot.py "" integration)
+# Its traffic is a real-time run, whose deadlines the run checks too: labelled realtime (run alone, steal/load guard).
+hexapod_system_test(lcm_spy_screenshot test_spy_screenshot.py "" "integration;realtime")

@@ -82,11 +82,23 @@ def lockstep(out: Path, build: Path):
 
 
 def physics(log: Path, channel: str) -> list:
-    """The channel's payloads without their wall clock. Both message types
-    start with the type's 8-byte fingerprint and then `int64_t utime`
-    (lcmtypes/*.lcm), so bytes 8..16 are the only ones that may differ."""
+    """The channel's payloads without their wall clock and sequence number, each once. Both
+    message types start with the type's 8-byte fingerprint, then `int64_t utime` and `int64_t
+    seq` (lcmtypes/*.lcm), so bytes 8..24 are the only ones that may differ between builds.
+    A lock-step simulator that waited 0.1 s for targets publishes its state again (same t, new
+    seq; sim_node.cpp), which a loaded machine does at different ticks in the two runs: such a
+    repeat is the same physics and counts once. States or targets of two ticks never have
+    equal bytes (t differs)."""
     import lcm
-    return [e.data[:8] + e.data[16:] for e in lcm.EventLog(str(log), "r") if e.channel == channel]
+    payloads, seen = [], set()
+    for event in lcm.EventLog(str(log), "r"):
+        if event.channel != channel:
+            continue
+        payload = event.data[:8] + event.data[24:]
+        if payload not in seen:
+            seen.add(payload)
+            payloads.append(payload)
+    return payloads
 
 
 def test_a_second_clone_walks_the_same_run_bit_for_bit(second_build):
