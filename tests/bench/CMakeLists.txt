@@ -4,6 +4,7 @@ target_link_libraries(hexapod-lcm-latency PRIVATE hexapod_common hexapod_lcmtype
 # The simulator alone on a recorded target stream (the MuJoCo comparison's other side).
 add_executable(hexapod-sim-replay sim_replay.cpp)
 target_link_libraries(hexapod-sim-replay PRIVATE hexapod_sim)
+target_include_directories(hexapod-sim-replay PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 # The ODE model's bodies, hinges and feet, for the URDF's test (tests/python/test_urdf.py).
 add_executable(hexapod-robot-probe robot_probe.cpp)
 target_link_libraries(hexapod-robot-probe PRIVATE hexapod_sim)

@@ -19,7 +19,6 @@
 // the loop by the wall clock (steady_clock) and by the thread's CPU clock.
 // Prints one JSON line: the real-time factor of each pass is simulated time
 // over wall-clock time.
-#include <time.h>
 
 #include <array>
 #include <chrono>
@@ -30,6 +29,7 @@
 #include <vector>
 
 #include "hexapod/sim/simulation.hpp"
+#include "thread_cpu_time.hpp"
 
 namespace {
 
@@ -42,16 +42,11 @@ void usage(FILE* to) {
                "lock-step does, without LCM, and prints its real-time factor by wall clock as JSON.\n");
 }
 
-double threadCpuS() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace hexapod;
+  using test_support::threadCpuS;
   using namespace hexapod::sim;
   std::string config_path = defaultConfigPath(), targets_path, states_path, commands_path;
   int repeat = 3;

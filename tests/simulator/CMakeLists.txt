@@ -63,6 +63,7 @@ if(HEXAPOD_BUILD_BENCHMARKS)
   # Development probe: a config and step against 1 ms on the walking tripod.
   add_executable(probe_tripod probe_tripod.cpp)
   target_link_libraries(probe_tripod PRIVATE hexapod_sim hexapod_motion)
+  target_include_directories(probe_tripod PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endif()
 
 # A fall is a fall (issue 14, item 5): the body and the leg links on the ground,

@@ -12,18 +12,12 @@
 #include <cstdlib>
 #include <string>
 
+#include "thread_cpu_time.hpp"
 #include "tripod_drive.hpp"
-
-namespace {
-double threadCpuS() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace hexapod;
+  using test_support::threadCpuS;
   using namespace hexapod::sim;
   Config cfg = loadConfig(argc > 1 ? argv[1] : defaultConfigPath());
   if (argc > 2) cfg.simulator.physics_dt_s = std::atof(argv[2]);
