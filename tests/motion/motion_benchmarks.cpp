@@ -22,9 +22,8 @@ Config withRules(int rules) {
   return c;
 }
 
-// One controller step (CPG + 12 DMPs) in steady walking, per rule count.
-void BM_ControllerStep(benchmark::State& state) {
-  const Config config = withRules(static_cast<int>(state.range(0)));
+// Times controller steps in steady walking, past the start-up ramp.
+void timeSteadySteps(benchmark::State& state, const Config& config) {
   const GaitLibrary library = GaitLibrary::train(config);
   LocomotionController controller(config, library);
   JointTargets out;
@@ -35,6 +34,11 @@ void BM_ControllerStep(benchmark::State& state) {
     benchmark::DoNotOptimize(out);
   }
 }
+
+// One controller step (CPG + 12 DMPs) in steady walking, per rule count.
+void BM_ControllerStep(benchmark::State& state) {
+  timeSteadySteps(state, withRules(static_cast<int>(state.range(0))));
+}
 BENCHMARK(BM_ControllerStep)->Arg(10)->Arg(30)->Arg(50);
 
 // Steady walking in each gait at 30 rules (arg: 0 tripod, 1 ripple, 2 wave).
@@ -43,15 +47,7 @@ BENCHMARK(BM_ControllerStep)->Arg(10)->Arg(30)->Arg(50);
 void BM_ControllerStepSteadyGait(benchmark::State& state) {
   Config config = withRules(30);
   config.gait.initial_gait = static_cast<Gait>(state.range(0));
-  const GaitLibrary library = GaitLibrary::train(config);
-  LocomotionController controller(config, library);
-  JointTargets out;
-  CpgOutput cpg;
-  for (int k = 0; k < 500; ++k) controller.step(out, cpg);  // past the start-up ramp
-  for (auto _ : state) {
-    controller.step(out, cpg);
-    benchmark::DoNotOptimize(out);
-  }
+  timeSteadySteps(state, config);
   state.SetLabel(gaitName(static_cast<Gait>(state.range(0))));
 }
 BENCHMARK(BM_ControllerStepSteadyGait)->DenseRange(0, 2);
