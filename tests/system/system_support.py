@@ -31,6 +31,17 @@ def config_with(tmp_dir: Path, edits: dict) -> Path:
     return path
 
 
+def namespace_or_skip(prefix: str):
+    """A private network namespace (netns.Namespace, a context manager): named as root,
+    rootless otherwise; its processes must be started with .cmd(). Skips the test, with
+    the reason, where neither can be made."""
+    import pytest
+    reason = netns.namespace_unavailable()
+    if reason:
+        pytest.skip(reason)
+    return netns.namespace(prefix)
+
+
 def run_command(out_dir: Path, *args) -> list:
     return [sys.executable, "-m", "hexapod_tools", "run", "--out", str(out_dir), *map(str, args)]
 

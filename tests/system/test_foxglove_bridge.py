@@ -137,7 +137,7 @@ import jsonschema  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from system_support import OUT, ROOT, load_log, run, run_command, run_summary  # noqa: E402
+from system_support import OUT, ROOT, load_log, namespace_or_skip, run, run_command, run_summary  # noqa: E402
 
 from hexapod_tools import constants, lcm_jsonschema, logread, netns  # noqa: E402
 
@@ -151,10 +151,7 @@ RUN_S = 10
 
 @pytest.fixture
 def namespace():
-    reason = netns.namespace_unavailable()
-    if reason:
-        pytest.skip(reason)
-    with netns.namespace("hexapod-fox") as ns:
+    with namespace_or_skip("hexapod-fox") as ns:
         yield ns
 
 

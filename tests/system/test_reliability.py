@@ -23,7 +23,7 @@ sys.path.insert(0, str(HERE))
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from system_support import OUT, ROOT, load_log, run, run_summary  # noqa: E402
+from system_support import OUT, ROOT, load_log, namespace_or_skip, run, run_summary  # noqa: E402
 
 from hexapod_tools import constants, netns, paths  # noqa: E402
 
@@ -34,15 +34,6 @@ STATE_FIELDS = ("t", "body_pos", "body_quat", "body_vel", "body_omega", "q", "qd
 
 
 # ---------------------------------------------------------------- harness
-
-def namespace_or_skip():
-    """A private network namespace (netns.Namespace): named as root, rootless otherwise."""
-    import pytest
-    reason = netns.namespace_unavailable()
-    if reason:
-        pytest.skip(reason)
-    return netns.namespace("hexapod-rel")
-
 
 class Proc:
     """A process in the namespace, its output in OUT_DIR/NAME.log. `ip netns
@@ -107,7 +98,7 @@ def logged_namespace(out_dir):
     """A namespace of its own with lcm-logger writing OUT_DIR/hexapod.lcmlog.
     The body stops its processes; the logger is then closed, and the
     namespace deleted however the body ends."""
-    ns = namespace_or_skip()
+    ns = namespace_or_skip("hexapod-rel")
     try:
         logger = start_logger(ns, out_dir)
         yield ns

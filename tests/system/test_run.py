@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from system_support import OUT, ROOT, config_with, load_log, run, run_command, run_summary
+from system_support import OUT, ROOT, config_with, load_log, namespace_or_skip, run, run_command, run_summary
 
 import hexapod  # the build's generated LCM types (system_support puts them on the path)
 from hexapod_tools import constants, logread, metrics, netns
@@ -136,10 +136,7 @@ def test_realtime_overruns_stay_under_one_percent(tmp_path, rate_hz):
 def namespace():
     """A private network namespace: named as root, rootless otherwise; its
     processes must be started with namespace.cmd()."""
-    reason = netns.namespace_unavailable()
-    if reason:
-        pytest.skip(reason)
-    with netns.namespace("hexapod-test") as ns:
+    with namespace_or_skip("hexapod-test") as ns:
         yield ns
 
 

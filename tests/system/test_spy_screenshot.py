@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 
-from system_support import OUT, ROOT, run_command
+from system_support import OUT, ROOT, namespace_or_skip, run_command
 
 from hexapod_tools import constants, netns, paths, schema
 
@@ -190,10 +190,7 @@ def xvfb():
 
 @pytest.fixture
 def namespace():
-    reason = netns.namespace_unavailable()
-    if reason:
-        pytest.skip(reason)
-    with netns.namespace("hexapod-spy") as ns:
+    with namespace_or_skip("hexapod-spy") as ns:
         yield ns
 
 
