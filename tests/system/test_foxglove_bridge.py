@@ -32,7 +32,7 @@ SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 
 # ---- the client (runs as a script inside the namespace) ---------------------------------------
 
-def client_main(url, out_path, seconds, never_read=False):
+def client_main(url, out_path, seconds, never_read=False, in_batches=False):
     from websockets.sync.client import connect
 
     host, port = url.split("//", 1)[1].split(":")
@@ -52,11 +52,11 @@ def client_main(url, out_path, seconds, never_read=False):
             time.sleep(0.1)
     with connect(url, sock=sock, subprotocols=SUBPROTOCOLS, max_size=None,
                  max_queue=1 if never_read else 4096, open_timeout=20) as ws:
-        result = _session(ws, seconds, never_read)
+        result = _session(ws, seconds, never_read, in_batches)
     Path(out_path).write_text(json.dumps(result))
 
 
-def _session(ws, seconds, never_read):
+def _session(ws, seconds, never_read, in_batches=False):
     import struct
 
     from websockets.exceptions import ConnectionClosed
@@ -76,8 +76,14 @@ def _session(ws, seconds, never_read):
                 for ch in op["channels"]:
                     channels[ch["id"]] = ch
     subscriptions = {i + 1: ch for i, ch in enumerate(channels.values())}
-    ws.send(json.dumps({"op": "subscribe",
-                        "subscriptions": [{"id": sid, "channelId": ch["id"]} for sid, ch in subscriptions.items()]}))
+    requests = [{"id": sid, "channelId": ch["id"]} for sid, ch in subscriptions.items()]
+    # in_batches: the way a user's panels subscribe, a few topics at a time, the last batch
+    # 0.6 s after the first: a fixed wait of 0.5 s after the first subscription loses messages.
+    batches = [requests[i::3] for i in range(3)] if in_batches else [requests]
+    for n, batch in enumerate(batches):
+        if n:
+            time.sleep(0.3)
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": batch}))
     result = {"server_info": info, "channels": list(channels.values()), "counts": {}, "samples": {},
               "state_seq": [], "time_messages": 0, "subscribed_at": time.time()}
     stop = time.time() + seconds
@@ -127,7 +133,7 @@ if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "client":
     # The client process imports only what it needs; the channel names' one home is light.
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
     from hexapod_tools import constants  # noqa: E402
-    client_main(sys.argv[2], sys.argv[3], float(sys.argv[4]), "--never-read" in sys.argv)
+    client_main(sys.argv[2], sys.argv[3], float(sys.argv[4]), "--never-read" in sys.argv, "--in-batches" in sys.argv)
     sys.exit(0)
 
 
@@ -321,7 +327,7 @@ def test_a_log_played_back_reaches_a_client_whole(namespace, tmp_path):
     proc = bridge(namespace, "--log", out, "--speed", 1, "--wait-for-client")
     try:
         wait_serving(proc)
-        c = client(namespace, tmp_path / "c.json", 3 + 8)
+        c = client(namespace, tmp_path / "c.json", 3 + 8, "--in-batches")
         output, _ = c.communicate(timeout=60)
         assert c.returncode == 0, output
         bridge_out, _ = proc.communicate(timeout=30)  # ends with the log

@@ -50,7 +50,8 @@ def add_arguments(parser):
                         help="--log: playback rate, 1 = as logged (default), 0 = as fast as possible")
     parser.add_argument("--loop", action="store_true", help="--log: start again at the end")
     parser.add_argument("--wait-for-client", action="store_true",
-                        help="--log: start playing when the first client subscribes")
+                        help="--log: start playing once the first client has subscribed to every topic, "
+                             f"or has subscribed to no new one for {SUBSCRIPTIONS_SETTLE_S:g} s")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1, loopback only)")
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0 picks a free one)")
     parser.add_argument("--allow-remote", action="store_true",
@@ -77,6 +78,10 @@ def is_loopback(host: str) -> bool:
         return False
 
 
+# --wait-for-client: how long without a new subscription counts as a client's full set.
+SUBSCRIPTIONS_SETTLE_S = 1.0
+
+
 class Clients:
     """The server listener: which client subscribes to which topic, and what the bridge offered
     each (callbacks come from the SDK's threads)."""
@@ -87,12 +92,14 @@ class Clients:
         self.offered = {}     # client id -> messages handed to the SDK for it
         self.connected = {}   # client id -> first subscription time
         self.subscribed = threading.Event()
+        self.last_subscription = 0.0  # time.monotonic() of the latest subscription
 
     def on_subscribe(self, client, channel):
         with self.lock:
             self.topics.setdefault(client.id, set()).add(channel.topic)
             self.offered.setdefault(client.id, 0)
             self.connected.setdefault(client.id, time.time())
+            self.last_subscription = time.monotonic()
         self.subscribed.set()
 
     def on_unsubscribe(self, client, channel):
@@ -159,13 +166,28 @@ class Bridge:
                     "clients": self.clients.snapshot()}
 
 
+def _wait_for_subscriptions(bridge, clients) -> bool:
+    """Until every topic has a subscriber, or the subscriptions have settled; False on stop.
+
+    The SDK registers a subscription before it calls on_subscribe, so has_sinks() is exact. A
+    fixed wait after the first subscription is not: on a loaded machine a client's later
+    subscriptions came more than 0.5 s after its first, and it missed the log's first messages."""
+    while not bridge.stop.is_set() and not clients.subscribed.wait(0.1):
+        pass
+    while not bridge.stop.is_set():
+        if all(ch.has_sinks() for ch in bridge.output.all_channels()):
+            return True
+        with clients.lock:
+            quiet = time.monotonic() - clients.last_subscription
+        if quiet >= SUBSCRIPTIONS_SETTLE_S:  # a client that wants only some topics
+            return True
+        bridge.stop.wait(0.02)
+    return False
+
+
 def _play_log(bridge, log, speed, loop, wait_for_client, clients):
-    if wait_for_client:
-        while not bridge.stop.is_set() and not clients.subscribed.wait(0.1):
-            pass
-        # A client subscribes channel by channel: give the rest of its subscriptions a moment.
-        if bridge.stop.wait(0.5):
-            return
+    if wait_for_client and not _wait_for_subscriptions(bridge, clients):
+        return
     while not bridge.stop.is_set():
         reader = logread.EventReader(log, progress=False)
         first, start = None, time.monotonic()

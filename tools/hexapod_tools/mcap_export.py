@@ -93,6 +93,12 @@ class FoxgloveOutput:
                 schema=foxglove.Schema(name=SCENE_UPDATE, encoding=SCHEMA_ENCODING,
                                        data=_dumps(type_schema("SceneUpdate"))))
 
+    def all_channels(self) -> list:
+        out = list(self.channels.values())
+        if self.scene is not None:
+            out += [self.tf, self.scene_channel]
+        return out
+
     def topics(self) -> list:
         out = list(self.channels)
         if self.scene is not None:
