@@ -17,6 +17,10 @@ namespace hexapod {
 
 namespace {
 constexpr int64_t kNsPerS = 1000000000;
+// Stack of the threads a locked process creates. LCM 1.3.1's receive thread
+// keeps its buffers on the heap: in a 20 s lock-step run it touched 12 KiB
+// of its stack (Rss of the mapping in /proc/PID/smaps).
+constexpr size_t kLockedThreadStackBytes = 512 * 1024;
 
 int64_t toNs(const timespec& ts) { return ts.tv_sec * kNsPerS + ts.tv_nsec; }
 
@@ -224,8 +228,22 @@ bool setThreadCpus(const std::vector<int>& cpus) {
   return !cpus.empty() && pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
 }
 
+size_t boundNewThreadStacks() {
+  pthread_attr_t attr;
+  if (pthread_attr_init(&attr) != 0) return 0;
+  const bool set = pthread_attr_setstacksize(&attr, kLockedThreadStackBytes) == 0 &&
+                   pthread_setattr_default_np(&attr) == 0;
+  pthread_attr_destroy(&attr);
+  return set ? kLockedThreadStackBytes : 0;
+}
+
 std::string requestRealtime(int fifo_priority) {
   std::string msg;
+  // MCL_FUTURE faults in and locks every page a thread maps, so each thread
+  // created later (LCM's receive thread) would hold glibc's default 8 MiB
+  // stack resident: 17.6 MB peak for a real-time controller against 9 MB in
+  // lock-step.
+  boundNewThreadStacks();
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     msg = "memory locked";
   } else {

@@ -1,15 +1,36 @@
 #include <gtest/gtest.h>
 
+#include <pthread.h>
 #include <time.h>
 
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hexapod/periodic_loop.hpp"
 
 namespace hexapod {
 namespace {
+
+size_t stackOfANewThread() {
+  size_t bytes = 0;
+  std::thread([&bytes] {
+    pthread_attr_t attr;
+    ASSERT_EQ(pthread_getattr_np(pthread_self(), &attr), 0);
+    ASSERT_EQ(pthread_attr_getstacksize(&attr, &bytes), 0);
+    pthread_attr_destroy(&attr);
+  }).join();
+  return bytes;
+}
+
+// Under mlockall(MCL_FUTURE) a thread's whole stack is resident: the threads a
+// real-time process starts (LCM's receive thread) must not take glibc's 8 MiB.
+TEST(RealtimeMemory, ThreadsCreatedAfterTheBoundTakeItsStack) {
+  const size_t bound = boundNewThreadStacks();
+  ASSERT_EQ(bound, 512u * 1024u);
+  EXPECT_EQ(stackOfANewThread(), bound);
+}
 
 TEST(TimingWindow, PercentilesComeFromTheRecordedSamples) {
   TimingWindow window(1000);

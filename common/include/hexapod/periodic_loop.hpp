@@ -6,6 +6,7 @@
 // a burst of catch-up cycles (../shared/STYLE.md).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -81,9 +82,15 @@ class PeriodicClock {
   int64_t last_compute_ns_ = 0;
 };
 
-// mlockall and SCHED_FIFO where allowed. Returns one line saying what was
-// granted or why it was refused; the caller prints it and carries on.
+// mlockall and SCHED_FIFO where allowed, and a 512 KiB default stack for the
+// threads created afterwards (a locked stack is resident in full). Returns one
+// line saying what was granted or why it was refused; the caller prints it and
+// carries on.
 std::string requestRealtime(int fifo_priority);
+
+// The default stack of threads created from now on (those that do not set
+// their own): 512 KiB instead of glibc's 8 MiB. Returns the size, 0 if refused.
+size_t boundNewThreadStacks();
 
 // For the calling thread only: SCHED_FIFO priority + `steps`, if it runs
 // SCHED_FIFO at all (no-op otherwise). Threads created earlier keep theirs.
