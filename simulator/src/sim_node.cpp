@@ -154,7 +154,7 @@ void SimulatorNode::applyWatchdog(double now_s) {
   bool entered = false;
   const WatchdogState s = watchdog_.update(now_s, entered);
   if (!entered) return;
-  std::fprintf(stderr, "simulator: t=%.3f s: watchdog: %s (no target for %.1f ms)\n", sim_.time(),
+  std::fprintf(stderr, "simulator: t=%.3f s: watchdog: %s (no target for %.3f ms)\n", sim_.time(),
                watchdogName(s), (now_s - watchdog_.lastTargetS()) * 1e3);
   if (s == WatchdogState::Holding) sim_.holdCommand();
   if (s == WatchdogState::Standing) sim_.rampToStand(model_.config.simulator.ramp_to_stand_s);
