@@ -73,6 +73,24 @@ def test_merge_keeps_old_rows_and_replaces_the_measured_ones():
                                                           ("mujoco", "new")]
 
 
+def test_a_merge_keeps_the_last_comparison_beside_the_figures_it_was_measured_with():
+    comp = {"name": "native", "left": "x86-64-v3", "right": "native", "rows": {"tick": "999 ns"}}
+    old = doc([row("tick", measured="1172 ns"), row("rt", measured="old rt")], comparison=comp)
+    new = doc([row("tick", measured="1500 ns")], comparison=None, preamble=[])
+    bench.merge_document(dict(old, preamble=[]), new, "tools/hexapod bench --only tick")
+    text = bench.render(new)
+    assert "| what tick | ≤ 2 µs median | 1500 ns |" in text.split("## The default level")[0]  # the main table: now
+    # The comparison keeps both its columns from its own run, not the new left figure.
+    assert "| what tick | 1172 ns | 999 ns |" in text.split("## The default level against native")[1]
+    # A merge that measured a comparison replaces the old one.
+    fresh = {"name": "native", "left": "x86-64-v3", "right": "native", "rows": {"tick": "888 ns"},
+             "left_rows": {"tick": "1500 ns"}, "date": "2026-12-15 09:00"}
+    again = doc([row("tick", measured="1500 ns")], comparison=fresh, preamble=[])
+    bench.merge_document(dict(old, preamble=[]), again, "tools/hexapod bench --only tick --compare native")
+    text = bench.render(again)
+    assert "| what tick | 1500 ns | 888 ns |" in text and "- measured: 2026-12-15 09:00 (both columns)" in text
+
+
 def test_spread_and_labels():
     assert bench.spread([3.0, 1.0, 2.0], "{:.0f}") == "2 [1–3] (n=3)"
     assert bench.spread([5.0]) == "5"

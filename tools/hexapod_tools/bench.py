@@ -265,10 +265,13 @@ def render(doc: dict) -> str:
                   "commit. Logs replay bit for bit only between builds of one level (docs/determinism.md).",
                   "", f"- left: {comp['left']}", f"- right: {comp['right']}", "",
                   "| what | left | right |", "|---|---|---|"]
-        theirs = comp["rows"]
+        if comp.get("date"):
+            lines[-3:-3] = [f"- measured: {comp['date']} (both columns)"]
+        theirs, ours = comp["rows"], comp.get("left_rows") or {}
         for r in doc["rows"]:
             if r["key"] in theirs:
-                lines.append(f"| {_cell(r['what'])} | {_cell(r['measured'])} | {_cell(theirs[r['key']])} |")
+                left = ours.get(r["key"], r["measured"])
+                lines.append(f"| {_cell(r['what'])} | {_cell(left)} | {_cell(theirs[r['key']])} |")
     if doc.get("notes"):
         lines += ["", "## Notes", ""] + [f"```\n{n}\n```" for n in doc["notes"]]
     return "\n".join(lines) + "\n"
@@ -650,8 +653,10 @@ class Bench:
         comp = None
         if self.compared:
             info, other = self.compared
+            theirs = {r["key"]: r["measured"] for r in other.rows}
             comp = {"name": info.get("isa", "another build"), "left": describe_build(self.build),
-                    "right": describe_build(info), "rows": {r["key"]: r["measured"] for r in other.rows}}
+                    "right": describe_build(info), "rows": theirs, "date": time.strftime("%Y-%m-%d %H:%M"),
+                    "left_rows": {r["key"]: r["measured"] for r in self.rows if r["key"] in theirs}}
             self.notes += other.notes
         return {"command": command, "date": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(),
                 "versions": versions(), "builds": builds, "rows": self.rows,
@@ -693,6 +698,24 @@ def merge_rows(old_rows, new_rows) -> list:
     new = {r["key"]: r for r in new_rows}
     out = [new.pop(r["key"], r) for r in old_rows]
     return out + [r for r in new_rows if r["key"] in new]
+
+
+def merge_document(old: dict, doc: dict, command: str) -> None:
+    """--merge: the last document's rows, sections, notes and comparison, with what was
+    measured now in their place."""
+    doc["rows"] = merge_rows(old.get("rows", []), doc["rows"])
+    titles = {t for t, _ in doc["sections"]}
+    doc["sections"] = [tuple(s) for s in old.get("sections", []) if s[0] not in titles] + doc["sections"]
+    doc["notes"] = old.get("notes", []) + doc["notes"]
+    doc["preamble"] = old.get("preamble", []) + doc["preamble"]
+    doc["builds"] = dict(old.get("builds", {}), **doc["builds"])
+    if doc["comparison"] is None and old.get("comparison"):
+        # A comparison stays with the figures it was measured beside.
+        kept = dict(old["comparison"])
+        if "left_rows" not in kept:
+            kept["left_rows"] = {r["key"]: r["measured"] for r in old.get("rows", []) if r["key"] in kept["rows"]}
+        doc["comparison"] = kept
+    doc["command"] = f"{old.get('command', 'tools/hexapod bench')}` and `{command} --merge"
 
 
 def main(args) -> int:
@@ -740,13 +763,7 @@ def main(args) -> int:
     if args.merge and args.only:
         if sidecar.exists():
             old = json.loads(sidecar.read_text())
-            doc["rows"] = merge_rows(old.get("rows", []), doc["rows"])
-            titles = {t for t, _ in doc["sections"]}
-            doc["sections"] = [tuple(s) for s in old.get("sections", []) if s[0] not in titles] + doc["sections"]
-            doc["notes"] = old.get("notes", []) + doc["notes"]
-            doc["preamble"] = old.get("preamble", []) + doc["preamble"]
-            doc["builds"] = dict(old.get("builds", {}), **doc["builds"])
-            doc["command"] = f"{old.get('command', 'tools/hexapod bench')}` and `{command} --merge"
+            merge_document(old, doc, command)
         out = args.out or default_md
     else:
         out = args.out or (None if args.only else default_md)
