@@ -1,6 +1,7 @@
 """tools/hexapod sweep: its cases, its config edits, its document, and a tiny sweep through the
 real lock-step stack with cases built to fail (a robot too weak to stand, a period the
 controller refuses), which must be marked fail with their reasons; and Ctrl-C."""
+import argparse
 import json
 import math
 import os
@@ -95,6 +96,19 @@ def test_config_field_values_are_written_as_typed_and_unknown_fields_are_refused
     assert sweep.parse_compare("a.c=off,on") == ("a.c", ["off", "on"])
     with pytest.raises(ValueError):
         sweep.parse_compare("a.c=off")
+
+
+def test_a_cases_own_change_wins_over_config_field_and_compare(tmp_path):
+    base = {"simulator": {"physics_dt_s": 0.005}, "gait": {"coupling_k": 2.0}}
+    case = sweep.Case("dt-0p001", "physics step 1 ms", edits={"simulator.physics_dt_s": 0.001})
+    other = sweep.Case("shipped", "the base config, unchanged")
+    args = argparse.Namespace(gait_list=["wave"], compare_key="simulator.physics_dt_s", compare_values=[0.005, 0.002],
+                              duration=20, settle=4, run_timeout=70)
+    jobs = sweep.jobs_for(args, base, {"gait.coupling_k": 1.5}, [case, other], tmp_path)
+    steps = {(j.case.id, j.compare): j.edits["simulator.physics_dt_s"] for j in jobs}
+    assert steps == {("dt-0p001", "0.005"): 0.001, ("dt-0p001", "0.002"): 0.001,
+                     ("shipped", "0.005"): 0.005, ("shipped", "0.002"): 0.002}
+    assert all(j.edits["gait.coupling_k"] == 1.5 for j in jobs)
 
 
 def test_compare_runs_every_case_under_each_value(tmp_path):

@@ -936,10 +936,12 @@ def jobs_for(args, base, fixed, cases, out: Path) -> list:
     for case in cases:
         for gait in args.gait_list:
             for cmp in args.compare_values or [""]:
-                edits = dict(case.edits)
-                edits.update(fixed)
+                # The case's own change wins: a row named "physics step 1 ms" runs at 1 ms
+                # whatever --config-field or --compare set for every run.
+                edits = dict(fixed)
                 if args.compare_key:
                     edits[args.compare_key] = cmp
+                edits.update(case.edits)
                 name = f"{case.id}-{gait}" + (f"-{cmp}" if cmp else "")
                 jobs.append(Job(case, gait, str(cmp), str(out / "runs" / name), edits, args.duration, args.settle,
                                 args.run_timeout))
