@@ -1,20 +1,27 @@
 # hexapod-simulator: the thesis robot in ODE with a stiff CVODE ground force.
-# hexapod_sim is the library (model, ground force, world, LCM node); the
+# hexapod_sim_core is the physics (model, ground force, world, simulation),
+# with no LCM in it: an in-process rollout or a test drives it directly.
+# hexapod_sim adds the LCM node (messages, watchdog, command line); the
 # executable's main only wires it together. docs/simulator.md explains it.
-add_library(hexapod_sim
+add_library(hexapod_sim_core
   src/ground_force.cpp
   src/interpolation.cpp
   src/nvector_kernels.cpp
   src/sim_model.cpp
   src/sim_world.cpp
-  src/simulation.cpp
+  src/simulation.cpp)
+target_include_directories(hexapod_sim_core PUBLIC include)
+target_link_libraries(hexapod_sim_core
+  PUBLIC hexapod_common PkgConfig::ODE Eigen3::Eigen
+  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial_shared)
+
+add_library(hexapod_sim
   src/target_validation.cpp
   src/sim_node.cpp
   src/cli.cpp)
-target_include_directories(hexapod_sim PUBLIC include)
 target_link_libraries(hexapod_sim
-  PUBLIC hexapod_common hexapod_messages hexapod_lcmtypes PkgConfig::ODE Eigen3::Eigen
-  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial_shared CLI11::CLI11)
+  PUBLIC hexapod_sim_core hexapod_messages hexapod_lcmtypes
+  PRIVATE CLI11::CLI11)
 
 add_executable(hexapod-simulator app/main.cpp)
 target_link_libraries(hexapod-simulator PRIVATE hexapod_sim)

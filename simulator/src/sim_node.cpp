@@ -10,6 +10,12 @@
 
 namespace hexapod::sim {
 
+static_assert(static_cast<int8_t>(WatchdogState::Waiting) == loop_stats_t::WATCHDOG_WAITING &&
+                  static_cast<int8_t>(WatchdogState::Ok) == loop_stats_t::WATCHDOG_OK &&
+                  static_cast<int8_t>(WatchdogState::Holding) == loop_stats_t::WATCHDOG_HOLDING &&
+                  static_cast<int8_t>(WatchdogState::Standing) == loop_stats_t::WATCHDOG_STANDING,
+              "the watchdog's states are the values HEXAPOD_SIM_STATS carries");
+
 namespace {
 constexpr int64_t kNsPerS = 1000000000;
 constexpr int64_t kRepublishNs = 100000000;  // lock-step: 0.1 s
@@ -128,8 +134,31 @@ void SimulatorNode::onTargets(const lcm::ReceiveBuffer* rbuf, const std::string&
   }
 }
 
+void toStateMessage(const SimState& s, robot_state_t& m) {
+  m.t = s.t;
+  for (int a = 0; a < 3; ++a) {
+    m.body_pos[a] = s.body_pos[a];
+    m.body_vel[a] = s.body_vel[a];
+    m.body_omega[a] = s.body_omega[a];
+  }
+  for (int a = 0; a < 4; ++a) m.body_quat[a] = s.body_quat[a];
+  for (int j = 0; j < kNumJoints; ++j) {
+    m.q[j] = s.q[j];
+    m.qd[j] = s.qd[j];
+    m.tau[j] = s.tau[j];
+  }
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (int a = 0; a < 3; ++a) {
+      m.foot_pos[leg][a] = s.foot_pos[leg][a];
+      m.grf[leg][a] = s.grf[leg][a];
+    }
+    m.contact[leg] = s.contact[leg];
+  }
+}
+
 void SimulatorNode::publishState() {
-  sim_.snapshot(state_msg_);
+  sim_.snapshot(state_);
+  toStateMessage(state_, state_msg_);
   state_msg_.utime = wallClockUs();
   state_msg_.seq = state_seq_++;
   lcm_.publish(kStateChannel, &state_msg_);

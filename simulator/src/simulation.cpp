@@ -177,7 +177,7 @@ void Simulation::advance(int n) {
   for (int i = 0; i < n; ++i) step();
 }
 
-void Simulation::snapshot(robot_state_t& out) const {
+void Simulation::snapshot(SimState& out) const {
   out.t = time();
   BodyState b;
   world_->bodyState(b);

@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
     std::vector<double> body, commands;
     body.reserve(3 * ticks);
     if (!commands_path.empty()) commands.reserve(2 * kNumJoints * ticks * model.steps_per_control);
-    robot_state_t s{};
+    SimState s{};
     double start_pos[3], end_pos[3];
     {
       Simulation sim(model);

@@ -8,7 +8,7 @@ gtest_discover_tests(test_simulator_unit PROPERTIES LABELS unit)
 
 add_executable(test_simulator_robot
   test_robot.cpp)
-target_link_libraries(test_simulator_robot PRIVATE hexapod_sim GTest::gtest_main)
+target_link_libraries(test_simulator_robot PRIVATE hexapod_sim_core GTest::gtest_main)
 gtest_discover_tests(test_simulator_robot PROPERTIES LABELS integration)
 
 add_executable(test_simulator_lcm
@@ -20,7 +20,7 @@ gtest_discover_tests(test_simulator_lcm PROPERTIES LABELS integration)
 add_executable(test_simulator_determinism
   test_determinism.cpp)
 target_include_directories(test_simulator_determinism PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(test_simulator_determinism PRIVATE hexapod_sim GTest::gtest_main)
+target_link_libraries(test_simulator_determinism PRIVATE hexapod_sim_core GTest::gtest_main)
 gtest_discover_tests(test_simulator_determinism PROPERTIES LABELS integration)
 # Both determinism tests again from other working directories and with a
 # larger environment: each moves the stack, and on the AVX-512 machine of
@@ -48,21 +48,21 @@ endforeach()
 # The structured mobility against a dense computation from ODE's state.
 add_executable(test_simulator_mobility
   test_foot_mobility.cpp)
-target_link_libraries(test_simulator_mobility PRIVATE hexapod_sim GTest::gtest_main)
+target_link_libraries(test_simulator_mobility PRIVATE hexapod_sim_core GTest::gtest_main)
 gtest_discover_tests(test_simulator_mobility PROPERTIES LABELS integration)
 
 # The physics step against the 1 ms reference, walking the motion library's tripod.
 add_executable(test_simulator_tripod
   test_tripod_step.cpp)
-target_link_libraries(test_simulator_tripod PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+target_link_libraries(test_simulator_tripod PRIVATE hexapod_sim_core hexapod_motion GTest::gtest_main)
 gtest_discover_tests(test_simulator_tripod PROPERTIES LABELS integration)
 
 if(HEXAPOD_BUILD_BENCHMARKS)
   add_executable(bench_simulator bench_simulator.cpp)
-  target_link_libraries(bench_simulator PRIVATE hexapod_sim hexapod_motion benchmark::benchmark)
+  target_link_libraries(bench_simulator PRIVATE hexapod_sim_core hexapod_motion benchmark::benchmark)
   # Development probe: a config and step against 1 ms on the walking tripod.
   add_executable(probe_tripod probe_tripod.cpp)
-  target_link_libraries(probe_tripod PRIVATE hexapod_sim hexapod_motion)
+  target_link_libraries(probe_tripod PRIVATE hexapod_sim_core hexapod_motion)
   target_include_directories(probe_tripod PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endif()
 
@@ -70,12 +70,12 @@ endif()
 # counted; nothing but the feet touches it in a normal stand or walk.
 add_executable(test_simulator_falls test_falls.cpp)
 target_include_directories(test_simulator_falls PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(test_simulator_falls PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+target_link_libraries(test_simulator_falls PRIVATE hexapod_sim_core hexapod_motion GTest::gtest_main)
 gtest_discover_tests(test_simulator_falls PROPERTIES LABELS integration)
 
 # Nothing allocates in the step loop (operator new and malloc counted).
 add_executable(test_simulator_allocations test_allocations.cpp ${PROJECT_SOURCE_DIR}/tests/controller/allocation_counter.cpp)
 target_include_directories(test_simulator_allocations PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
-target_link_libraries(test_simulator_allocations PRIVATE hexapod_sim hexapod_motion GTest::gtest_main)
+target_link_libraries(test_simulator_allocations PRIVATE hexapod_sim_core hexapod_motion GTest::gtest_main)
 gtest_discover_tests(test_simulator_allocations PROPERTIES LABELS integration)
 

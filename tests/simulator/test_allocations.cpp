@@ -19,7 +19,7 @@ void expectNoAllocations(const SimModel& model, bool tripod) {
   ctl.reset();
   motion::JointTargets targets;
   motion::CpgOutput cpg;
-  robot_state_t s{};
+  SimState s{};
   long allocations = 0, touchdowns_before = 0;
   const int ticks = static_cast<int>(std::lround(3.0 / model.control_period_s));
   const int warm = ticks / 3;

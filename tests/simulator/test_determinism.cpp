@@ -16,8 +16,8 @@ namespace {
 
 // 1 s of hips swinging in anti-phase on the CVODE ground: touchdowns, slips
 // and the full mobility computation every physics step.
-std::vector<robot_state_t> swingHips(const SimModel& model) {
-  std::vector<robot_state_t> out;
+std::vector<SimState> swingHips(const SimModel& model) {
+  std::vector<SimState> out;
   Simulation sim(model);
   for (int k = 0; k < 100; ++k) {
     std::array<double, kNumJoints> q = model.stand_q, qd{};
@@ -29,7 +29,7 @@ std::vector<robot_state_t> swingHips(const SimModel& model) {
     }
     sim.setTargets(q, qd);
     sim.advance(model.steps_per_control);
-    robot_state_t s{};
+    SimState s{};
     sim.snapshot(s);
     out.push_back(s);
   }
@@ -37,10 +37,10 @@ std::vector<robot_state_t> swingHips(const SimModel& model) {
 }
 
 // Index of the first state that differs in any physical field, or -1.
-int firstDifference(const std::vector<robot_state_t>& a, const std::vector<robot_state_t>& b) {
+int firstDifference(const std::vector<SimState>& a, const std::vector<SimState>& b) {
   if (a.size() != b.size()) return 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    const robot_state_t &x = a[i], &y = b[i];
+    const SimState &x = a[i], &y = b[i];
     if (std::memcmp(x.body_pos, y.body_pos, sizeof x.body_pos) || std::memcmp(x.body_quat, y.body_quat, sizeof x.body_quat) ||
         std::memcmp(x.body_vel, y.body_vel, sizeof x.body_vel) || std::memcmp(x.q, y.q, sizeof x.q) ||
         std::memcmp(x.qd, y.qd, sizeof x.qd) || std::memcmp(x.tau, y.tau, sizeof x.tau) ||

@@ -117,7 +117,7 @@ struct Collapse {
   double min_foot_z = 0;   // lowest foot
   FallStats falls;
   int thigh_or_shank_steps = 0;
-  std::vector<robot_state_t> states;  // per control period
+  std::vector<SimState> states;  // per control period
 };
 
 Collapse collapse(bool link_collision, double seconds) {
@@ -142,7 +142,7 @@ Collapse collapse(bool link_collision, double seconds) {
         r.min_foot_z = std::min(r.min_foot_z, f.p[2]);
       }
     }
-    robot_state_t s{};
+    SimState s{};
     sim.snapshot(s);
     r.states.push_back(s);
   }
@@ -155,7 +155,7 @@ TEST(Falls, RobotThatCannotCarryItsWeightCollapsesOntoItsLinksNotThroughTheGroun
   const SimModel model = SimModel::fromConfig(shipped());
   const double deepest = weightN(model) / (2 * model.config.ground.ky_n_per_m);
   const Collapse r = collapse(true, 3.0);
-  const robot_state_t& end = r.states.back();
+  const SimState& end = r.states.back();
   std::printf("collapse: first contact at %.3f s, %lld contact steps (body %lld, thigh or shank %d), lowest link "
               "point %.5f m, lowest foot %.5f m, body centre at the end %.4f m\n",
               r.falls.first_t_s, static_cast<long long>(r.falls.link_steps),
@@ -242,10 +242,10 @@ TEST(Falls, ShankBoxStopsShortOfTheFoot) {
 
 // The fall is as deterministic as the walk: the collapse, with its link
 // contacts, is bit-identical at 128 heap and stack layouts.
-bool sameStates(const std::vector<robot_state_t>& a, const std::vector<robot_state_t>& b) {
+bool sameStates(const std::vector<SimState>& a, const std::vector<SimState>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    const robot_state_t &x = a[i], &y = b[i];
+    const SimState &x = a[i], &y = b[i];
     if (std::memcmp(x.body_pos, y.body_pos, sizeof x.body_pos) || std::memcmp(x.body_quat, y.body_quat, sizeof x.body_quat) ||
         std::memcmp(x.body_vel, y.body_vel, sizeof x.body_vel) || std::memcmp(x.q, y.q, sizeof x.q) ||
         std::memcmp(x.qd, y.qd, sizeof x.qd) || std::memcmp(x.grf, y.grf, sizeof x.grf)) {

@@ -32,7 +32,7 @@ StandResult stand(const Config& cfg, double seconds) {
   const int n = static_cast<int>(std::lround(seconds / model.physics_dt_s));
   const int tail = static_cast<int>(std::lround(0.5 / model.physics_dt_s));
   double zmin = 1e9, zmax = -1e9;
-  robot_state_t s;
+  SimState s;
   for (int i = 0; i < n; ++i) {
     sim.step();
     if (i >= n - tail) {

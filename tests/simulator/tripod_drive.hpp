@@ -43,7 +43,7 @@ inline TripodRun walkTripod(const Config& config, double seconds, double window_
   motion::CpgOutput cpg;
   const int ticks = static_cast<int>(std::lround(seconds / model.control_period_s));
   const int first = static_cast<int>(std::lround(window_start_s / model.control_period_s));
-  robot_state_t s{};
+  SimState s{};
   double x0 = 0, z_sum = 0;
   int n = 0;
   for (int k = 0; k < ticks; ++k) {

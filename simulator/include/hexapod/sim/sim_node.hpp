@@ -21,6 +21,9 @@
 
 namespace hexapod::sim {
 
+// The physics' state as HEXAPOD_STATE carries it; utime and seq are the node's.
+void toStateMessage(const SimState& state, robot_state_t& msg);
+
 inline constexpr const char* kTargetsChannel = channels::kJointTargets;
 inline constexpr const char* kStateChannel = channels::kState;
 inline constexpr const char* kStatsChannel = channels::kSimStats;
@@ -119,6 +122,7 @@ class SimulatorNode {
   std::array<double, kNumJoints> pending_q_{}, pending_qd_{};
   double realtime_now_s_ = 0;  // real time: wall seconds since the loop started
   int64_t state_seq_ = 0, stats_seq_ = 0;
+  SimState state_{};
   robot_state_t state_msg_{};
   loop_stats_t stats_msg_{};
 };

@@ -4,8 +4,6 @@
 // testable on its own.
 #pragma once
 
-#include <hexapod/robot_state_t.hpp>
-
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -14,6 +12,7 @@
 #include "hexapod/sim/ground_force.hpp"
 #include "hexapod/sim/interpolation.hpp"
 #include "hexapod/sim/sim_model.hpp"
+#include "hexapod/sim/sim_state.hpp"
 #include "hexapod/sim/sim_world.hpp"
 
 namespace hexapod::sim {
@@ -60,8 +59,7 @@ class Simulation {
   void advance(int steps);     // several
 
   void commanded(std::array<double, kNumJoints>& q, std::array<double, kNumJoints>& qd) const;
-  // Fills everything but utime and seq.
-  void snapshot(robot_state_t& out) const;
+  void snapshot(SimState& out) const;
 
   const SimModel& model() const { return model_; }
   SimWorld& world() { return *world_; }

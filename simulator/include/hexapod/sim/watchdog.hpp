@@ -6,18 +6,18 @@
 //   any      -> Ok        when a target arrives
 #pragma once
 
-#include <hexapod/loop_stats_t.hpp>
-
 #include <cstdint>
 #include <limits>
 
 namespace hexapod::sim {
 
+// The values HEXAPOD_SIM_STATS carries (loop_stats_t's WATCHDOG_* constants;
+// sim_node.cpp checks that they agree).
 enum class WatchdogState : int8_t {
-  Waiting = loop_stats_t::WATCHDOG_WAITING,
-  Ok = loop_stats_t::WATCHDOG_OK,
-  Holding = loop_stats_t::WATCHDOG_HOLDING,
-  Standing = loop_stats_t::WATCHDOG_STANDING,
+  Waiting = 0,
+  Ok = 1,
+  Holding = 2,
+  Standing = 3,
 };
 
 class Watchdog {
