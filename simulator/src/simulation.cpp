@@ -108,15 +108,40 @@ void Simulation::step() {
     // tau0 the PD at the step's end had the joint not accelerated. The qdd
     // term is a mass on the joint's diagonal (pd_mass_), which the mobility
     // and the joint accelerations include. The explicit spring (the damper
-    // alone implicit): tau0 = kp (q_cmd - q) + kd (qd_cmd - qd), mass h kd. A
-    // joint whose tau0 is already beyond the limit is held there (mass 0).
+    // alone implicit): tau0 = kp (q_cmd - q) + kd (qd_cmd - qd), mass h kd.
+    bool beyond = false;
     for (int j = 0; j < kNumJoints; ++j) {
       const double kp = model_.kp[j], kd = model_.kd[j];
       const double q_end = implicit_spring ? q[j] + h * qd[j] : q[j];
-      const double tau0 = kp * (qc[j] - q_end) + kd * (qdc[j] - qd[j]);
-      const bool saturated = std::abs(tau0) > limit;
-      tau_[j] = saturated ? std::clamp(tau0, -limit, limit) : tau0;
-      pd_mass_[j] = saturated ? 0.0 : h * kd + (implicit_spring ? h * h * kp : 0.0);
+      tau_[j] = kp * (qc[j] - q_end) + kd * (qdc[j] - qd[j]);
+      pd_mass_[j] = h * kd + (implicit_spring ? h * h * kp : 0.0);
+      beyond = beyond || std::abs(tau_[j]) > limit;
+    }
+    if (beyond && model_.ground_model == GroundModel::Cvode) {
+      // A joint is held at the limit (mass 0) only if the PD's torque at the
+      // step's end is beyond it too: tau0 - pd_mass qdd, qdd predicted under
+      // the last step's ground force. tau0 alone ignores that the joint
+      // accelerates towards its command within the step; held at the limit
+      // with no damper, a light, stiffly damped joint swung from one limit to
+      // the other every step (kd 4 at 5 ms: every gait chaotic).
+      problem_.num_feet = kNumLegs;
+      for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
+      world_->footMobility(tau_, pd_mass_, problem_);
+      std::array<double, kNumJoints> qdd;
+      world_->jointAccelerations(result_.mean_force, qdd);
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (std::abs(tau_[j]) > limit && std::abs(tau_[j] - pd_mass_[j] * qdd[j]) > limit) {
+          tau_[j] = std::clamp(tau_[j], -limit, limit);
+          pd_mass_[j] = 0.0;
+        }
+      }
+    } else if (beyond) {
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (std::abs(tau_[j]) > limit) {
+          tau_[j] = std::clamp(tau_[j], -limit, limit);
+          pd_mass_[j] = 0.0;
+        }
+      }
     }
   }
   const int64_t t1 = monotonicNs();

@@ -206,15 +206,14 @@ struct StepResponse {
   double rise = -1, overshoot = 0, settling = 0, steady_error = 0;
   double final_range = 0;    // rad, the hip's range over the last 0.1 s
   double knee_final_range = 0;  // rad, the same leg's knee's
+  int limit_reversals = 0;      // steps whose torque is at the limit opposite to the step before's
 };
 
-StepResponse hipStepResponse(SimModel model, double seconds = 0.5) {
+StepResponse jointStepResponse(SimModel model, int joint, double step, double seconds) {
   WorldOptions opt;
   opt.fixed_base = true;
   Simulation sim(model, opt);
   sim.world().setPose(1.0, model.stand_q);
-  const double step = 0.3;
-  const int joint = hipIndex(0);
   const double q0 = model.stand_q[joint];
   std::array<double, kNumJoints> target = model.stand_q, zero{};
   target[joint] = q0 + step;
@@ -222,10 +221,16 @@ StepResponse hipStepResponse(SimModel model, double seconds = 0.5) {
   StepResponse r;
   double t10 = -1, t90 = -1, peak = 0, lo = 1e9, hi = -1e9, klo = 1e9, khi = -1e9;
   std::array<double, kNumJoints> q, qd;
+  SimState state;
+  double last_tau = 0;
   const int n = static_cast<int>(std::lround(seconds / model.physics_dt_s));
   for (int i = 1; i <= n; ++i) {
     sim.step();
     sim.world().jointState(q, qd);
+    sim.snapshot(state);
+    const double limit = model.torque_limit_n_m, tau = state.tau[joint];
+    if (std::abs(tau) >= limit && std::abs(last_tau) >= limit && tau * last_tau < 0) ++r.limit_reversals;
+    last_tau = tau;
     const double y = (q[joint] - q0) / step, t = sim.time();
     r.t.push_back(t);
     r.q.push_back(q[joint]);
@@ -246,6 +251,10 @@ StepResponse hipStepResponse(SimModel model, double seconds = 0.5) {
   r.final_range = hi - lo;
   r.knee_final_range = khi - klo;
   return r;
+}
+
+StepResponse hipStepResponse(SimModel model, double seconds = 0.5) {
+  return jointStepResponse(model, hipIndex(0), 0.3, seconds);
 }
 
 void expectPdSpec(const StepResponse& r, const char* what) {
@@ -311,6 +320,27 @@ TEST(JointControl, ImplicitSpringIsStableWhereTheExplicitOneIsNot) {
   EXPECT_LT(impl.knee_final_range, 1e-4);
   EXPECT_LT(impl.final_range, 1e-4);
   EXPECT_LT(impl.steady_error, 0.01);
+}
+
+// A joint whose PD torque at the step's start is beyond the limit but would
+// be within it at the step's end keeps its damper. With a stiff damper (kd 6)
+// on a light shank at 5 ms, holding such a joint at the limit with no damper
+// swung it from one limit to the other, step after step, on its way to the
+// target.
+TEST(JointControl, AStiffDamperAtTheTorqueLimitKeepsItsDamper) {
+  Config cfg = defaultConfig();
+  cfg.joint_control.hip_kd_n_m_s_per_rad = cfg.joint_control.knee_kd_n_m_s_per_rad = 6.0;
+  const SimModel model = SimModel::fromConfig(cfg);
+  ASSERT_GT(cfg.joint_control.knee_kp_n_m_per_rad * 0.8, cfg.joint_control.torque_limit_n_m);  // starts beyond it
+  const StepResponse r = jointStepResponse(model, kneeIndex(0), -0.8, 1.0);
+  std::printf("knee step -0.8 rad, kd 6 at %.4g ms, limit %.0f N m: %d reversals from one limit to the other, "
+              "overshoot %.2f %%, range over the last 0.1 s %.3g rad, error %.4f rad\n", 1e3 * model.physics_dt_s,
+              cfg.joint_control.torque_limit_n_m, r.limit_reversals, 100 * r.overshoot, r.final_range,
+              r.steady_error);
+  EXPECT_EQ(r.limit_reversals, 0);
+  EXPECT_LT(r.final_range, 1e-3);
+  EXPECT_LT(r.steady_error, 0.02);
+  EXPECT_LT(r.overshoot, 0.15);
 }
 
 }  // namespace

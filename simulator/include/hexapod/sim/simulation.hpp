@@ -86,7 +86,8 @@ class Simulation {
   std::array<CubicSegment, kNumJoints> segments_{};
   std::array<double, kNumJoints> tau_{};
   // The implicit PD's mass per joint this step: h kd (+ h^2 kp with the
-  // implicit spring); 0 for a joint held at the torque limit.
+  // implicit spring); 0 for a joint held at the torque limit (its torque at
+  // the step's end is beyond it too, Simulation::step).
   std::array<double, kNumJoints> pd_mass_{};
   std::array<double, 3 * kMaxFeet> grf_{};
   std::array<bool, kNumLegs> loaded_{};
