@@ -25,3 +25,10 @@ target_link_libraries(hexapod_sim
 
 add_executable(hexapod-simulator app/main.cpp)
 target_link_libraries(hexapod-simulator PRIVATE hexapod_sim)
+
+# A rollout: the controller and the physics in one process, no LCM
+# (hexapod/sim/rollout.hpp), and its command line.
+add_library(hexapod_rollout src/rollout.cpp)
+target_link_libraries(hexapod_rollout PUBLIC hexapod_sim_core hexapod_motion)
+add_executable(hexapod-rollout app/rollout_main.cpp)
+target_link_libraries(hexapod-rollout PRIVATE hexapod_rollout CLI11::CLI11)

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "gait_schedule.hpp"
+#include "hexapod/motion/gait_schedule.hpp"
 #include "hexapod/channels.hpp"
 #include "hexapod/config.hpp"
 #include "hexapod/message_checks.hpp"

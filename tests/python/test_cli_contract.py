@@ -2,7 +2,7 @@
 and lists its options; a bad option exits 2 with a message naming it, and runs nothing.
 
 Covers `tools/hexapod` and each of its commands (the Python ones through the parser
-they build, so that every option they define must show in the help), and the three
+they build, so that every option they define must show in the help), and the four
 C++ executables of the build under test (HEXAPOD_BUILD_DIR, as paths.py finds them).
 """
 import argparse
@@ -30,6 +30,7 @@ CPP_OPTIONS = {
     "hexapod-simulator": ["--config", "--lcm-url", "--mode", "--duration", "--drop-targets", "--drop-seed",
                           "--build-info", "--help"],
     "hexapod-train": ["--config", "--out", "--build-info", "--help"],
+    "hexapod-rollout": ["--config", "--gait", "--schedule", "--duration", "--states", "--build-info", "--help"],
 }
 
 

@@ -1,7 +1,7 @@
 """The physics and the control cores build without LCM (issue 16, item 1): the message
-mapping lives in the nodes. Every source of hexapod_sim_core and hexapod_motion, and every
-project header they include (transitively), names neither LCM nor a generated message type,
-and an executable linked to the simulator core alone does not load liblcm."""
+mapping lives in the nodes. Every source of hexapod_sim_core, hexapod_motion and
+hexapod_rollout, and every project header they include (transitively), names neither LCM nor a
+generated message type, and the executables linked to them alone do not load liblcm."""
 import re
 import subprocess
 from pathlib import Path
@@ -48,13 +48,14 @@ def lcm_includes(source: Path) -> list:
 
 
 CORES = [(ROOT / "simulator" / "CMakeLists.txt", "hexapod_sim_core"),
-         (ROOT / "controller" / "motion" / "CMakeLists.txt", "hexapod_motion")]
+         (ROOT / "controller" / "motion" / "CMakeLists.txt", "hexapod_motion"),
+         (ROOT / "simulator" / "CMakeLists.txt", "hexapod_rollout")]
 
 
 @pytest.mark.parametrize("cmake,target", CORES, ids=[t for _, t in CORES])
 def test_a_core_includes_no_lcm(cmake, target):
     sources = cmake_sources(cmake, target)
-    assert len(sources) >= 6, sources
+    assert sources and all(f.is_file() for f in sources), sources
     found = [hit for s in sources for hit in lcm_includes(s)]
     assert found == [], f"{target} includes LCM headers: {found}"
 
@@ -68,8 +69,9 @@ def test_the_include_check_finds_an_lcm_header(tmp_path):
     assert lcm_includes(source) == [("core.hpp", "hexapod/robot_state_t.hpp")]
 
 
-def test_the_simulator_core_alone_loads_no_lcm():
-    exe = paths.executable("hexapod-sim-replay")  # linked to hexapod_sim_core only
+@pytest.mark.parametrize("name", ["hexapod-sim-replay", "hexapod-rollout"])
+def test_an_executable_on_the_cores_alone_loads_no_lcm(name):
+    exe = paths.executable(name)  # hexapod_sim_core (and hexapod_motion) only
     if not exe.exists():
         pytest.fail(f"{exe} is not built: run tools/hexapod build")
     libs = subprocess.run(["ldd", str(exe)], capture_output=True, text=True, check=True).stdout

@@ -1,4 +1,4 @@
-#include "gait_schedule.hpp"
+#include "hexapod/motion/gait_schedule.hpp"
 
 #include <cmath>
 #include <sstream>

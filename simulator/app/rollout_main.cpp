@@ -1,0 +1,88 @@
+// hexapod-rollout: the controller and the simulator in one process, no LCM
+// (hexapod/sim/rollout.hpp). Prints one JSON line: whether the run completed,
+// its control periods and its wall time; --states writes each control
+// period's state as raw doubles (ROLLOUT_STATE_FIELDS below, in order).
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "hexapod/command_line.hpp"
+#include "hexapod/sim/rollout.hpp"
+
+namespace {
+
+// Per state: t, body_pos 3, body_quat 4, body_vel 3, body_omega 3, q 12, qd 12,
+// tau 12, foot_pos 6x3, grf 6x3, contact 6 (0 or 1): 92 doubles.
+constexpr int kDoublesPerState = 92;
+
+bool writeStates(const std::string& path, const std::vector<hexapod::sim::SimState>& states) {
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return false;
+  bool ok = true;
+  for (const auto& s : states) {
+    double row[kDoublesPerState];
+    int k = 0;
+    row[k++] = s.t;
+    for (double v : s.body_pos) row[k++] = v;
+    for (double v : s.body_quat) row[k++] = v;
+    for (double v : s.body_vel) row[k++] = v;
+    for (double v : s.body_omega) row[k++] = v;
+    for (double v : s.q) row[k++] = v;
+    for (double v : s.qd) row[k++] = v;
+    for (double v : s.tau) row[k++] = v;
+    for (const auto& p : s.foot_pos) for (double v : p) row[k++] = v;
+    for (const auto& p : s.grf) for (double v : p) row[k++] = v;
+    for (bool c : s.contact) row[k++] = c ? 1.0 : 0.0;
+    ok = ok && std::fwrite(row, sizeof(double), kDoublesPerState, f) == static_cast<std::size_t>(kDoublesPerState);
+  }
+  return std::fclose(f) == 0 && ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hexapod;
+  CLI::App app("The controller and the simulator in one process, with no LCM: the states of a lock-step run "
+               "(tools/hexapod run --mode lockstep) with the same config, gait, schedule and duration, bit for bit.",
+               "hexapod-rollout");
+  addStandardFlags(app);
+  app.footer("\nExit codes: 0 the whole duration ran, 1 it stopped early (targets or a state the nodes would "
+             "refuse; the JSON line says which) or --states could not be written, 2 bad input.");
+  std::string config_path = defaultConfigPath(), gait_name, schedule, states_path;
+  double duration_s = 20;
+  app.add_option("--config", config_path, "config file (default: config/hexapod.yaml)");
+  app.add_option("--gait", gait_name, "tripod, ripple, wave or stand (default: the config's gait.initial_gait)");
+  app.add_option("--schedule", schedule, "gait changes in controller time, e.g. \"0:tripod,8:ripple\"");
+  app.add_option("--duration", duration_s, "simulated seconds (default 20)")->check(nonNegativeSeconds());
+  app.add_option("--states", states_path, "write each control period's state here (92 raw doubles per state)");
+  if (const auto code = parseOrExitCode(app, argc, argv)) return *code;
+  sim::RolloutOptions options;
+  options.duration_s = duration_s;
+  options.schedule = schedule;
+  options.keep_states = !states_path.empty();
+  sim::RolloutResult result;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    const Config config = loadConfig(config_path);
+    options.gait = config.gait.initial_gait;
+    if (!gait_name.empty() && !parseGaitName(gait_name, options.gait)) {
+      std::fprintf(stderr, "hexapod-rollout: --gait must be tripod, ripple, wave or stand, got '%s'\n(see --help)\n",
+                   gait_name.c_str());
+      return 2;
+    }
+    const motion::GaitLibrary library = motion::GaitLibrary::train(config);
+    result = sim::rollout(config, library, options);
+  } catch (const std::exception& e) {  // ConfigError, a bad schedule
+    std::fprintf(stderr, "hexapod-rollout: %s\n", e.what());
+    return 2;
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!states_path.empty() && !writeStates(states_path, result.states)) {
+    std::fprintf(stderr, "hexapod-rollout: cannot write %s\n", states_path.c_str());
+    return 1;
+  }
+  std::printf("{\"completed\": %s, \"control_periods\": %lld, \"wall_s\": %.4f, \"stopped\": \"%s\"}\n",
+              result.completed ? "true" : "false", static_cast<long long>(result.control_periods), wall,
+              result.stopped.c_str());
+  return result.completed ? 0 : 1;
+}

@@ -1,0 +1,41 @@
+// A rollout: the controller and the simulator in one process, with no LCM
+// (issue 16, item 1). It takes the lock-step protocol's steps in the order
+// the two nodes take them over LCM, so its states are those of
+// `tools/hexapod run --mode lockstep` with the same config, gait, schedule
+// and duration, bit for bit (tests/system/test_rollout.py):
+//   the simulator's state at t -> the controller's sensed state, the gait
+//   schedule's entry due at t, one controller tick -> targets for t -> the
+//   simulator's checks, one control period of physics -> the state at t + T.
+// Targets the simulator node would refuse (not finite, outside the joint
+// limits) or a state the controller would refuse (not finite) end the
+// rollout, where the processes would stall.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hexapod/config.hpp"
+#include "hexapod/motion/gait_library.hpp"
+#include "hexapod/sim/sim_state.hpp"
+#include "hexapod/sim/simulation.hpp"
+
+namespace hexapod::sim {
+
+struct RolloutOptions {
+  Gait gait = Gait::Tripod;  // the controller's --gait
+  std::string schedule;      // the controller's --schedule ("0:tripod,8:ripple"), empty for none
+  double duration_s = 20;    // simulated seconds, as the simulator's --duration
+  bool keep_states = false;  // fill RolloutResult::states (one per control period, t = 0 first)
+};
+
+struct RolloutResult {
+  std::vector<SimState> states;
+  int64_t control_periods = 0;
+  bool completed = false;     // ran the whole duration
+  std::string stopped;        // why not, when not
+  FallStats falls;
+};
+
+RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options);
+
+}  // namespace hexapod::sim

@@ -1,0 +1,90 @@
+"""The in-process rollout (hexapod-rollout, simulator/include/hexapod/sim/rollout.hpp) against a
+lock-step run over LCM (`tools/hexapod run --mode lockstep`, three processes): the same config,
+gait or schedule and duration give the same states, every field bit for bit."""
+import json
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+from system_support import OUT, config_with, load_log, run
+from hexapod_tools import paths
+
+FIELDS = ("body_pos", "body_quat", "body_vel", "body_omega", "q", "qd", "tau", "foot_pos", "grf", "contact")
+DOUBLES_PER_STATE = 92  # rollout_main.cpp
+
+
+def log_rows(out):
+    """The logged states as the rollout writes them, one row per control period (a lock-step
+    simulator that waits for a target republishes its state with the same t: the first counts)."""
+    s = load_log(out).state
+    t = np.asarray(s.t, dtype=float)
+    _, first = np.unique(t, return_index=True)
+    parts = [t[first, None]] + [np.asarray(getattr(s, f))[first].reshape(len(first), -1).astype(float) for f in FIELDS]
+    return np.hstack(parts)
+
+
+def rollout(tmp_path, *args):
+    states = tmp_path / "states.bin"
+    start = time.monotonic()
+    r = subprocess.run([str(paths.executable("hexapod-rollout")), "--states", str(states), *map(str, args)],
+                       capture_output=True, text=True, timeout=120)
+    wall = time.monotonic() - start
+    assert r.returncode == 0, r.stdout + r.stderr
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    return np.fromfile(states).reshape(-1, DOUBLES_PER_STATE), summary, wall
+
+
+def first_difference(a, b):
+    """(state index, field) of the first difference, or None."""
+    if a.shape != b.shape:
+        return ("shape", a.shape, b.shape)
+    rows = np.flatnonzero(~(a == b).all(axis=1))
+    if rows.size == 0:
+        return None
+    columns = np.flatnonzero(a[rows[0]] != b[rows[0]])
+    return (int(rows[0]), int(columns[0]))
+
+
+CASES = [
+    ("tripod", ["--gait", "tripod"], 8),
+    ("ripple", ["--gait", "ripple"], 8),
+    ("wave", ["--gait", "wave"], 8),
+    ("schedule", ["--schedule", "0:tripod,3:ripple,6:wave,9:tripod"], 11),
+]
+
+
+@pytest.mark.parametrize("name,args,duration", CASES, ids=[c[0] for c in CASES])
+def test_a_rollout_gives_the_states_of_a_lockstep_run_over_lcm(tmp_path, name, args, duration):
+    out = OUT / f"rollout_{name}"
+    start = time.monotonic()
+    result = run(out, "--mode", "lockstep", *args, "--duration", duration, "--quiet")
+    lcm_wall = time.monotonic() - start
+    assert result.returncode == 0, result.stdout + result.stderr
+    logged = log_rows(out)
+    rolled, summary, wall = rollout(tmp_path, *args, "--duration", duration)
+    print(f"{name}: {len(rolled)} states; rollout {summary['wall_s']:.3f} s in-process "
+          f"({wall:.3f} s with start-up) against {lcm_wall:.2f} s for the lock-step run over LCM")
+    assert summary["completed"] and summary["control_periods"] == round(duration * 100)
+    assert len(logged) == summary["control_periods"] + 1
+    assert first_difference(rolled, logged) is None, first_difference(rolled, logged)
+
+
+def test_the_comparison_sees_a_changed_config(tmp_path):
+    """The check on a case built to fail: the rollout with one gain changed is compared with the
+    shipped config's lock-step run, and differs."""
+    out = OUT / "rollout_tripod_changed"
+    result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 3, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    changed = config_with(tmp_path, {"joint_control.hip_kd_n_m_s_per_rad": 2.6})
+    rolled, _, _ = rollout(tmp_path, "--gait", "tripod", "--duration", 3, "--config", changed)
+    assert first_difference(rolled, log_rows(out)) is not None
+
+
+def test_bad_input_exits_2_with_a_message(tmp_path):
+    exe = str(paths.executable("hexapod-rollout"))
+    for args, message in ((["--gait", "gallop"], "--gait"), (["--schedule", "0:tripod,x:wave"], "schedule"),
+                          (["--duration", "-1"], "--duration"), (["--config", str(tmp_path / "none.yaml")], "none.yaml")):
+        r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
