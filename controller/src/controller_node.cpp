@@ -68,12 +68,7 @@ void ControllerNode::onState(const void* data, uint32_t size) {
   // The feedback's measurements (controller.feedback): in real time the next
   // tick uses the latest state; in lock-step the state that triggers the tick,
   // so a run stays deterministic. Open loop ignores them.
-  sensed_.valid = true;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    sensed_.contact[leg] = state_in_.contact[leg];
-    sensed_.normal_force_n[leg] = state_in_.grf[leg][2];
-  }
-  for (int k = 0; k < 4; ++k) sensed_.body_quat[k] = state_in_.body_quat[k];
+  motion::senseState(state_in_, sensed_);
   controller_.setSensedState(sensed_);
   if (!options_.lockstep) return;
   if (ticks_ > 0 && state_in_.t <= last_tick_t_) {

@@ -64,12 +64,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
       break;
     }
     // ControllerNode::onState, then runTick at the state's time.
-    sensed.valid = true;
-    for (int leg = 0; leg < kNumLegs; ++leg) {
-      sensed.contact[leg] = state.contact[leg];
-      sensed.normal_force_n[leg] = state.grf[leg][2];
-    }
-    for (int k = 0; k < 4; ++k) sensed.body_quat[k] = state.body_quat[k];
+    motion::senseState(state, sensed);
     controller.setSensedState(sensed);
     if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
     controller.step(targets, cpg);

@@ -43,6 +43,19 @@ struct SensedState {
   std::array<double, 4> body_quat{1.0, 0.0, 0.0, 0.0};  // w, x, y, z, body to world
 };
 
+// What the controller senses of a state: robot_state_t as the controller
+// node decodes it, or the simulator's SimState in an in-process rollout (the
+// same field names and shapes; the motion library depends on neither).
+template <typename State>
+void senseState(const State& state, SensedState& sensed) {
+  sensed.valid = true;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    sensed.contact[leg] = state.contact[leg];
+    sensed.normal_force_n[leg] = state.grf[leg][2];
+  }
+  for (int k = 0; k < 4; ++k) sensed.body_quat[k] = state.body_quat[k];
+}
+
 // The foot path's stance/swing phase psi (gait_demo.hpp, docs/motion.md):
 // stance phase [0, 2 pi beta) maps linearly to [0, pi), swing to [pi, 2 pi).
 double stanceSwingPhase(double phase, double duty_factor);
