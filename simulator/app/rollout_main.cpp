@@ -1,39 +1,26 @@
 // hexapod-rollout: the controller and the simulator in one process, no LCM
 // (hexapod/sim/rollout.hpp). Prints one JSON line: whether the run completed,
 // its control periods and its wall time; --states writes each control
-// period's state as raw doubles (ROLLOUT_STATE_FIELDS below, in order).
+// period's state as raw doubles (rolloutRow, hexapod/sim/rollout_rows.hpp).
 #include <chrono>
 #include <cstdio>
 #include <string>
 
 #include "hexapod/command_line.hpp"
 #include "hexapod/sim/rollout.hpp"
+#include "hexapod/sim/rollout_rows.hpp"
 
 namespace {
-
-// Per state: t, body_pos 3, body_quat 4, body_vel 3, body_omega 3, q 12, qd 12,
-// tau 12, foot_pos 6x3, grf 6x3, contact 6 (0 or 1): 92 doubles.
-constexpr int kDoublesPerState = 92;
 
 bool writeStates(const std::string& path, const std::vector<hexapod::sim::SimState>& states) {
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return false;
   bool ok = true;
+  double row[hexapod::sim::kRolloutRowDoubles];
   for (const auto& s : states) {
-    double row[kDoublesPerState];
-    int k = 0;
-    row[k++] = s.t;
-    for (double v : s.body_pos) row[k++] = v;
-    for (double v : s.body_quat) row[k++] = v;
-    for (double v : s.body_vel) row[k++] = v;
-    for (double v : s.body_omega) row[k++] = v;
-    for (double v : s.q) row[k++] = v;
-    for (double v : s.qd) row[k++] = v;
-    for (double v : s.tau) row[k++] = v;
-    for (const auto& p : s.foot_pos) for (double v : p) row[k++] = v;
-    for (const auto& p : s.grf) for (double v : p) row[k++] = v;
-    for (bool c : s.contact) row[k++] = c ? 1.0 : 0.0;
-    ok = ok && std::fwrite(row, sizeof(double), kDoublesPerState, f) == static_cast<std::size_t>(kDoublesPerState);
+    hexapod::sim::rolloutRow(s, row);
+    ok = ok && std::fwrite(row, sizeof(double), hexapod::sim::kRolloutRowDoubles, f) ==
+                   static_cast<std::size_t>(hexapod::sim::kRolloutRowDoubles);
   }
   return std::fclose(f) == 0 && ok;
 }

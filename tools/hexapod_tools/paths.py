@@ -14,6 +14,19 @@ def bin_dir() -> Path:
     return build_dir() / "bin"
 
 
+def rollout_module():
+    """The build's pybind11 module of the in-process rollout (simulator/python/rollout_module.cpp)."""
+    import importlib
+    import sys
+    where = build_dir() / "python"
+    if not any(where.glob("hexapod_rollout*.so")):
+        raise SystemExit(f"the hexapod_rollout module is not built (nothing in {where}): run tools/hexapod build "
+                         "(tools/hexapod setup installs pybind11 into the virtual environment)")
+    if str(where) not in sys.path:
+        sys.path.insert(0, str(where))
+    return importlib.import_module("hexapod_rollout")
+
+
 def executable(name: str) -> Path:
     path = bin_dir() / name
     if not path.exists():

@@ -28,8 +28,9 @@ APT_PACKAGES=(
   libcli11-dev imagemagick x11-apps
 )
 # mcap, foxglove-sdk, jsonschema, websockets: the Foxglove export and bridge and their tests;
-# yourdfpy, mujoco: the URDF's test and the benchmark against MuJoCo (issues 17, 18).
-PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm
+# yourdfpy, mujoco: the URDF's test and the benchmark against MuJoCo (issues 17, 18);
+# pybind11: the rollout's Python module, built by CMake (issue 16).
+PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm pybind11
              mcap foxglove-sdk jsonschema websockets yourdfpy mujoco)
 
 say() { printf 'setup: %s\n' "$*"; }
@@ -60,7 +61,7 @@ if [[ ! -x "$VENV/bin/python" ]]; then
   "$PYTHON" -m venv "$VENV" || die "python3 -m venv failed: install python3-venv"
 fi
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
-if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm, mcap, foxglove, jsonschema, websockets, yourdfpy, mujoco" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm, pybind11, mcap, foxglove, jsonschema, websockets, yourdfpy, mujoco" 2>/dev/null; then
   say "installing Python packages: ${PY_PACKAGES[*]}"
   "${PIP[@]}" install "${PY_PACKAGES[@]}" || die "pip install failed for ${PY_PACKAGES[*]}: is PyPI reachable?"
 fi

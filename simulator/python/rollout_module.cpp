@@ -1,0 +1,65 @@
+// Python's door to the in-process rollout (hexapod/sim/rollout.hpp), through
+// pybind11: `import hexapod_rollout; hexapod_rollout.rollout(gait="wave")`.
+// The states come back as a NumPy array, one row per control period, in
+// STATE_COLUMNS order (the same 92 doubles hexapod-rollout --states writes).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+#include <string>
+
+#include "hexapod/sim/rollout.hpp"
+#include "hexapod/sim/rollout_rows.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+py::dict runRollout(const std::string& config_path, const std::optional<std::string>& gait,
+                     const std::string& schedule, double duration_s, bool keep_states) {
+  using namespace hexapod;
+  if (!(duration_s >= 0)) throw py::value_error("duration_s must be >= 0, got " + std::to_string(duration_s));
+  const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);  // ConfigError -> ValueError
+  sim::RolloutOptions options;
+  options.gait = config.gait.initial_gait;
+  if (gait && !parseGaitName(*gait, options.gait)) {
+    throw py::value_error("gait must be tripod, ripple, wave or stand, got '" + *gait + "'");
+  }
+  options.schedule = schedule;
+  options.duration_s = duration_s;
+  options.keep_states = keep_states;
+  sim::RolloutResult result;
+  {
+    py::gil_scoped_release release;  // the physics needs no Python: other threads may run meanwhile
+    const motion::GaitLibrary library = motion::GaitLibrary::train(config);
+    result = sim::rollout(config, library, options);
+  }
+  py::array_t<double> states({static_cast<py::ssize_t>(result.states.size()),
+                              static_cast<py::ssize_t>(sim::kRolloutRowDoubles)});
+  auto rows = states.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < result.states.size(); ++i) sim::rolloutRow(result.states[i], rows.mutable_data(i, 0));
+  py::dict out;
+  out["completed"] = result.completed;
+  out["control_periods"] = result.control_periods;
+  out["stopped"] = result.stopped;
+  out["fell"] = result.falls.fell();
+  out["states"] = states;
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(hexapod_rollout, m) {
+  m.doc() = "The hexapod's controller and simulator in one process, with no LCM: the states of a lock-step "
+            "run with the same config, gait or schedule and duration, bit for bit.";
+  py::register_exception<hexapod::ConfigError>(m, "ConfigError", PyExc_ValueError);
+  m.def("rollout", &runRollout, py::arg("config") = std::string(), py::arg("gait") = std::nullopt,
+        py::arg("schedule") = std::string(), py::arg("duration_s") = 20.0, py::arg("keep_states") = true,
+        "Run the controller and the simulator for duration_s simulated seconds. Returns a dict: completed, "
+        "control_periods, stopped (why not completed), fell, and states (one row per control period, t = 0 "
+        "first, in STATE_COLUMNS order).");
+  py::list columns;
+  for (const char* c : hexapod::sim::kRolloutRowColumns) columns.append(c);
+  m.attr("STATE_COLUMNS") = columns;
+}
