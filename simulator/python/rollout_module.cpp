@@ -16,6 +16,11 @@ namespace py = pybind11;
 
 namespace {
 
+// Per tick: t, q 12, qd 12, gait (joint_targets_t's value).
+constexpr int kTargetColumns = 1 + 2 * hexapod::kNumJoints + 1;
+// Per tick: t, phase 6, alpha 6, omega 6, gait, duty_factor.
+constexpr int kCpgColumns = 1 + 3 * hexapod::kNumLegs + 2;
+
 py::dict runRollout(const std::string& config_path, const std::optional<std::string>& gait,
                      const std::string& schedule, double duration_s, bool keep_states) {
   using namespace hexapod;
@@ -29,6 +34,7 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   options.schedule = schedule;
   options.duration_s = duration_s;
   options.keep_states = keep_states;
+  options.keep_ticks = keep_states;
   sim::RolloutResult result;
   {
     py::gil_scoped_release release;  // the physics needs no Python: other threads may run meanwhile
@@ -39,12 +45,34 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
                               static_cast<py::ssize_t>(sim::kRolloutRowDoubles)});
   auto rows = states.mutable_unchecked<2>();
   for (std::size_t i = 0; i < result.states.size(); ++i) sim::rolloutRow(result.states[i], rows.mutable_data(i, 0));
+  const auto n_ticks = static_cast<py::ssize_t>(result.ticks.size());
+  py::array_t<double> targets({n_ticks, static_cast<py::ssize_t>(kTargetColumns)});
+  py::array_t<double> cpg({n_ticks, static_cast<py::ssize_t>(kCpgColumns)});
+  auto tr = targets.mutable_unchecked<2>();
+  auto cr = cpg.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < n_ticks; ++i) {
+    const sim::RolloutTick& k = result.ticks[static_cast<std::size_t>(i)];
+    py::ssize_t c = 0;
+    tr(i, c++) = k.t;
+    for (double v : k.targets.q) tr(i, c++) = v;
+    for (double v : k.targets.qd) tr(i, c++) = v;
+    tr(i, c++) = static_cast<double>(static_cast<int>(k.cpg.gait));
+    c = 0;
+    cr(i, c++) = k.t;
+    for (double v : k.cpg.phase) cr(i, c++) = v;
+    for (double v : k.cpg.alpha) cr(i, c++) = v;
+    for (double v : k.cpg.omega) cr(i, c++) = v;
+    cr(i, c++) = static_cast<double>(static_cast<int>(k.cpg.gait));
+    cr(i, c++) = k.cpg.duty_factor;
+  }
   py::dict out;
   out["completed"] = result.completed;
   out["control_periods"] = result.control_periods;
   out["stopped"] = result.stopped;
   out["fell"] = result.falls.fell();
   out["states"] = states;
+  out["targets"] = targets;
+  out["cpg"] = cpg;
   return out;
 }
 
@@ -57,8 +85,9 @@ PYBIND11_MODULE(hexapod_rollout, m) {
   m.def("rollout", &runRollout, py::arg("config") = std::string(), py::arg("gait") = std::nullopt,
         py::arg("schedule") = std::string(), py::arg("duration_s") = 20.0, py::arg("keep_states") = true,
         "Run the controller and the simulator for duration_s simulated seconds. Returns a dict: completed, "
-        "control_periods, stopped (why not completed), fell, and states (one row per control period, t = 0 "
-        "first, in STATE_COLUMNS order).");
+        "control_periods, stopped (why not completed), fell, states (one row per control period, t = 0 "
+        "first, in STATE_COLUMNS order), and with them targets (t, q 12, qd 12, gait) and cpg (t, phase 6, "
+        "alpha 6, omega 6, gait, duty_factor), one row per controller tick.");
   py::list columns;
   for (const char* c : hexapod::sim::kRolloutRowColumns) columns.append(c);
   m.attr("STATE_COLUMNS") = columns;

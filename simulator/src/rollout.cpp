@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "hexapod/motion/gait_schedule.hpp"
-#include "hexapod/motion/locomotion_controller.hpp"
 
 namespace hexapod::sim {
 
@@ -54,10 +53,12 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   motion::CpgOutput cpg;
   SimState state;
   sim.snapshot(state);
+  const std::size_t periods = static_cast<std::size_t>(std::ceil(options.duration_s / model.control_period_s));
   if (options.keep_states) {
-    result.states.reserve(static_cast<std::size_t>(std::ceil(options.duration_s / model.control_period_s)) + 1);
+    result.states.reserve(periods + 1);
     result.states.push_back(state);
   }
+  if (options.keep_ticks) result.ticks.reserve(periods);
   while (options.duration_s <= 0 || sim.time() < options.duration_s - 1e-9) {
     if (!stateIsFinite(state)) {
       result.stopped = "a state that is not finite (the controller refuses it)";
@@ -68,6 +69,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     controller.setSensedState(sensed);
     if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
     controller.step(targets, cpg);
+    if (options.keep_ticks) result.ticks.push_back({state.t, targets, cpg});
     // SimulatorNode::onTargets and runLockstep.
     if (!targetsAccepted(targets, config.robot)) {
       result.stopped = "targets the simulator refuses (not finite or outside the joint limits)";
@@ -80,6 +82,15 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     if (options.keep_states) result.states.push_back(state);
   }
   result.completed = result.stopped.empty();
+  if (result.completed && options.keep_ticks && stateIsFinite(state)) {
+    // The controller node ticks on the last state too (the simulator has
+    // stopped and never applies it): the log of a run has that tick's messages.
+    motion::senseState(state, sensed);
+    controller.setSensedState(sensed);
+    if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
+    controller.step(targets, cpg);
+    result.ticks.push_back({state.t, targets, cpg});
+  }
   result.falls = sim.fallStats();
   return result;
 }

@@ -8,8 +8,10 @@ import time
 import numpy as np
 import pytest
 
+import yaml
+
 from system_support import OUT, config_with, load_log, run
-from hexapod_tools import paths
+from hexapod_tools import metrics, paths, rollout as in_process
 
 FIELDS = ("body_pos", "body_quat", "body_vel", "body_omega", "q", "qd", "tau", "foot_pos", "grf", "contact")
 DOUBLES_PER_STATE = 92  # rollout_main.cpp
@@ -69,6 +71,25 @@ def test_a_rollout_gives_the_states_of_a_lockstep_run_over_lcm(tmp_path, name, a
     assert summary["completed"] and summary["control_periods"] == round(duration * 100)
     assert len(logged) == summary["control_periods"] + 1
     assert first_difference(rolled, logged) is None, first_difference(rolled, logged)
+
+
+@pytest.mark.parametrize("name,args,duration", [CASES[2], CASES[3]], ids=["wave", "schedule"])
+def test_python_judges_a_rollout_as_it_judges_the_lockstep_log(name, args, duration):
+    """hexapod_tools.rollout: the module's states, targets and CPG as a LogData give the gait
+    metrics of the run's log, every settled segment's to the last bit, and the same verdict."""
+    out = OUT / f"rollout_{name}"   # the run of the test above
+    if not (out / "hexapod.lcmlog").exists():
+        result = run(out, "--mode", "lockstep", *args, "--duration", duration, "--quiet")
+        assert result.returncode == 0, result.stdout + result.stderr
+    config = yaml.safe_load((out / "config.yaml").read_text())
+    logged = metrics.gait_metrics(load_log(out), config, settle_s=4)["segments"]
+    kwargs = {"gait": args[1]} if args[0] == "--gait" else {"schedule": args[1]}
+    data, summary, _ = in_process.run(out / "config.yaml", duration_s=duration, **kwargs)
+    rolled = metrics.gait_metrics(data, config, settle_s=4)["segments"]
+    assert summary["completed"] and len(rolled) == len(logged) >= 1
+    assert rolled == logged
+    for a, b in zip(rolled, logged):
+        assert metrics.judge_walk(a) == metrics.judge_walk(b)
 
 
 def test_the_comparison_sees_a_changed_config(tmp_path):

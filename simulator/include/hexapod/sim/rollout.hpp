@@ -16,6 +16,7 @@
 
 #include "hexapod/config.hpp"
 #include "hexapod/motion/gait_library.hpp"
+#include "hexapod/motion/locomotion_controller.hpp"
 #include "hexapod/sim/sim_state.hpp"
 #include "hexapod/sim/simulation.hpp"
 
@@ -26,10 +27,21 @@ struct RolloutOptions {
   std::string schedule;      // the controller's --schedule ("0:tripod,8:ripple"), empty for none
   double duration_s = 20;    // simulated seconds, as the simulator's --duration
   bool keep_states = false;  // fill RolloutResult::states (one per control period, t = 0 first)
+  bool keep_ticks = false;   // fill RolloutResult::ticks (what the controller sent at each tick, the
+                             // last state's included, as the controller node ticks on it too)
+};
+
+// One controller tick: what the node publishes on HEXAPOD_JOINT_TARGETS and
+// HEXAPOD_CPG at the state's time t.
+struct RolloutTick {
+  double t = 0;
+  motion::JointTargets targets;
+  motion::CpgOutput cpg;
 };
 
 struct RolloutResult {
   std::vector<SimState> states;
+  std::vector<RolloutTick> ticks;
   int64_t control_periods = 0;
   bool completed = false;     // ran the whole duration
   std::string stopped;        // why not, when not
