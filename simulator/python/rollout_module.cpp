@@ -24,6 +24,7 @@ constexpr int kCpgColumns = 1 + 3 * hexapod::kNumLegs + 2;
 py::dict runRollout(const std::string& config_path, const std::optional<std::string>& gait,
                      const std::string& schedule, double duration_s, bool keep_states) {
   using namespace hexapod;
+  using sim::FallStats;
   if (!(duration_s >= 0)) throw py::value_error("duration_s must be >= 0, got " + std::to_string(duration_s));
   const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);  // ConfigError -> ValueError
   sim::RolloutOptions options;
@@ -70,6 +71,19 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   out["control_periods"] = result.control_periods;
   out["stopped"] = result.stopped;
   out["fell"] = result.falls.fell();
+  // As tools/hexapod run reads them from the simulator's end-of-run line (run.py, parse_fall_line).
+  const FallStats& f = result.falls;
+  py::dict falls;
+  falls["fell"] = f.fell();
+  falls["link_contact_steps"] = f.link_steps;
+  falls["body_contact_steps"] = f.body_steps;
+  falls["steps"] = result.physics_steps;
+  falls["first_contact_t_s"] = f.first_t_s < 0 ? py::object(py::none()) : py::object(py::float_(f.first_t_s));
+  falls["body_first_contact_t_s"] =
+      f.body_first_t_s < 0 ? py::object(py::none()) : py::object(py::float_(f.body_first_t_s));
+  falls["body_lowest_z_m"] = f.body_lowest_z_m;
+  falls["held_steps"] = 0;
+  out["falls"] = falls;
   out["states"] = states;
   out["targets"] = targets;
   out["cpg"] = cpg;

@@ -92,6 +92,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     result.ticks.push_back({state.t, targets, cpg});
   }
   result.falls = sim.fallStats();
+  result.physics_steps = sim.steps();
   return result;
 }
 

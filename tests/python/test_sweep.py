@@ -103,7 +103,7 @@ def test_a_cases_own_change_wins_over_config_field_and_compare(tmp_path):
     case = sweep.Case("dt-0p001", "physics step 1 ms", edits={"simulator.physics_dt_s": 0.001})
     other = sweep.Case("shipped", "the base config, unchanged")
     args = argparse.Namespace(gait_list=["wave"], compare_key="simulator.physics_dt_s", compare_values=[0.005, 0.002],
-                              duration=20, settle=4, run_timeout=70)
+                              duration=20, settle=4, run_timeout=70, engine="lcm")
     jobs = sweep.jobs_for(args, base, {"gait.coupling_k": 1.5}, [case, other], tmp_path)
     steps = {(j.case.id, j.compare): j.edits["simulator.physics_dt_s"] for j in jobs}
     assert steps == {("dt-0p001", "0.005"): 0.001, ("dt-0p001", "0.002"): 0.001,
@@ -267,6 +267,29 @@ def test_a_run_that_errors_is_a_fail_with_the_processes_message_not_a_crash(tiny
     assert "controller failed" in refused["reason"] and "hexapod-controller" in refused["reason"], refused["reason"]
     row = next(line for line in doc.read_text().splitlines() if line.startswith("| refused |"))
     assert "**FAIL**" in row and "controller failed" in row
+
+
+def test_the_rollout_engine_judges_every_case_as_the_processes_do(tiny, tmp_path):
+    """--engine rollout (one process, no LCM, no log) on the same three cases: the same verdicts
+    and the same checks, to the bit, as the three processes over LCM."""
+    _, _, by_lcm = tiny
+    out = tmp_path / "runs"
+    r = sweep_cli("--mode", "cases", "--case", "shipped:", "--case", "weak:joint_control.torque_limit_n_m=0.5",
+                  "--case", "refused:gait.period_s=0.05", "--gaits", "tripod", "--duration", 3, "--settle", 1,
+                  "--jobs", 2, "--out", out, "--doc", tmp_path / "robustness.md", "--progress", "never",
+                  "--engine", "rollout")
+    assert r.returncode == 0, r.stdout + r.stderr
+    by_rollout = {json.loads(line)["case"]: json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()}
+    for case in ("shipped", "weak"):
+        assert by_rollout[case]["status"] == by_lcm[case]["status"], case
+        assert by_rollout[case]["checks"] == by_lcm[case]["checks"], case
+    assert "fell" in by_rollout["weak"]["reason"]
+    # The refusal is the same error, with its message, as the controller process's.
+    message = by_lcm["refused"]["reason"].split("hexapod-controller: ", 1)[1].split(": ", 1)[1]
+    assert by_rollout["refused"]["status"] == "fail" and "the rollout refused it" in by_rollout["refused"]["reason"]
+    assert message[:60] in by_rollout["refused"]["reason"], \
+        (message, by_rollout["refused"]["reason"])
+    assert "--engine rollout" in (tmp_path / "robustness.md").read_text()
 
 
 def test_ctrl_c_stops_the_runs_and_writes_what_is_done(tmp_path):

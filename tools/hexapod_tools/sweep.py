@@ -255,6 +255,7 @@ class Job:
     duration: float
     settle: float
     timeout: float
+    engine: str = "lcm"     # lcm: tools/hexapod run, three processes; rollout: in-process (bit-identical states)
 
     @property
     def key(self) -> str:
@@ -318,8 +319,11 @@ def run_job(job: Job) -> dict:
         out.mkdir(parents=True, exist_ok=True)
         config_path = out / "config.in.yaml"
         dump_config(make_config(_BASE, job.edits), config_path)
-        code, note = _run(job, out, config_path)
-        result.update(judge_run(out, job, code, note))
+        if job.engine == "rollout":
+            result.update(judge_rollout(job, config_path))
+        else:
+            code, note = _run(job, out, config_path)
+            result.update(judge_run(out, job, code, note))
     except Exception as err:  # noqa: BLE001 - a sweep's run must not crash the sweep
         result.update(status="fail", reason=f"the sweep could not run it: {type(err).__name__}: {err}")
     result["wall_s"] = round(time.monotonic() - started, 2)
@@ -403,28 +407,57 @@ def judge_run(out: Path, job: Job, code, note) -> dict:
         try:
             data = logread.read_log(log, progress=False)
             config = yaml.safe_load((out / "config.yaml").read_text())
-            result["t_reached_s"] = _last_state_time(data)
-            m = metrics.gait_metrics(data, config, settle_s=job.settle)
-            settled = next((s for s in m.get("segments", []) if s.get("gait") == job.gait), None)
-            if settled is None or settled.get("error"):
-                errors.append(f"no {job.gait} walk in the log to judge"
-                              + (f" (the states reach t = {result['t_reached_s']:.2f} s)"
-                                 if result["t_reached_s"] is not None else " (no states)"))
-            else:
-                verdict = metrics.judge_walk(settled, m)
-                result["checks"] = verdict["checks"]
-                result["worst"] = verdict["worst"]
-                result["touchdowns_per_cycle"] = settled["touchdowns"]["per_cycle"]
-                result["chatter_per_leg"] = settled["chatter"]["per_leg"]
-                checks_failed = [c for c in verdict["checks"] if not c["pass"]]
+            checks_failed = _judge_walk_data(data, config, job, result, errors)
         except Exception as err:  # noqa: BLE001 - a log that cannot be judged is a fail, with why
             errors.append(f"its log could not be judged: {type(err).__name__}: {err}")
     elif not errors:
         errors.append("no log was written")
     if note == "interrupted":
         return dict(result, status="interrupted", reason="interrupted")
+    return _verdict(result, errors, summary.get("check_failures") or [], checks_failed)
+
+
+def judge_rollout(job: Job, config_path: Path) -> dict:
+    """The job in one process (hexapod_tools.rollout: the states of the lock-step run, bit for
+    bit), judged as judge_run judges that run's log. A rollout stops where the processes would
+    stall (targets or a state the nodes refuse): that is an error, as the stalled run's timeout is."""
+    import yaml
+    from . import rollout as in_process
+    result = {"checks": None, "worst": None, "t_reached_s": None}
+    errors, fell = [], []
+    try:
+        data, summary, _ = in_process.run(config_path, gait=job.gait, duration_s=job.duration)
+    except (ValueError, RuntimeError) as err:  # what the controller or simulator process exits 2 on
+        return _verdict(result, [f"the rollout refused it: {err}"], [], [])
+    if not summary["completed"]:
+        errors.append(f"the rollout stopped: {summary['stopped']}")
+    from .run import fall_verdict
+    if summary["fell"]:
+        fell.append(fall_verdict(summary["falls"]))
+    checks_failed = _judge_walk_data(data, yaml.safe_load(config_path.read_text()), job, result, errors)
+    return _verdict(result, errors, fell, checks_failed)
+
+
+def _judge_walk_data(data, config: dict, job: Job, result: dict, errors: list) -> list:
+    """Fills result's checks from the settled walk of job.gait in `data`; returns the failed checks."""
+    result["t_reached_s"] = _last_state_time(data)
+    m = metrics.gait_metrics(data, config, settle_s=job.settle)
+    settled = next((s for s in m.get("segments", []) if s.get("gait") == job.gait), None)
+    if settled is None or settled.get("error"):
+        errors.append(f"no {job.gait} walk in the log to judge"
+                      + (f" (the states reach t = {result['t_reached_s']:.2f} s)"
+                         if result["t_reached_s"] is not None else " (no states)"))
+        return []
+    verdict = metrics.judge_walk(settled, m)
+    result["checks"] = verdict["checks"]
+    result["worst"] = verdict["worst"]
+    result["touchdowns_per_cycle"] = settled["touchdowns"]["per_cycle"]
+    result["chatter_per_leg"] = settled["chatter"]["per_leg"]
+    return [c for c in verdict["checks"] if not c["pass"]]
+
+
+def _verdict(result: dict, errors: list, fell: list, checks_failed: list) -> dict:
     reasons = []
-    fell = summary.get("check_failures") or []
     reasons += fell
     by_name = {c["name"]: c for c in checks_failed}
     if ("height" in by_name or "attitude" in by_name) and not fell:
@@ -506,6 +539,8 @@ def command_line(args) -> str:
         parts += ["--config-field", f]
     if args.compare:
         parts += ["--compare", args.compare]
+    if args.engine != "lcm":
+        parts += ["--engine", args.engine]
     parts += ["--run-timeout", f"{args.run_timeout:g}", "--jobs", str(args.jobs)]
     if Path(args.doc).resolve() != (paths.ROOT / "docs" / "robustness.md").resolve():
         parts += ["--doc", _rel(args.doc)]
@@ -588,7 +623,10 @@ def write_document(args, cases, results, meta, interrupted) -> list:
         (f"- commit: {g['commit']}" + (" (the work tree had uncommitted changes)" if g["dirty"] else ""))
         if g["commit"] else f"- commit: unknown ({paths.ROOT} is not a git checkout)",
         f"- base config: {_rel(args.config)} (sha256 {meta['config_sha']})",
-        f"- each run: `tools/hexapod run --mode lockstep --gait G --duration {args.duration:g}`, judged over "
+        (f"- each run: `tools/hexapod run --mode lockstep --gait G --duration {args.duration:g}`" if args.engine == "lcm"
+         else f"- each run: the in-process rollout (`--engine rollout`: the states of `tools/hexapod run --mode "
+              f"lockstep --gait G --duration {args.duration:g}`, bit for bit, tests/system/test_rollout.py)")
+        + ", judged over "
         f"t >= {args.settle:g} s (height and attitude over the whole run) by `metrics.judge_walk` "
         f"(docs/tools.md); a run that errors, times out ({args.run_timeout:g} s of wall time) or falls is a fail",
     ]
@@ -791,6 +829,10 @@ def add_arguments(parser):
     parser.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)),
                         help="runs at a time, each on its own CPUs and LCM network (default: every allowed CPU, "
                              f"{len(os.sched_getaffinity(0))} here)")
+    parser.add_argument("--engine", choices=("lcm", "rollout"), default="lcm",
+                        help="lcm (default): each run is tools/hexapod run --mode lockstep, three processes over "
+                             "LCM; rollout: the controller and the simulator in one process (hexapod_rollout), "
+                             "the same states bit for bit, about 15 times faster, with no log written")
     parser.add_argument("--run-timeout", type=float,
                         help="wall seconds a run may take before it is stopped and failed "
                              "(default 30 + 2 x duration)")
@@ -944,7 +986,7 @@ def jobs_for(args, base, fixed, cases, out: Path) -> list:
                 edits.update(case.edits)
                 name = f"{case.id}-{gait}" + (f"-{cmp}" if cmp else "")
                 jobs.append(Job(case, gait, str(cmp), str(out / "runs" / name), edits, args.duration, args.settle,
-                                args.run_timeout))
+                                args.run_timeout, args.engine))
     return jobs
 
 
@@ -988,7 +1030,7 @@ def run(args) -> int:
     # What a result depends on besides its case: --resume refuses results made with other settings.
     settings = {"duration": args.duration, "settle": args.settle, "run_timeout": args.run_timeout,
                 "config_sha": config_sha, "config_field": sorted(args.config_field or []),
-                "compare": args.compare or ""}
+                "compare": args.compare or "", "engine": args.engine}
     results, wall_before = {}, 0.0
     if args.resume and results_path.exists():
         state = json.loads(state_path.read_text()) if state_path.exists() else {}

@@ -46,6 +46,7 @@ struct RolloutResult {
   bool completed = false;     // ran the whole duration
   std::string stopped;        // why not, when not
   FallStats falls;
+  int64_t physics_steps = 0;
 };
 
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options);
