@@ -2,24 +2,9 @@
 
 #include <cmath>
 
-namespace hexapod {
+#include "hexapod/state_checks.hpp"
 
-namespace {
-template <std::size_t N>
-bool allFinite(const double (&values)[N]) {
-  for (double v : values) {
-    if (!std::isfinite(v)) return false;
-  }
-  return true;
-}
-template <std::size_t N, std::size_t M>
-bool allFinite(const double (&values)[N][M]) {
-  for (const auto& row : values) {
-    if (!allFinite(row)) return false;
-  }
-  return true;
-}
-}  // namespace
+namespace hexapod {
 
 const char* verdictText(Verdict verdict) {
   switch (verdict) {
@@ -52,23 +37,11 @@ void StreamOrder::accept(int64_t seq, double t) {
 Verdict checkJointTargets(const joint_targets_t& msg, const RobotParams& robot) {
   if (!std::isfinite(msg.t) || !allFinite(msg.q) || !allFinite(msg.qd)) return Verdict::NotFinite;
   if (msg.gait < joint_targets_t::TRIPOD || msg.gait > joint_targets_t::STAND) return Verdict::UnknownGait;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    const double hip = msg.q[hipIndex(leg)], knee = msg.q[kneeIndex(leg)];
-    if (hip < robot.hip_min_rad || hip > robot.hip_max_rad || knee < robot.knee_min_rad ||
-        knee > robot.knee_max_rad) {
-      return Verdict::OutOfLimits;
-    }
-  }
-  return Verdict::Ok;
+  return jointTargetsWithinLimits(msg.q, robot) ? Verdict::Ok : Verdict::OutOfLimits;
 }
 
 Verdict checkRobotState(const robot_state_t& msg) {
-  if (!std::isfinite(msg.t) || !allFinite(msg.body_pos) || !allFinite(msg.body_quat) ||
-      !allFinite(msg.body_vel) || !allFinite(msg.body_omega) || !allFinite(msg.q) ||
-      !allFinite(msg.qd) || !allFinite(msg.tau) || !allFinite(msg.foot_pos) || !allFinite(msg.grf)) {
-    return Verdict::NotFinite;
-  }
-  return Verdict::Ok;
+  return stateIsFinite(msg) ? Verdict::Ok : Verdict::NotFinite;
 }
 
 bool decodeMessage(const void* data, uint32_t size, gait_command_t& msg) {

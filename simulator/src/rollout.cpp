@@ -3,38 +3,10 @@
 #include <cmath>
 
 #include "hexapod/motion/gait_schedule.hpp"
+#include "hexapod/state_checks.hpp"
 
 namespace hexapod::sim {
 
-namespace {
-
-bool finite(const double* x, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(x[i])) return false;
-  }
-  return true;
-}
-
-// The controller's check of a received state (checkRobotState).
-bool stateIsFinite(const SimState& s) {
-  return std::isfinite(s.t) && finite(s.body_pos, 3) && finite(s.body_quat, 4) && finite(s.body_vel, 3) &&
-         finite(s.body_omega, 3) && finite(s.q, kNumJoints) && finite(s.qd, kNumJoints) &&
-         finite(s.tau, kNumJoints) && finite(&s.foot_pos[0][0], 3 * kNumLegs) && finite(&s.grf[0][0], 3 * kNumLegs);
-}
-
-// The simulator node's check of received targets (checkJointTargets).
-bool targetsAccepted(const motion::JointTargets& out, const RobotParams& robot) {
-  if (!finite(out.q.data(), kNumJoints) || !finite(out.qd.data(), kNumJoints)) return false;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    const double hip = out.q[hipIndex(leg)], knee = out.q[kneeIndex(leg)];
-    if (hip < robot.hip_min_rad || hip > robot.hip_max_rad || knee < robot.knee_min_rad || knee > robot.knee_max_rad) {
-      return false;
-    }
-  }
-  return true;
-}
-
-}  // namespace
 
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options) {
   RolloutResult result;
@@ -58,20 +30,24 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     result.states.reserve(periods + 1);
     result.states.push_back(state);
   }
-  if (options.keep_ticks) result.ticks.reserve(periods);
-  while (options.duration_s <= 0 || sim.time() < options.duration_s - 1e-9) {
-    if (!stateIsFinite(state)) {
-      result.stopped = "a state that is not finite (the controller refuses it)";
-      break;
-    }
-    // ControllerNode::onState, then runTick at the state's time.
+  if (options.keep_ticks) result.ticks.reserve(periods + 1);
+  // ControllerNode::onState, then runTick at the state's time.
+  auto controllerTick = [&] {
     motion::senseState(state, sensed);
     controller.setSensedState(sensed);
     if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
     controller.step(targets, cpg);
     if (options.keep_ticks) result.ticks.push_back({state.t, targets, cpg});
+  };
+  while (options.duration_s <= 0 || sim.time() < options.duration_s - 1e-9) {
+    if (!stateIsFinite(state)) {  // the controller node's check (checkRobotState)
+      result.stopped = "a state that is not finite (the controller refuses it)";
+      break;
+    }
+    controllerTick();
     // SimulatorNode::onTargets and runLockstep.
-    if (!targetsAccepted(targets, config.robot)) {
+    // The simulator node's field checks (checkJointTargets).
+    if (!allFinite(targets.q) || !allFinite(targets.qd) || !jointTargetsWithinLimits(targets.q, config.robot)) {
       result.stopped = "targets the simulator refuses (not finite or outside the joint limits)";
       break;
     }
@@ -82,15 +58,9 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     if (options.keep_states) result.states.push_back(state);
   }
   result.completed = result.stopped.empty();
-  if (result.completed && options.keep_ticks && stateIsFinite(state)) {
-    // The controller node ticks on the last state too (the simulator has
-    // stopped and never applies it): the log of a run has that tick's messages.
-    motion::senseState(state, sensed);
-    controller.setSensedState(sensed);
-    if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
-    controller.step(targets, cpg);
-    result.ticks.push_back({state.t, targets, cpg});
-  }
+  // The controller node ticks on the last state too (the simulator has
+  // stopped and never applies it): the log of a run has that tick's messages.
+  if (result.completed && options.keep_ticks && stateIsFinite(state)) controllerTick();
   result.falls = sim.fallStats();
   result.physics_steps = sim.steps();
   return result;
