@@ -46,6 +46,14 @@ void Simulation::commanded(std::array<double, kNumJoints>& q, std::array<double,
   for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], time(), q[j], qd[j]);
 }
 
+void Simulation::loadMobility() {
+  problem_.num_feet = kNumLegs;
+  for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
+  const int64_t m0 = monotonicNs();
+  world_->footMobility(tau_, pd_mass_, problem_);
+  mobility_ns_ = monotonicNs() - m0;
+}
+
 void Simulation::groundStep(double h) {
   const GroundParams& g = model_.config.ground;
   switch (model_.ground_model) {
@@ -53,25 +61,17 @@ void Simulation::groundStep(double h) {
       world_->addSoftContacts(g.ky_n_per_m, g.by_n_s_per_m, h);
       return;
     case GroundModel::Explicit: {
-      problem_.num_feet = kNumLegs;
-      for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
-      const int64_t m0 = monotonicNs();
-      world_->footMobility(tau_, pd_mass_, problem_);  // for the implicit PD
-      mobility_ns_ = monotonicNs() - m0;
+      loadMobility();  // for the implicit PD
       explicitGroundForce(g, problem_, contacts_, result_);
       break;
     }
     case GroundModel::Cvode: {
-      problem_.num_feet = kNumLegs;
-      for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
       // The mobility and free acceleration with the implicit PD (M + pd_mass
       // on the joints' diagonal): the sub-model sees the step's other forces
       // (gravity, joint torques, the PD's implicit part) as ODE will, so the
       // ground resists them inside the step and both end the step with the
       // same foot velocities.
-      const int64_t m0 = monotonicNs();
-      world_->footMobility(tau_, pd_mass_, problem_);
-      mobility_ns_ = monotonicNs() - m0;
+      loadMobility();
       ground_->integrate(problem_, h, contacts_, result_);
       break;
     }
@@ -117,27 +117,22 @@ void Simulation::step() {
       pd_mass_[j] = h * kd + (implicit_spring ? h * h * kp : 0.0);
       beyond = beyond || std::abs(tau_[j]) > limit;
     }
-    if (beyond && model_.ground_model == GroundModel::Cvode) {
-      // A joint is held at the limit (mass 0) only if the PD's torque at the
-      // step's end is beyond it too: tau0 - pd_mass qdd, qdd predicted under
-      // the last step's ground force. tau0 alone ignores that the joint
-      // accelerates towards its command within the step; held at the limit
-      // with no damper, a light, stiffly damped joint swung from one limit to
-      // the other every step (kd 4 at 5 ms: every gait chaotic).
-      problem_.num_feet = kNumLegs;
-      for (int leg = 0; leg < kNumLegs; ++leg) world_->footState(leg, problem_.feet[leg]);
-      world_->footMobility(tau_, pd_mass_, problem_);
-      std::array<double, kNumJoints> qdd;
-      world_->jointAccelerations(result_.mean_force, qdd);
-      for (int j = 0; j < kNumJoints; ++j) {
-        if (std::abs(tau_[j]) > limit && std::abs(tau_[j] - pd_mass_[j] * qdd[j]) > limit) {
-          tau_[j] = std::clamp(tau_[j], -limit, limit);
-          pd_mass_[j] = 0.0;
-        }
+    if (beyond) {
+      // Under the CVODE ground a joint is held at the limit (mass 0) only if
+      // the PD's torque at the step's end is beyond it too: tau0 - pd_mass
+      // qdd, qdd predicted under the last step's ground force. tau0 alone
+      // ignores that the joint accelerates towards its command within the
+      // step; held at the limit with no damper, a light, stiffly damped joint
+      // swung from one limit to the other every step (kd 4 at 5 ms: every
+      // gait chaotic). The explicit ground keeps the tau0 rule.
+      const bool predict = model_.ground_model == GroundModel::Cvode;
+      std::array<double, kNumJoints> qdd{};
+      if (predict) {
+        loadMobility();
+        world_->jointAccelerations(result_.mean_force, qdd);
       }
-    } else if (beyond) {
       for (int j = 0; j < kNumJoints; ++j) {
-        if (std::abs(tau_[j]) > limit) {
+        if (std::abs(tau_[j]) > limit && (!predict || std::abs(tau_[j] - pd_mass_[j] * qdd[j]) > limit)) {
           tau_[j] = std::clamp(tau_[j], -limit, limit);
           pd_mass_[j] = 0.0;
         }

@@ -78,6 +78,8 @@ class Simulation {
   void segmentsTo(Interpolation kind, double duration, const std::array<double, kNumJoints>& q,
                   const std::array<double, kNumJoints>& qd);
   void groundStep(double h);
+  // problem_'s feet and their mobility under tau_ and pd_mass_ (SimWorld::footMobility).
+  void loadMobility();
 
   const SimModel& model_;
   std::unique_ptr<SimWorld> world_;
