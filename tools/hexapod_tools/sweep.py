@@ -421,12 +421,11 @@ def judge_rollout(job: Job, config_path: Path) -> dict:
     """The job in one process (hexapod_tools.rollout: the states of the lock-step run, bit for
     bit), judged as judge_run judges that run's log. A rollout stops where the processes would
     stall (targets or a state the nodes refuse): that is an error, as the stalled run's timeout is."""
-    import yaml
     from . import rollout as in_process
     result = {"checks": None, "worst": None, "t_reached_s": None}
     errors, fell = [], []
     try:
-        data, summary, _ = in_process.run(config_path, gait=job.gait, duration_s=job.duration)
+        data, summary, config = in_process.run(config_path, gait=job.gait, duration_s=job.duration)
     except (ValueError, RuntimeError) as err:  # what the controller or simulator process exits 2 on
         return _verdict(result, [f"the rollout refused it: {err}"], [], [])
     if not summary["completed"]:
@@ -434,7 +433,7 @@ def judge_rollout(job: Job, config_path: Path) -> dict:
     from .run import fall_verdict
     if summary["fell"]:
         fell.append(fall_verdict(summary["falls"]))
-    checks_failed = _judge_walk_data(data, yaml.safe_load(config_path.read_text()), job, result, errors)
+    checks_failed = _judge_walk_data(data, config, job, result, errors)
     return _verdict(result, errors, fell, checks_failed)
 
 
