@@ -9,6 +9,7 @@ add_executable(motion_test
   feedback_test.cpp
   gait_library_test.cpp
   controller_test.cpp
+  checkpoint_test.cpp
   determinism_test.cpp)
 target_link_libraries(motion_test PRIVATE hexapod_motion GTest::gtest_main)
 target_include_directories(motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

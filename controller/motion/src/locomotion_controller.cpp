@@ -56,88 +56,90 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
 }
 
 void LocomotionController::reset() {
-  walking_gait_ = initial_gait_ == Gait::Stand ? Gait::Tripod : initial_gait_;
-  gait_ = initial_gait_;
-  Blend start;
-  start.alpha = gaitPhaseOffsets(walking_gait_);
-  start.forcing_weight = oneHot(walking_gait_);
+  s_.walking_gait = initial_gait_ == Gait::Stand ? Gait::Tripod : initial_gait_;
+  s_.gait = initial_gait_;
+  GaitBlend start;
+  start.alpha = gaitPhaseOffsets(s_.walking_gait);
+  start.forcing_weight = oneHot(s_.walking_gait);
   start.frequency = kTwoPi / default_period_s_;
   start.gait_amplitude = 0.0;
-  start.duty_factor = duty_factor_[static_cast<int>(walking_gait_)];
-  from_ = current_ = to_ = start;
-  cpg_.phase = equilibriumPhases(start.alpha);
-  phase_rate_.fill(start.frequency);
+  start.duty_factor = duty_factor_[static_cast<int>(s_.walking_gait)];
+  s_.from = s_.current = s_.to = start;
+  s_.cpg.phase = equilibriumPhases(start.alpha);
+  s_.phase_rate.fill(start.frequency);
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    dmp_[hipIndex(leg)] = {goal_[kHip], 0.0};
-    dmp_[kneeIndex(leg)] = {goal_[kKnee], 0.0};
+    s_.dmp[hipIndex(leg)] = {goal_[kHip], 0.0};
+    s_.dmp[kneeIndex(leg)] = {goal_[kKnee], 0.0};
   }
-  stride_scale_ = stride_scale_target_ = 1.0;
-  time_ = 0;
-  progress_ = 1.0;
-  feedback_.reset();
-  sensed_ = SensedState{};
+  s_.stride_scale = s_.stride_scale_target = 1.0;
+  s_.time = 0;
+  s_.progress = 1.0;
+  s_.feedback = FeedbackMemory{};
+  s_.sensed = SensedState{};
   if (initial_gait_ != Gait::Stand) {
-    Blend walking = start;
+    GaitBlend walking = start;
     walking.gait_amplitude = 1.0;
     startTransition(walking, default_transition_s_);  // amplitude ramps in from the standing pose
   }
 }
 
 void LocomotionController::resetPhases(const std::array<double, kNumLegs>& phases) {
-  for (int i = 0; i < kNumLegs; ++i) cpg_.phase[i] = wrapPhase(phases[i]);
+  for (int i = 0; i < kNumLegs; ++i) s_.cpg.phase[i] = wrapPhase(phases[i]);
 }
 
-double LocomotionController::periodS() const { return kTwoPi / current_.frequency; }
+double LocomotionController::periodS() const { return kTwoPi / s_.current.frequency; }
 
-LocomotionController::Blend LocomotionController::blendAt(double weight) const {
-  Blend b;
+GaitBlend LocomotionController::blendAt(double weight) const {
+  GaitBlend b;
   auto mix = [weight](double a, double c) { return a + weight * (c - a); };
-  for (int i = 0; i < kNumLegs; ++i) b.alpha[i] = mix(from_.alpha[i], to_.alpha[i]);
-  for (int g = 0; g < kNumWalkingGaits; ++g) b.forcing_weight[g] = mix(from_.forcing_weight[g], to_.forcing_weight[g]);
-  b.frequency = mix(from_.frequency, to_.frequency);
-  b.gait_amplitude = mix(from_.gait_amplitude, to_.gait_amplitude);
-  b.duty_factor = mix(from_.duty_factor, to_.duty_factor);
+  for (int i = 0; i < kNumLegs; ++i) b.alpha[i] = mix(s_.from.alpha[i], s_.to.alpha[i]);
+  for (int g = 0; g < kNumWalkingGaits; ++g) {
+    b.forcing_weight[g] = mix(s_.from.forcing_weight[g], s_.to.forcing_weight[g]);
+  }
+  b.frequency = mix(s_.from.frequency, s_.to.frequency);
+  b.gait_amplitude = mix(s_.from.gait_amplitude, s_.to.gait_amplitude);
+  b.duty_factor = mix(s_.from.duty_factor, s_.to.duty_factor);
   return b;
 }
 
-void LocomotionController::startTransition(const Blend& target, double duration_s) {
-  from_ = current_;  // a request mid-transition starts from where the blend is now
-  to_ = target;
+void LocomotionController::startTransition(const GaitBlend& target, double duration_s) {
+  s_.from = s_.current;  // a request mid-transition starts from where the blend is now
+  s_.to = target;
   // A zero transition time would be a jump; the shortest blend is one tick.
-  duration_s_ = std::max(duration_s, dt_);
-  progress_ = 0.0;
+  s_.duration_s = std::max(duration_s, dt_);
+  s_.progress = 0.0;
 }
 
 bool LocomotionController::requestGait(Gait gait, double period_s, double transition_s) {
   if (!std::isfinite(period_s) || !std::isfinite(transition_s) || transition_s < 0) return false;
   if (period_s != 0.0 && (period_s < minPeriodS() || period_s > kMaxPeriodS)) return false;
   if (gait != Gait::Tripod && gait != Gait::Ripple && gait != Gait::Wave && gait != Gait::Stand) return false;
-  Blend target = to_;
+  GaitBlend target = s_.to;
   if (period_s != 0.0) target.frequency = kTwoPi / period_s;
   if (gait == Gait::Stand) {
     target.gait_amplitude = 0.0;
   } else {
-    walking_gait_ = gait;
+    s_.walking_gait = gait;
     target.alpha = gaitPhaseOffsets(gait);
     target.forcing_weight = oneHot(gait);
     target.gait_amplitude = 1.0;
     target.duty_factor = duty_factor_[static_cast<int>(gait)];
   }
-  gait_ = gait;
+  s_.gait = gait;
   startTransition(target, transition_s > 0 ? transition_s : default_transition_s_);
   return true;
 }
 
 void LocomotionController::setStrideScale(double scale) {
   if (!std::isfinite(scale)) return;
-  stride_scale_target_ = std::clamp(scale, 0.0, kMaxStrideScale);
+  s_.stride_scale_target = std::clamp(scale, 0.0, kMaxStrideScale);
 }
 
 std::array<double, 2> LocomotionController::blendedForcing(double phase) const {
   const double cos_phase = std::cos(phase), sin_phase = std::sin(phase);
   std::array<double, 2> forcing{};
   for (int g = 0; g < kNumWalkingGaits; ++g) {
-    const double w = current_.forcing_weight[g];
+    const double w = s_.current.forcing_weight[g];
     if (w == 0.0) continue;
     std::array<double, 2> f{};
     if (shared_premise_[g]) {
@@ -154,25 +156,26 @@ std::array<double, 2> LocomotionController::blendedForcing(double phase) const {
 }
 
 void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
-  if (progress_ < 1.0) {
-    progress_ = std::min(1.0, progress_ + dt_ / duration_s_);
-    current_ = progress_ >= 1.0 ? to_ : blendAt(smoothstep(progress_));
+  if (s_.progress < 1.0) {
+    s_.progress = std::min(1.0, s_.progress + dt_ / s_.duration_s);
+    s_.current = s_.progress >= 1.0 ? s_.to : blendAt(smoothstep(s_.progress));
   }
   const double max_scale_change = default_transition_s_ > 0 ? dt_ / default_transition_s_ : kMaxStrideScale;
-  stride_scale_ += std::clamp(stride_scale_target_ - stride_scale_, -max_scale_change, max_scale_change);
+  s_.stride_scale += std::clamp(s_.stride_scale_target - s_.stride_scale, -max_scale_change, max_scale_change);
 
-  const double tau = 1.0 / current_.frequency;
-  const double amplitude = stride_scale_ * current_.gait_amplitude;
+  const double tau = 1.0 / s_.current.frequency;
+  const double amplitude = s_.stride_scale * s_.current.gait_amplitude;
   // The DMPs sample the forcing term along the CPG's phase through the tick:
   // from its phase at the tick's start (before any reset below, which the next
   // tick starts from), at the rate of its explicit Euler step.
-  const LegArray start_phase = cpg_.phase;
+  const LegArray start_phase = s_.cpg.phase;
   // Sensory feedback (sensory_feedback.hpp): a phase reset moves the phases
   // now, a load term adds to Eq 4.10's rate.
-  if (feedback_.apply(sensed_, current_.duty_factor, current_.gait_amplitude, cpg_, feedback_rate_)) {
-    stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_, feedback_rate_);
+  if (feedback_.apply(s_.sensed, s_.current.duty_factor, s_.current.gait_amplitude, s_.feedback, s_.cpg,
+                      s_.feedback_rate)) {
+    stepCpg(cpg_params_, s_.current.alpha, tau, dt_, s_.cpg, s_.phase_rate, s_.feedback_rate);
   } else {
-    stepCpg(cpg_params_, current_.alpha, tau, dt_, cpg_, phase_rate_);
+    stepCpg(cpg_params_, s_.current.alpha, tau, dt_, s_.cpg, s_.phase_rate);
   }
   // Sub-steps keep every DMP step within the trained one (Eq 3.3-3.6; rhythmic_dmp.hpp).
   const int substeps = substepsPerTick(dt_, tau, trained_step_);
@@ -186,7 +189,7 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   for (int s = 0; s < substeps; ++s) {
     for (int leg = 0; leg < kNumLegs; ++leg) {
       // One oscillator per leg, shared by its hip and knee DMPs (section 3.3).
-      phase[leg] = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * phase_rate_[leg];
+      phase[leg] = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * s_.phase_rate[leg];
       int same = 0;
       while (same < leg && !sameBits(phase[same], phase[leg])) ++same;
       forcing[leg] = same < leg ? forcing[same] : blendedForcing(phase[leg]);
@@ -194,24 +197,24 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
     for (int leg = 0; leg < kNumLegs; ++leg) {
       for (int joint : {kHip, kKnee}) {
         stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[leg][joint], dt_sub,
-                                 dmp_[2 * leg + joint]);
+                                 s_.dmp[2 * leg + joint]);
       }
     }
   }
-  time_ += dt_;
+  s_.time += dt_;
 
   for (int j = 0; j < kNumJoints; ++j) {
     const int joint = j % 2;
-    const double y = dmp_[j].y;
+    const double y = s_.dmp[j].y;
     const double clamped = std::clamp(y, min_[joint], max_[joint]);
     out.q[j] = clamped;
-    out.qd[j] = clamped == y ? dmpVelocity(dmp_[j], tau) : 0.0;
+    out.qd[j] = clamped == y ? dmpVelocity(s_.dmp[j], tau) : 0.0;
   }
-  cpg.phase = cpg_.phase;
-  cpg.alpha = current_.alpha;
-  cpg.omega = phase_rate_;
-  cpg.gait = gait_;
-  cpg.duty_factor = current_.duty_factor;
+  cpg.phase = s_.cpg.phase;
+  cpg.alpha = s_.current.alpha;
+  cpg.omega = s_.phase_rate;
+  cpg.gait = s_.gait;
+  cpg.duty_factor = s_.current.duty_factor;
 }
 
 }  // namespace hexapod::motion

@@ -31,13 +31,15 @@ double resetPhaseAtTouchdown(double phase, double gain, double duty_factor) {
 SensoryFeedback::SensoryFeedback(const FeedbackParams& params, double robot_weight_n)
     : params_(params), weight_n_(robot_weight_n) {}
 
-void SensoryFeedback::reset() {
-  last_contact_.fill(false);
-  have_last_ = false;
-}
+void SensoryFeedback::reset() { memory_ = FeedbackMemory{}; }
 
 bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, double strength, CpgState& state,
                             LegArray& extra_rate) {
+  return apply(sensed, duty_factor, strength, memory_, state, extra_rate);
+}
+
+bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, double strength, FeedbackMemory& memory,
+                            CpgState& state, LegArray& extra_rate) const {
   if (params_.law == FeedbackLaw::OpenLoop || !sensed.valid) return false;
   extra_rate.fill(0.0);
   if (params_.law == FeedbackLaw::Tegotae) {
@@ -48,13 +50,13 @@ bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, doubl
     }
   } else {  // PhaseReset: on the rising edges only, so the first state sets the edges' baseline
     for (int i = 0; i < kNumLegs; ++i) {
-      if (have_last_ && sensed.contact[i] && !last_contact_[i]) {
+      if (memory.have_last && sensed.contact[i] && !memory.last_contact[i]) {
         state.phase[i] = resetPhaseAtTouchdown(state.phase[i], strength * params_.phase_reset_gain, duty_factor);
       }
     }
   }
-  last_contact_ = sensed.contact;
-  have_last_ = true;
+  memory.last_contact = sensed.contact;
+  memory.have_last = true;
   return true;
 }
 

@@ -31,6 +31,36 @@ struct CpgOutput {
   double duty_factor = 0;   // blended during a transition
 };
 
+// Everything a gait change blends.
+struct GaitBlend {
+  LegArray alpha{};
+  std::array<double, kNumWalkingGaits> forcing_weight{};
+  double frequency = 0;       // 1/tau, rad/s
+  double gait_amplitude = 0;  // 1 walking, 0 standing
+  double duty_factor = 0;
+};
+
+// The controller's state, as MuJoCo's mjData to its mjModel: everything that
+// changes from tick to tick, and nothing else, so that a copy taken between
+// two ticks and handed to restore() (on this controller or on another built
+// from the same config and gait library) continues bit for bit as this one
+// would have. Plain and copyable: no pointers, nothing allocated.
+struct LocomotionState {
+  CpgState cpg;
+  LegArray phase_rate{};                   // the CPG's phidot at the last tick, rad/s
+  std::array<DmpState, kNumJoints> dmp{};  // the 12 joints' transformation systems
+  GaitBlend from, to, current;             // a transition's ends and where it is
+  double progress = 1.0;                   // through the transition, 1 when none
+  double duration_s = 1.0;                 // the transition's length
+  Gait gait = Gait::Stand;                 // requested last
+  Gait walking_gait = Gait::Tripod;        // the last walking gait (Stand keeps its offsets)
+  double stride_scale = 1.0, stride_scale_target = 1.0;
+  double time = 0;  // s, ticks * dt summed as step() sums them
+  SensedState sensed;
+  LegArray feedback_rate{};  // the feedback's rate at the last tick, rad/s
+  FeedbackMemory feedback;
+};
+
 class LocomotionController {
  public:
   // Accepted periods: at least kMinTicksPerCycle control ticks and at most
@@ -45,7 +75,16 @@ class LocomotionController {
   static constexpr double kMaxStrideScale = 1.5;
 
   // Copies the library's models and allocates everything the step needs.
+  // The controller is the model (the config's gains, periods and limits, the
+  // gaits' DMPs and forcing terms), fixed from here on, and a LocomotionState.
   LocomotionController(const Config& config, const GaitLibrary& library);
+
+  // The state between two ticks (a checkpoint is a copy of it).
+  const LocomotionState& state() const { return s_; }
+  // Continues from `state`, taken from this controller or from one built from
+  // the same config and gait library (a state from another model is not
+  // detected). Copies, allocates nothing.
+  void restore(const LocomotionState& state) { s_ = state; }
 
   // Robot at the standing pose, CPG phases on the initial gait's limit cycle,
   // amplitude ramping in from zero over gait.transition_s (Stand as the initial
@@ -64,32 +103,24 @@ class LocomotionController {
   void setStrideScale(double scale);
   // The measured state the next step()'s feedback uses (controller.feedback,
   // sensory_feedback.hpp); open loop ignores it. Copies, allocates nothing.
-  void setSensedState(const SensedState& sensed) { sensed_ = sensed; }
+  void setSensedState(const SensedState& sensed) { s_.sensed = sensed; }
 
   // One tick of 1 / controller.rate_hz. Allocates nothing. Targets are clamped
   // into the joint limits (qd is 0 on a clamped joint).
   void step(JointTargets& out, CpgOutput& cpg);
 
-  double time() const { return time_; }
+  double time() const { return s_.time; }
   double dt() const { return dt_; }
   double minPeriodS() const { return kMinTicksPerCycle * dt_; }
   double periodS() const;        // current (blended) period
-  bool inTransition() const { return progress_ < 1.0; }
-  Gait gait() const { return gait_; }
+  bool inTransition() const { return s_.progress < 1.0; }
+  Gait gait() const { return s_.gait; }
 
  private:
-  // Everything a gait change blends.
-  struct Blend {
-    LegArray alpha{};
-    std::array<double, kNumWalkingGaits> forcing_weight{};
-    double frequency = 0;       // 1/tau, rad/s
-    double gait_amplitude = 0;  // 1 walking, 0 standing
-    double duty_factor = 0;
-  };
-  Blend blendAt(double weight) const;
+  GaitBlend blendAt(double weight) const;
   // The current blend of the gaits' hip and knee forcing terms at a phase.
   std::array<double, 2> blendedForcing(double phase) const;
-  void startTransition(const Blend& target, double duration_s);
+  void startTransition(const GaitBlend& target, double duration_s);
 
   // Model: fixed at construction.
   double dt_;
@@ -105,20 +136,9 @@ class LocomotionController {
   // The gait's hip and knee forcing terms are ELANFIS with one premise.
   std::array<bool, kNumWalkingGaits> shared_premise_{};
   double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
-  SensoryFeedback feedback_;
+  SensoryFeedback feedback_;  // its law and gains; its memory is in s_.feedback
 
-  // State.
-  CpgState cpg_;
-  LegArray phase_rate_{};
-  std::array<DmpState, kNumJoints> dmp_{};
-  Blend from_, to_, current_;
-  double progress_ = 1.0, duration_s_ = 1.0;
-  Gait gait_ = Gait::Stand;
-  Gait walking_gait_ = Gait::Tripod;  // the last walking gait (Stand keeps its offsets)
-  double stride_scale_ = 1.0, stride_scale_target_ = 1.0;
-  double time_ = 0;
-  SensedState sensed_;
-  LegArray feedback_rate_{};
+  LocomotionState s_;
 };
 
 }  // namespace hexapod::motion

@@ -70,6 +70,14 @@ double resetPhaseAtTouchdown(double phase, double gain, double duty_factor);
 // above the weight; the law is about who carries the body, not the impact).
 constexpr double kMaxNormalisedLoad = 2.0;
 
+// What the feedback remembers from tick to tick: the last contacts, whose
+// rising edges phase_reset acts on (part of the controller's state, not its
+// model: LocomotionState).
+struct FeedbackMemory {
+  std::array<bool, kNumLegs> last_contact{};
+  bool have_last = false;
+};
+
 class SensoryFeedback {
  public:
   SensoryFeedback(const FeedbackParams& params, double robot_weight_n);
@@ -82,12 +90,15 @@ class SensoryFeedback {
   // Open loop, or no valid state: returns false and touches nothing.
   bool apply(const SensedState& sensed, double duty_factor, double strength, CpgState& state,
              LegArray& extra_rate);
+  // The same with the memory held by the caller (the controller keeps it in
+  // its LocomotionState); this object is then the law and its gains alone.
+  bool apply(const SensedState& sensed, double duty_factor, double strength, FeedbackMemory& memory,
+             CpgState& state, LegArray& extra_rate) const;
 
  private:
   FeedbackParams params_;
   double weight_n_;
-  std::array<bool, kNumLegs> last_contact_{};
-  bool have_last_ = false;
+  FeedbackMemory memory_;
 };
 
 }  // namespace hexapod::motion
