@@ -408,6 +408,17 @@ GroundForceIntegrator::~GroundForceIntegrator() {
   SUNContext_Free(&ctx);
 }
 
+void GroundForceIntegrator::saveState(GroundIntegratorState& out) const {
+  out.first_step.fill(0.0);
+  for (int k = 1; k <= num_feet_; ++k) out.first_step[k] = solvers_[k]->h_next;
+  out.stats = stats_;
+}
+
+void GroundForceIntegrator::restore(const GroundIntegratorState& state) {
+  for (int k = 1; k <= num_feet_; ++k) solvers_[k]->h_next = state.first_step[k];
+  stats_ = state.stats;
+}
+
 void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
                                       std::array<FootContact, kMaxFeet>& contacts, GroundResult& result) {
   ++stats_.steps;

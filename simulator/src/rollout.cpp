@@ -1,12 +1,13 @@
 #include "hexapod/sim/rollout.hpp"
 
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include "hexapod/motion/gait_schedule.hpp"
 #include "hexapod/state_checks.hpp"
 
 namespace hexapod::sim {
-
 
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options) {
   RolloutResult result;
@@ -15,7 +16,8 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   // The controller node: reset, then the --gait if it is not the config's.
   motion::LocomotionController controller(config, library);
   controller.reset();
-  if (options.gait != config.gait.initial_gait && !controller.requestGait(options.gait, 0.0, 0.0)) {
+  const RolloutCheckpoint* resume = options.resume_from;
+  if (!resume && options.gait != config.gait.initial_gait && !controller.requestGait(options.gait, 0.0, 0.0)) {
     result.stopped = "the controller refused the gait";
     return result;
   }
@@ -24,22 +26,53 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   motion::JointTargets targets;
   motion::CpgOutput cpg;
   SimState state;
+  if (resume) {
+    // A checkpoint of another config (physics or control rate) or schedule
+    // would go on from a state this run could not have reached.
+    if (resume->control_periods < 0 || resume->sim.steps != resume->control_periods * model.steps_per_control ||
+        resume->schedule_entries_taken > schedule.entries().size()) {
+      result.stopped = "the checkpoint is not of this config and schedule";
+      return result;
+    }
+    controller.restore(resume->controller);
+    sim.restore(resume->sim);
+    for (std::size_t i = 0; i < resume->schedule_entries_taken; ++i) {
+      schedule.takeDue(std::numeric_limits<double>::infinity());
+    }
+    result.control_periods = resume->control_periods;
+  }
   sim.snapshot(state);
+  std::size_t entries_taken = resume ? resume->schedule_entries_taken : 0;
   const std::size_t periods = static_cast<std::size_t>(std::ceil(options.duration_s / model.control_period_s));
+  const std::size_t periods_left =
+      periods > static_cast<std::size_t>(result.control_periods) ? periods - result.control_periods : 0;
   if (options.keep_states) {
-    result.states.reserve(periods + 1);
+    result.states.reserve(periods_left + 1);
     result.states.push_back(state);
   }
-  if (options.keep_ticks) result.ticks.reserve(periods + 1);
+  if (options.keep_ticks) result.ticks.reserve(periods_left + 1);
   // ControllerNode::onState, then runTick at the state's time.
   auto controllerTick = [&] {
     motion::senseState(state, sensed);
     controller.setSensedState(sensed);
-    if (const ScheduleEntry* due = schedule.takeDue(state.t)) controller.requestGait(due->gait, 0.0, 0.0);
+    if (const ScheduleEntry* due = schedule.takeDue(state.t)) {
+      ++entries_taken;
+      controller.requestGait(due->gait, 0.0, 0.0);
+    }
     controller.step(targets, cpg);
     if (options.keep_ticks) result.ticks.push_back({state.t, targets, cpg});
   };
   while (options.duration_s <= 0 || sim.time() < options.duration_s - 1e-9) {
+    if (result.control_periods == options.checkpoint_at) {
+      RolloutCheckpoint& c = result.checkpoint;
+      c.control_periods = result.control_periods;
+      c.controller = controller.state();
+      sim.checkpoint(c.sim);
+      c.schedule_entries_taken = entries_taken;
+      result.checkpointed = true;
+      result.stopped = "checkpointed at control period " + std::to_string(result.control_periods);
+      break;
+    }
     if (!stateIsFinite(state)) {  // the controller node's check (checkRobotState)
       result.stopped = "a state that is not finite (the controller refuses it)";
       break;

@@ -197,6 +197,66 @@ void Simulation::advance(int n) {
   for (int i = 0; i < n; ++i) step();
 }
 
+namespace {
+
+dBodyID checkpointBody(const SimWorld& world, int k) {
+  return k == 0 ? world.baseBody() : k <= kNumLegs ? world.thighBody(k - 1) : world.shankBody(k - 1 - kNumLegs);
+}
+
+}  // namespace
+
+void Simulation::checkpoint(SimCheckpoint& out) const {
+  out.steps = steps_;
+  for (int k = 0; k < static_cast<int>(out.bodies.size()); ++k) {
+    const dBodyID b = checkpointBody(*world_, k);
+    BodyCheckpoint& c = out.bodies[k];
+    std::copy_n(dBodyGetPosition(b), 3, c.pos);
+    std::copy_n(dBodyGetQuaternion(b), 4, c.quat);
+    std::copy_n(dBodyGetRotation(b), 12, c.rot);
+    std::copy_n(dBodyGetLinearVel(b), 3, c.lvel);
+    std::copy_n(dBodyGetAngularVel(b), 3, c.avel);
+  }
+  out.contacts = contacts_;
+  out.segments = segments_;
+  out.tau = tau_;
+  out.grf = grf_;
+  out.loaded = loaded_;
+  out.ground_result = result_;
+  ground_->saveState(out.ground);
+  out.falls = falls_;
+  out.link_contacts = link_contacts_;
+  out.ode_random_seed = dRandGetSeed();
+}
+
+void Simulation::restore(const SimCheckpoint& c) {
+  steps_ = c.steps;
+  for (int k = 0; k < static_cast<int>(c.bodies.size()); ++k) {
+    const dBodyID b = checkpointBody(*world_, k);
+    const BodyCheckpoint& s = c.bodies[k];
+    // dBodySetQuaternion and dBodySetRotation renormalise (and derive the one
+    // from the other), which can change the last bits of a state ODE's own
+    // step left. The body's own arrays, which the getters point into, take
+    // the bits as they were; dBodySetPosition then tells the body's geoms
+    // that it moved (their poses are recomputed from these arrays when next
+    // read).
+    std::copy_n(s.quat, 4, const_cast<dReal*>(dBodyGetQuaternion(b)));
+    std::copy_n(s.rot, 12, const_cast<dReal*>(dBodyGetRotation(b)));
+    dBodySetPosition(b, s.pos[0], s.pos[1], s.pos[2]);
+    dBodySetLinearVel(b, s.lvel[0], s.lvel[1], s.lvel[2]);
+    dBodySetAngularVel(b, s.avel[0], s.avel[1], s.avel[2]);
+  }
+  contacts_ = c.contacts;
+  segments_ = c.segments;
+  tau_ = c.tau;
+  grf_ = c.grf;
+  loaded_ = c.loaded;
+  result_ = c.ground_result;
+  ground_->restore(c.ground);
+  falls_ = c.falls;
+  link_contacts_ = c.link_contacts;
+  if (model_.config.simulator.ode_stepper == "quickstep") dRandSetSeed(c.ode_random_seed);
+}
+
 void Simulation::snapshot(SimState& out) const {
   out.t = time();
   BodyState b;

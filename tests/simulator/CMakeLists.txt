@@ -79,3 +79,9 @@ target_include_directories(test_simulator_allocations PRIVATE ${PROJECT_SOURCE_D
 target_link_libraries(test_simulator_allocations PRIVATE hexapod_sim_core hexapod_motion GTest::gtest_main)
 gtest_discover_tests(test_simulator_allocations PROPERTIES LABELS integration)
 
+# Checkpoints: a Simulation, the controller and a rollout restarted at any
+# control period continue bit for bit (issue 16, item 1); restoring allocates nothing.
+add_executable(test_simulator_checkpoint test_checkpoint.cpp ${PROJECT_SOURCE_DIR}/tests/controller/allocation_counter.cpp)
+target_include_directories(test_simulator_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
+target_link_libraries(test_simulator_checkpoint PRIVATE hexapod_rollout GTest::gtest_main)
+gtest_discover_tests(test_simulator_checkpoint PROPERTIES LABELS integration)

@@ -65,6 +65,15 @@ struct GroundStats {
   int64_t reinits = 0;        // CVodeReInit calls (a step's start, a touchdown or lift-off)
 };
 
+// What the integrator carries from one physics step to the next: each
+// solver's first step size (the step CVODE had reached at the end of its last
+// physics step; every step reinitialises CVODE otherwise, so its BDF history
+// does not carry over) and the counters.
+struct GroundIntegratorState {
+  std::array<double, kMaxFeet + 1> first_step{};  // index = active feet; 0: CVODE estimates it
+  GroundStats stats;
+};
+
 // The problem handed to integrate(): n feet, their states, their mobility.
 struct GroundProblem {
   int num_feet = 0;
@@ -107,6 +116,10 @@ class GroundForceIntegrator {
 
   const GroundStats& stats() const { return stats_; }
   const GroundParams& params() const { return params_; }
+  // The state between two steps, and a restart from it (taken from this
+  // integrator or another with the same parameters). Allocate nothing.
+  void saveState(GroundIntegratorState& out) const;
+  void restore(const GroundIntegratorState& state);
 
   struct Solver;  // one CVODE instance (implementation detail)
   struct Work;    // the problem as the CVODE callbacks see it

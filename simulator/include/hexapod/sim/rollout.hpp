@@ -9,8 +9,13 @@
 // Targets the simulator node would refuse (not finite, outside the joint
 // limits) or a state the controller would refuse (not finite) end the
 // rollout, where the processes would stall.
+// A rollout can stop at any control period with a RolloutCheckpoint and
+// another resume from it: the states from there on are those of the run that
+// went on, bit for bit (tests/simulator/test_checkpoint.cpp).
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -22,6 +27,17 @@
 
 namespace hexapod::sim {
 
+// A rollout stopped between two control periods, to be resumed: the
+// controller's state before it ticks on the simulator's state, the
+// simulator's checkpoint, and where the run is in its schedule. Plain and
+// copyable.
+struct RolloutCheckpoint {
+  int64_t control_periods = 0;  // run before it (the simulator is at control_periods control periods)
+  motion::LocomotionState controller;
+  SimCheckpoint sim;
+  std::size_t schedule_entries_taken = 0;  // the schedule's entries already applied
+};
+
 struct RolloutOptions {
   Gait gait = Gait::Tripod;  // the controller's --gait
   std::string schedule;      // the controller's --schedule ("0:tripod,8:ripple"), empty for none
@@ -29,6 +45,16 @@ struct RolloutOptions {
   bool keep_states = false;  // fill RolloutResult::states (one per control period, t = 0 first)
   bool keep_ticks = false;   // fill RolloutResult::ticks (what the controller sent at each tick, the
                              // last state's included, as the controller node ticks on it too)
+  // Stop after this many control periods, before the controller ticks on the
+  // state they reach, and fill RolloutResult::checkpoint. Negative: never. A
+  // run that ends before it ends as it would without it.
+  int64_t checkpoint_at = -1;
+  // Start from this checkpoint (not copied: it must outlive the call) instead
+  // of the standing robot, and go on to duration_s as the run it came from
+  // would have: the same config, library and schedule give the same states
+  // and ticks from it on, bit for bit. `gait` is then ignored (the
+  // controller's state holds it). Null: start afresh.
+  const RolloutCheckpoint* resume_from = nullptr;
 };
 
 // One controller tick: what the node publishes on HEXAPOD_JOINT_TARGETS and
@@ -39,6 +65,9 @@ struct RolloutTick {
   motion::CpgOutput cpg;
 };
 
+// Resumed from a checkpoint, states and ticks start at the checkpoint's
+// state, and the counts and fall stats are the whole run's, the part before
+// the checkpoint included.
 struct RolloutResult {
   std::vector<SimState> states;
   std::vector<RolloutTick> ticks;
@@ -47,6 +76,8 @@ struct RolloutResult {
   std::string stopped;        // why not, when not
   FallStats falls;
   int64_t physics_steps = 0;
+  bool checkpointed = false;  // stopped at options.checkpoint_at: `checkpoint` holds the run
+  RolloutCheckpoint checkpoint;
 };
 
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options);

@@ -39,6 +39,36 @@ struct FallStats {
   bool fell() const { return link_steps > 0; }
 };
 
+// One ODE body's state, bit for bit: ODE keeps the rotation both as a
+// quaternion and as a matrix (the matrix derived from the quaternion at each
+// step's end), and its setters would renormalise them.
+struct BodyCheckpoint {
+  double pos[3] = {}, quat[4] = {}, rot[12] = {}, lvel[3] = {}, avel[3] = {};
+};
+
+// Everything that determines a Simulation's next steps, taken between two
+// steps: the state of MuJoCo's mjData to SimModel's mjModel. Restored into the
+// Simulation it came from, or into another built from the same model, the
+// steps that follow are those that followed the checkpoint, bit for bit
+// (tests/simulator/test_checkpoint.cpp). Not in it: the step timing (wall
+// clock), and what every step recomputes before it reads it (the feet's
+// mobility, the implicit PD's mass, ODE's contact joints and force
+// accumulators, emptied at each step's end). Plain and copyable.
+struct SimCheckpoint {
+  int64_t steps = 0;
+  std::array<BodyCheckpoint, 1 + 2 * kNumLegs> bodies{};  // body, thighs, shanks
+  std::array<FootContact, kMaxFeet> contacts{};
+  std::array<CubicSegment, kNumJoints> segments{};  // the joint command (a hold or ramp included)
+  std::array<double, kNumJoints> tau{};
+  std::array<double, 3 * kMaxFeet> grf{};
+  std::array<bool, kNumLegs> loaded{};
+  GroundResult ground_result;  // the torque-limit prediction reads the last step's ground force
+  GroundIntegratorState ground;
+  FallStats falls;
+  LinkContacts link_contacts;
+  unsigned long ode_random_seed = 0;  // dWorldQuickStep reorders its constraints at random
+};
+
 class Simulation {
  public:
   explicit Simulation(const SimModel& model, WorldOptions options = {});
@@ -60,6 +90,14 @@ class Simulation {
 
   void commanded(std::array<double, kNumJoints>& q, std::array<double, kNumJoints>& qd) const;
   void snapshot(SimState& out) const;
+
+  // Between two steps: the checkpoint, and a restart from one (this
+  // Simulation's or another's built from the same model; its world options,
+  // e.g. a fixed base, must be the same too). Allocate nothing. Under
+  // ode_stepper quickstep, restore() sets ODE's random seed, which is global
+  // to the process.
+  void checkpoint(SimCheckpoint& out) const;
+  void restore(const SimCheckpoint& checkpoint);
 
   const SimModel& model() const { return model_; }
   SimWorld& world() { return *world_; }
