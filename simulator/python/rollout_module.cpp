@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -21,12 +22,49 @@ constexpr int kTargetColumns = 1 + 2 * hexapod::kNumJoints + 1;
 // Per tick: t, phase 6, alpha 6, omega 6, gait, duty_factor.
 constexpr int kCpgColumns = 1 + 3 * hexapod::kNumLegs + 2;
 
+// {"tripod": {"gait.swing_height_b_m": 0.04, ...}, ...} -> GaitRefinements.
+hexapod::motion::GaitRefinements refinementsFrom(const py::object& given) {
+  using namespace hexapod;
+  motion::GaitRefinements out;
+  if (given.is_none()) return out;
+  if (!py::isinstance<py::dict>(given)) throw py::value_error("refine must be a dict of gait -> {field: value}");
+  for (const auto& [gait_key, fields] : given.cast<py::dict>()) {
+    const std::string gait_name = py::str(gait_key);
+    Gait gait = Gait::Stand;
+    if (!parseGaitName(gait_name, gait) || gait == Gait::Stand) {
+      throw py::value_error("refine: the gait must be tripod, ripple or wave, got '" + gait_name + "'");
+    }
+    if (!py::isinstance<py::dict>(fields)) throw py::value_error("refine['" + gait_name + "'] must be a dict");
+    for (const auto& [field, value] : fields.cast<py::dict>()) {
+      out[static_cast<std::size_t>(gait)].fields.emplace_back(py::str(field), value.cast<double>());
+    }
+  }
+  return out;
+}
+
+// Bad input (an unknown or out-of-range refinement, a library trained for
+// another config, demonstrations outside the joint limits) is a ValueError.
+hexapod::motion::GaitLibrary libraryFor(const hexapod::Config& config, const std::string& library_path,
+                                        const hexapod::motion::GaitRefinements& refinements) {
+  using hexapod::motion::GaitLibrary;
+  try {
+    return library_path.empty() ? GaitLibrary::train(config, refinements) : GaitLibrary::load(library_path, config);
+  } catch (const std::exception& e) {
+    throw py::value_error(e.what());
+  }
+}
+
 py::dict runRollout(const std::string& config_path, const std::optional<std::string>& gait,
-                     const std::string& schedule, double duration_s, bool keep_states) {
+                     const std::string& schedule, double duration_s, bool keep_states,
+                     const std::string& library_path, const py::object& refine) {
   using namespace hexapod;
   using sim::FallStats;
   if (!(duration_s >= 0)) throw py::value_error("duration_s must be >= 0, got " + std::to_string(duration_s));
   const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);  // ConfigError -> ValueError
+  if (!library_path.empty() && !refine.is_none()) {
+    throw py::value_error("give gait_library or refine, not both (a library's refinements are in its file)");
+  }
+  const motion::GaitRefinements refinements = refinementsFrom(refine);
   sim::RolloutOptions options;
   options.gait = config.gait.initial_gait;
   if (gait && !parseGaitName(*gait, options.gait)) {
@@ -38,8 +76,8 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   options.keep_ticks = keep_states;
   sim::RolloutResult result;
   {
+    const motion::GaitLibrary library = libraryFor(config, library_path, refinements);
     py::gil_scoped_release release;  // the physics needs no Python: other threads may run meanwhile
-    const motion::GaitLibrary library = motion::GaitLibrary::train(config);
     result = sim::rollout(config, library, options);
   }
   py::array_t<double> states({static_cast<py::ssize_t>(result.states.size()),
@@ -98,10 +136,29 @@ PYBIND11_MODULE(hexapod_rollout, m) {
   py::register_exception<hexapod::ConfigError>(m, "ConfigError", PyExc_ValueError);
   m.def("rollout", &runRollout, py::arg("config") = std::string(), py::arg("gait") = std::nullopt,
         py::arg("schedule") = std::string(), py::arg("duration_s") = 20.0, py::arg("keep_states") = true,
-        "Run the controller and the simulator for duration_s simulated seconds. Returns a dict: completed, "
+        py::arg("gait_library") = std::string(), py::arg("refine") = py::none(),
+        "Run the controller and the simulator for duration_s simulated seconds, with the gait library "
+        "trained from the config (refined by refine, as train_library) or loaded from gait_library "
+        "(the controller's --gait-library). Returns a dict: completed, "
         "control_periods, stopped (why not completed), fell, states (one row per control period, t = 0 "
         "first, in STATE_COLUMNS order), and with them targets (t, q 12, qd 12, gait) and cpg (t, phase 6, "
         "alpha 6, omega 6, gait, duty_factor), one row per controller tick.");
+  m.def(
+      "train_library",
+      [](const std::string& config_path, const py::object& refine, const std::string& out_path) {
+        using namespace hexapod;
+        const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);
+        const motion::GaitLibrary library = libraryFor(config, "", refinementsFrom(refine));
+        try {
+          library.save(out_path);
+        } catch (const std::runtime_error& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("config") = std::string(), py::arg("refine") = py::none(), py::arg("out"),
+      "Train the gait library from the config, each gait's demonstration refined by refine "
+      "({gait: {config path: value}}, FootPathRefinement in gait_library.hpp), and save it to out, "
+      "as hexapod-train does.");
   py::list columns;
   for (const char* c : hexapod::sim::kRolloutRowColumns) columns.append(c);
   m.attr("STATE_COLUMNS") = columns;

@@ -36,7 +36,62 @@ void checkJointLimits(const Config& config, Gait gait, int joint, const Eigen::V
   }
 }
 
+// A refinable field: its range as the config loader has it (config.cpp).
+struct RefinableField {
+  const char* path;
+  double min, max;
+  bool min_exclusive, integer;
+  void (*set)(Config&, int gait, double);
+};
+
+const RefinableField kRefinableFields[] = {
+    {"gait.swing_height_b_m", 0.0, 1.0, false, false, [](Config& c, int, double v) { c.gait.swing_height_b_m = v; }},
+    {"gait.stance_depth_b2_m", 0.0, 1.0, false, false, [](Config& c, int, double v) { c.gait.stance_depth_b2_m = v; }},
+    {"gait.foot_path.surface_offset_fraction", 0.0, 10.0, false, false,
+     [](Config& c, int, double v) { c.gait.foot_path.surface_offset_fraction = v; }},
+    {"gait.foot_path.lift_ramp_cycle_fraction", 0.0, 1.0, true, false,
+     [](Config& c, int, double v) { c.gait.foot_path.lift_ramp_cycle_fraction = v; }},
+    {"gait.foot_path.lift_shape_b", 3.0, 100.0, false, true,
+     [](Config& c, int, double v) { c.gait.foot_path.lift_shape_b = static_cast<int>(v); }},
+    {"gait.foot_path.touchdown_ramp_cycle_fraction", 0.0, 1.0, true, false,
+     [](Config& c, int, double v) { c.gait.foot_path.touchdown_ramp_cycle_fraction = v; }},
+    {"gait.foot_path.landing_speed_m_per_s", 0.0, 10.0, true, false,
+     [](Config& c, int, double v) { c.gait.foot_path.landing_speed_m_per_s = v; }},
+    {"gait.foot_path.full_lift_swing_fraction", 0.0, 1.0, true, false,
+     [](Config& c, int, double v) { c.gait.foot_path.full_lift_swing_fraction = v; }},
+    {"gait.foot_path.early_stance_dip_m", 0.0, 0.1, false, false,
+     [](Config& c, int g, double v) { c.gait.foot_path.early_stance_dip_m[static_cast<std::size_t>(g)] = v; }},
+    {"gait.foot_path.early_stance_dip_cycle_fraction", 0.0, 1.0, true, false,
+     [](Config& c, int, double v) { c.gait.foot_path.early_stance_dip_cycle_fraction = v; }},
+};
+
 }  // namespace
+
+Config FootPathRefinement::applied(const Config& config, Gait gait) const {
+  if (gait == Gait::Stand) throw std::invalid_argument("FootPathRefinement: Stand has no foot path");
+  Config out = config;
+  for (const auto& [path, value] : fields) {
+    const RefinableField* field = nullptr;
+    for (const RefinableField& f : kRefinableFields) {
+      if (path == f.path) field = &f;
+    }
+    std::ostringstream why;
+    if (field == nullptr) {
+      why << "refine " << gaitName(gait) << ": '" << path << "' is not a refinable field (";
+      for (const RefinableField& f : kRefinableFields) why << (&f == kRefinableFields ? "" : ", ") << f.path;
+      why << ")";
+    } else if (!std::isfinite(value) || value < field->min || value > field->max ||
+               (field->min_exclusive && value <= field->min)) {
+      why << "refine " << gaitName(gait) << " " << path << ": " << value << " is outside "
+          << (field->min_exclusive ? "(" : "[") << field->min << ", " << field->max << "]";
+    } else if (field->integer && value != std::floor(value)) {
+      why << "refine " << gaitName(gait) << " " << path << ": " << value << " is not an integer";
+    }
+    if (!why.str().empty()) throw std::invalid_argument(why.str());
+    field->set(out, static_cast<int>(gait), value);
+  }
+  return out;
+}
 
 const char* jointName(int joint) { return joint == kHip ? "hip" : "knee"; }
 
@@ -79,7 +134,9 @@ std::uint32_t elanfisSeed(const Config& config, Gait gait) {
   return config.elanfis.seed + 1000u * static_cast<std::uint32_t>(gait);
 }
 
-GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports) {
+GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports,
+                       const FootPathRefinement& refinement) {
+  if (!refinement.empty()) return trainGaitDmps(refinement.applied(config, gait), gait, reports);
   const ForcingTrainingData hip = forcingTrainingData(config, gait, kHip);
   const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee);
   // Hip and knee run on the same phase samples, so they can share one premise.
@@ -94,13 +151,14 @@ GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitRe
           RhythmicDmp(gains, knee.tau, knee.goal, std::make_unique<Elanfis>(std::move(models[1])))};
 }
 
-GaitLibrary GaitLibrary::train(const Config& config) {
+GaitLibrary GaitLibrary::train(const Config& config, const GaitRefinements& refinements) {
   std::vector<GaitDmps> gaits;
   for (Gait g : kWalkingGaits) {
-    gaits.push_back(trainGaitDmps(config, g));
+    gaits.push_back(trainGaitDmps(config, g, nullptr, refinements[static_cast<std::size_t>(g)]));
   }
   GaitLibrary library(std::move(gaits));
   library.config_ = config;
+  library.refinements_ = refinements;
   return library;
 }
 
@@ -255,6 +313,17 @@ void GaitLibrary::write(std::ostream& out) const {
   out << "# Written by hexapod-train from " << config_.source << "; docs/motion.md explains the fields.\n";
   out << "# Every config value the training read, by its config path:\n";
   for (const RecordedInput& r : trainingInputs(config_)) out << r.field << ' ' << text(r) << "\n";
+  bool refined = false;
+  for (Gait g : kWalkingGaits) {
+    for (const auto& [field, value] : refinements_[static_cast<std::size_t>(g)].fields) {
+      if (!refined) {
+        out << "# Learned refinements (tools/hexapod learn): these values replaced the config's above\n"
+               "# in the named gait's demonstration only (FootPathRefinement, gait_library.hpp).\n";
+        refined = true;
+      }
+      out << "refine " << gaitName(g) << ' ' << field << ' ' << text(number(field, value)) << "\n";
+    }
+  }
   out << std::setprecision(17);
   for (const GaitDmps& g : gaits_) {
     out << "gait " << gaitName(g.gait) << "\n";
@@ -338,6 +407,25 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
     tokens = reader.next("'gait tripod'");
   }
 
+  // The learned refinements, if any (after the inputs, as write() puts them).
+  GaitRefinements refinements;
+  while (tokens[0] == "refine") {
+    if (tokens.size() != 4) reader.fail("refine needs a gait, a field and a value");
+    Gait g = Gait::Stand;
+    if (!parseGaitName(tokens[1], g) || g == Gait::Stand) reader.fail("refine: unknown gait '" + tokens[1] + "'");
+    FootPathRefinement& r = refinements[static_cast<std::size_t>(g)];
+    for (const auto& [field, value] : r.fields) {
+      if (field == tokens[2]) reader.fail("refine " + tokens[1] + " " + tokens[2] + " given twice");
+    }
+    r.fields.emplace_back(tokens[2], reader.toNumber(tokens[3], tokens[2]));
+    try {
+      (void)r.applied(config, g);
+    } catch (const std::invalid_argument& e) {
+      reader.fail(e.what());
+    }
+    tokens = reader.next("'gait tripod'");
+  }
+
   const double tau_config = tauForPeriod(config.gait.period_s);
   std::vector<GaitDmps> gaits;
   for (Gait expected_gait : kWalkingGaits) {
@@ -376,6 +464,7 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
   reader.expect("end", 0);
   GaitLibrary library(std::move(gaits));
   library.config_ = config;
+  library.refinements_ = std::move(refinements);
   return library;
 }
 

@@ -3,7 +3,9 @@
 // and one knee DMP per gait serve every leg; the legs differ only in phase.
 #pragma once
 
+#include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hexapod/config.hpp"
@@ -17,6 +19,26 @@ const char* jointName(int joint);  // "hip" or "knee"
 
 // tau such that tau phidot = 1 (Eq 3.5) gives the period: tau = period / (2 pi).
 inline double tauForPeriod(double period_s) { return period_s / kTwoPi; }
+
+// A learned refinement of one gait's demonstration (tools/hexapod learn,
+// docs/learning.md): values of the foot path's shape fields that replace the
+// config's for this gait's training only, as (config path, value) pairs:
+//   gait.swing_height_b_m, gait.stance_depth_b2_m, and gait.foot_path.
+//   surface_offset_fraction, lift_ramp_cycle_fraction, lift_shape_b,
+//   touchdown_ramp_cycle_fraction, landing_speed_m_per_s,
+//   full_lift_swing_fraction, early_stance_dip_m (this gait's),
+//   early_stance_dip_cycle_fraction.
+// Stride, period and duty factor are not among them: they set the gait's
+// speed and timing, which a refinement keeps. Each value is checked against
+// the range the config loader accepts (config.cpp).
+struct FootPathRefinement {
+  std::vector<std::pair<std::string, double>> fields;
+  bool empty() const { return fields.empty(); }
+  // The config with this gait's fields replaced; throws std::invalid_argument
+  // naming the field for one that is not refinable or out of its range.
+  Config applied(const Config& config, Gait gait) const;
+};
+using GaitRefinements = std::array<FootPathRefinement, kNumWalkingGaits>;  // by Gait
 
 // Training samples of one joint's forcing term (Eq 3.6). The demonstration is
 // sampled at the control rate at kTrainingOffsetsTicks sub-tick phase shifts,
@@ -46,7 +68,10 @@ struct GaitDmps {
 // One gait's hip and knee DMPs. Their ELANFIS forcing terms share one premise
 // (Elanfis::fitShared): the two joints share the leg's oscillator (section
 // 3.3), and the controller then evaluates the firing strengths once per leg.
-GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports = nullptr);
+// With a refinement, the demonstration is the refined config's
+// (FootPathRefinement::applied); everything else is the config's.
+GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports = nullptr,
+                       const FootPathRefinement& refinement = {});
 
 struct FitSummary {
   Gait gait;
@@ -62,8 +87,12 @@ class GaitLibrary {
   // path) and load() checks them all; 1 recorded only some.
   static constexpr int kFormatVersion = 2;
 
-  // Trains all three walking gaits (ELANFIS forcing terms) from the config.
-  static GaitLibrary train(const Config& config);
+  // Trains all three walking gaits (ELANFIS forcing terms) from the config,
+  // each gait's demonstration refined by its FootPathRefinement (none by
+  // default). The file records the config's inputs as always, and after them
+  // the refinements as `refine <gait> <field> <value>` lines; load() checks
+  // the first against the config and reads the second back.
+  static GaitLibrary train(const Config& config, const GaitRefinements& refinements = {});
   // Reads a file written by save(). Throws std::runtime_error naming the file,
   // line and field on a malformed file, on another format version (an older
   // file does not record every input: retrain), or on one trained for another
@@ -77,6 +106,7 @@ class GaitLibrary {
   void write(std::ostream& out) const;
 
   const GaitDmps& dmps(Gait gait) const;  // tripod, ripple or wave
+  const GaitRefinements& refinements() const { return refinements_; }
 
   // Integrated reproduction error of every gait and joint against the config's
   // demonstrations (6 periods from an off-sample phase, first 2 skipped).
@@ -86,6 +116,7 @@ class GaitLibrary {
   explicit GaitLibrary(std::vector<GaitDmps> gaits) : gaits_(std::move(gaits)) {}
   std::vector<GaitDmps> gaits_;  // indexed by Gait
   Config config_;                // what it was trained for (saved with it)
+  GaitRefinements refinements_;  // what refined its demonstrations (saved with it)
 };
 
 }  // namespace hexapod::motion
