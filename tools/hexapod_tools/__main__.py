@@ -19,6 +19,7 @@ COMMANDS = {
     "bench": "bench",
     "soak": "soak",
     "sweep": "sweep",
+    "learn": "learn",
     "foxglove": "foxglove",
     "urdf": "urdf",
 }
