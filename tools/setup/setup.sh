@@ -29,9 +29,9 @@ APT_PACKAGES=(
 )
 # mcap, foxglove-sdk, jsonschema, websockets: the Foxglove export and bridge and their tests;
 # yourdfpy, mujoco: the URDF's test and the benchmark against MuJoCo (issues 17, 18);
-# pybind11: the rollout's Python module, built by CMake (issue 16).
+# pybind11: the rollout's Python module, built by CMake; cma, ray: tools/hexapod learn (issue 16).
 PY_PACKAGES=(numpy matplotlib pytest pyyaml pillow setuptools wheel tqdm pybind11
-             mcap foxglove-sdk jsonschema websockets yourdfpy mujoco)
+             mcap foxglove-sdk jsonschema websockets yourdfpy mujoco cma ray)
 
 say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
@@ -61,7 +61,7 @@ if [[ ! -x "$VENV/bin/python" ]]; then
   "$PYTHON" -m venv "$VENV" || die "python3 -m venv failed: install python3-venv"
 fi
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
-if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm, pybind11, mcap, foxglove, jsonschema, websockets, yourdfpy, mujoco" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import numpy, matplotlib, pytest, yaml, PIL, setuptools, wheel, tqdm, pybind11, mcap, foxglove, jsonschema, websockets, yourdfpy, mujoco, cma, ray" 2>/dev/null; then
   say "installing Python packages: ${PY_PACKAGES[*]}"
   "${PIP[@]}" install "${PY_PACKAGES[@]}" || die "pip install failed for ${PY_PACKAGES[*]}: is PyPI reachable?"
 fi
@@ -116,7 +116,7 @@ sys.exit(os.path.realpath(os.path.dirname(t.__file__)) != os.path.realpath(sys.a
 }
 if ! installed_here; then
   say "installing the tools package (editable) from $want"
-  "${PIP[@]}" install --no-build-isolation -e "$want[test,bench]" >/dev/null ||
+  "${PIP[@]}" install --no-build-isolation -e "$want[test,bench,learn]" >/dev/null ||
     die "pip install -e $want failed (see the lower bounds in $want/pyproject.toml)"
   rm -f "$site/hexapod.pth"  # how the tools were found before they were a package
   printf '%s\n' "$record" >"$stamp"
