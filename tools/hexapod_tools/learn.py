@@ -278,7 +278,7 @@ def envelope_configs(base: dict, count: int, seed: int, out: Path) -> list:
 
 
 def search(args, backend, out: Path, method: str, seed: int, gait: str, configs: list, references: dict,
-           show_progress: bool) -> dict:
+           show_progress: bool, shipped_cost=None) -> dict:
     """One search; resumes from out/checkpoint.pkl when --resume and it is there."""
     import yaml
     out.mkdir(parents=True, exist_ok=True)
@@ -326,7 +326,8 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
               "best": refinement(best_x), "best_cost": best_cost, "population": args.population,
               "generations": args.generations, "sigma0": args.sigma, "duration_s": args.duration,
               "settle_s": args.settle, "envelope": {"count": args.envelope, "seed": args.envelope_seed},
-              "configs": [name for name, _ in configs], "references": references, "history": history}
+              "configs": [name for name, _ in configs], "references": references, "shipped_cost": shipped_cost,
+              "history": history}
     (out / "record.json").write_text(json.dumps(record, indent=1))
     return record
 
@@ -467,10 +468,13 @@ def run(args) -> int:
                       f"learn against ({shipped[0]['reason']})", file=sys.stderr)
                 return 1
             references = {name: {"cot": j["cot"], "speed": j["speed"]} for (name, _), j in zip(configs, shipped)}
+            # The shipped gait's own cost: above 1 where it sits within 80 % of a bound.
+            shipped_cost = float(np.mean([cost(j, references[name], args.duration)
+                                          for (name, _), j in zip(configs, shipped)]))
             for method in methods:
                 for seed in seeds:
                     out = args.out / f"{gait}-{method}-s{seed}"
-                    record = search(args, backend, out, method, seed, gait, configs, references, show)
+                    record = search(args, backend, out, method, seed, gait, configs, references, show, shipped_cost)
                     module = paths.rollout_module()
                     library = out / f"{gait}_gait_library.txt"
                     module.train_library(config=str(args.config), refine={gait: record["best"]}, out=str(library))

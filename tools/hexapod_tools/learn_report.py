@@ -36,10 +36,12 @@ def curve_figure(records, path: Path, title=None) -> None:
             ax.plot(x, curves.mean(axis=0), color=colours[method], label=label)
             if len(rs) > 1:
                 ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=colours[method], alpha=0.2)
-        ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+        ax.axhline(1.0, color="grey", lw=0.8, ls="--", label="shipped CoT, no penalty")
+        if rs[0].get("shipped_cost") is not None:
+            ax.axhline(rs[0]["shipped_cost"], color="black", lw=0.8, ls=":", label="the shipped gait's cost")
         ax.set_title(f"{gait}" if title is None else f"{title}: {gait}")
         ax.set_xlabel("rollouts")
-        ax.set_ylabel("best cost so far (1 = shipped CoT)")
+        ax.set_ylabel("best cost so far")
         ax.grid(alpha=0.3)
         ax.legend()
     fig.tight_layout()
@@ -93,7 +95,9 @@ def write_document(args, results, wall_s) -> None:
              f"- date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
              f"- machine: {m.get('cpu')}, {m.get('cpus')} CPUs; {args.jobs} rollouts at a time ({args.backend})",
              f"- build: `{b}`", f"- commit: {g.get('commit')}",
-             f"- wall time: {wall_s / 60:.1f} min for {len(records)} searches", ""]
+             f"- wall time: {wall_s / 60:.1f} min for {len(records)} searches"
+             + (" (this invocation, with --resume: finished searches were read from their checkpoints, and the "
+                "final checks run again; each search's own time is not kept)" if args.resume else ""), ""]
     lines += ["## The learned gaits against the shipped ones", "",
               "The best search of each gait, walked 20 s at the base config (judged over t >= 4 s, height and "
               "attitude over the whole run) and across the sweep's 60 seeded random envelope configs (seed 1, "
@@ -126,7 +130,9 @@ def write_document(args, results, wall_s) -> None:
     lines += ["", "## Every search", "",
               f"![learning curves]({figure.relative_to(doc.parent)})", "",
               "Best cost so far against rollouts: the mean over the seeds, and the band from the lowest to the "
-              "highest. 1 is the shipped gait's cost of transport with no penalty.", "",
+              "highest. 1 is the shipped gait's cost of transport with no penalty; the shipped gait itself costs "
+              "more (dotted line), as it sits within 80 % of some of its bounds (lags, touchdowns), where the "
+              "penalty starts.", "",
               "| gait | method | seeds | best cost: mean | lowest | highest | rollouts per search | "
               "candidates meeting every bound |", "|---|---|---|---|---|---|---|---|"]
     groups = {}
