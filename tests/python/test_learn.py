@@ -94,7 +94,7 @@ def test_pibb_finds_the_minimum_of_a_quadratic_in_the_box():
 
 def _args(tmp_path, backend, **kw):
     args = argparse.Namespace(config=paths.default_config(), generations=2, population=4, sigma=0.15,
-                              duration=4.0, settle=1.0, envelope=0, envelope_seed=7, resume=False,
+                              duration=4.0, settle=1.0, envelope=0, envelope_seed=7, resume=False, start_from=None,
                               backend=backend, jobs=2, ray_address=None)
     for k, v in kw.items():
         setattr(args, k, v)

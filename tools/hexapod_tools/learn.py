@@ -263,6 +263,24 @@ def base_values(config: dict, gait: str) -> list:
     return values
 
 
+def library_refinements(path: Path) -> dict:
+    """The `refine <gait> <field> <value>` lines of a gait library file: {gait: {field: value}}."""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        words = line.split()
+        if len(words) == 4 and words[0] == "refine":
+            out.setdefault(words[1], {})[words[2]] = float(words[3])
+    return out
+
+
+def start_point(args, base: dict, gait: str) -> list:
+    """The search's start in the unit box: the config's values, or those --start-from names."""
+    values = dict(zip([p.name for p in PARAMETERS], base_values(base, gait)))
+    if args.start_from:
+        values.update(library_refinements(args.start_from).get(gait, {}))
+    return [p.unit_of(values[p.name]) for p in PARAMETERS]
+
+
 def envelope_configs(base: dict, count: int, seed: int, out: Path) -> list:
     """The base config and `count` seeded random envelope combinations (sweep.random_cases),
     written once under out/configs: each candidate is scored on all of them."""
@@ -284,7 +302,7 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
     out.mkdir(parents=True, exist_ok=True)
     checkpoint = out / "checkpoint.pkl"
     base = yaml.safe_load(Path(args.config).read_text())
-    x0 = [p.unit_of(v) for p, v in zip(PARAMETERS, base_values(base, gait))]
+    x0 = start_point(args, base, gait)
     state = None
     if args.resume and checkpoint.exists():
         state = pickle.loads(checkpoint.read_bytes())
@@ -323,6 +341,7 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
     best_cost, best_x = optimiser.best
     record = {"gait": gait, "method": method, "seed": seed, "parameters": [p.name for p in PARAMETERS],
               "box": {p.name: [p.low, p.high] for p in PARAMETERS}, "start": refinement(x0),
+              "start_from": str(args.start_from) if args.start_from else None,
               "best": refinement(best_x), "best_cost": best_cost, "population": args.population,
               "generations": args.generations, "sigma0": args.sigma, "duration_s": args.duration,
               "settle_s": args.settle, "envelope": {"count": args.envelope, "seed": args.envelope_seed},
@@ -403,6 +422,9 @@ def add_arguments(parser):
     parser.add_argument("--check-count", type=int, default=60,
                         help="random envelope configs of the final check (sweep seed 1; default 60, 0: none)")
     parser.add_argument("--config", type=Path, default=paths.default_config(), help="base config")
+    parser.add_argument("--start-from", type=Path, metavar="LIBRARY",
+                        help="start each gait's search from the refinement in this gait library (its 'refine' "
+                             "lines; a gait it does not refine starts from the config's values)")
     parser.add_argument("--backend", choices=BACKENDS, default="pool", help="pool (default) or ray")
     parser.add_argument("--ray-address", help="an existing Ray cluster (default: start a local one)")
     parser.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)),
@@ -440,6 +462,8 @@ def _check_args(args, parser_error):
         parser_error("--envelope and --check-count must be >= 0, --jobs >= 1")
     if not args.config.exists():
         parser_error(f"--config: {args.config} does not exist")
+    if getattr(args, "start_from", None) and not args.start_from.exists():
+        parser_error(f"--start-from: {args.start_from} does not exist")
 
 
 def run(args) -> int:
