@@ -51,7 +51,7 @@ def add_arguments(parser):
                         help="where to write the table (default docs/benchmarks.md; with --only, nowhere "
                              "unless given or --merge, so a partial run does not replace the full table)")
     parser.add_argument("--only", help="regex: run only the steps whose key matches (tick, train, sim, stack, "
-                                       "accuracy, mujoco, rt, lcm)")
+                                       "rollout, accuracy, mujoco, rt, lcm)")
     parser.add_argument("--merge", action="store_true",
                         help="with --only: keep the other rows from the last run (docs/benchmarks.json) and "
                              "rewrite docs/benchmarks.md with both, each row dated")
@@ -78,9 +78,10 @@ def spread(values, fmt="{:.3g}"):
     return f"{fmt.format(med)} [{fmt.format(min(values))}–{fmt.format(max(values))}] (n={len(values)})"
 
 
-def google_benchmark(binary, filter_regex, repetitions, extra=()):
-    """Runs one Google Benchmark binary; returns ({name: [per-repetition rows]}, the command)."""
-    cmd = [str(paths.executable(binary)), f"--benchmark_filter={filter_regex}",
+def google_benchmark(binary, filter_regex, repetitions, extra=(), prefix=()):
+    """Runs one Google Benchmark binary (after `prefix`, e.g. taskset); returns ({name:
+    [per-repetition rows]}, the command)."""
+    cmd = [*prefix, str(paths.executable(binary)), f"--benchmark_filter={filter_regex}",
            f"--benchmark_repetitions={repetitions}", "--benchmark_format=json", *extra]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     rows = {}
@@ -88,7 +89,7 @@ def google_benchmark(binary, filter_regex, repetitions, extra=()):
         if b.get("run_type") == "aggregate":
             continue
         rows.setdefault(base_name(b["run_name"]), []).append(b)
-    return rows, " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd))
+    return rows, " ".join(Path(c).name if i == len(prefix) else c for i, c in enumerate(cmd))
 
 
 def base_name(run_name: str) -> str:
@@ -373,6 +374,87 @@ class Bench:
                  "≥ 85× real time", spread(wall, "{:.1f}") + f"× by wall clock (CPU time: {spread(cpu, '{:.1f}')}×)"
                  + detail + f"; {min_time_note(reps)}",
                  bool(wall) and statistics.median(wall) >= 85, cmd + f" ({min_time_note(reps)})")
+
+    # -- the in-process rollout (issue 16) ---------------------------------------
+    ROLLOUT_SCRIPT = ("import sys, time, json; sys.path.insert(0, sys.argv[1]); import hexapod_rollout as m; "
+                      "n = int(sys.argv[2]); out = []\n"
+                      "for _ in range(n):\n"
+                      "    t0 = time.perf_counter(); r = m.rollout(gait='tripod', duration_s=20.0, keep_states=False)\n"
+                      "    out.append(time.perf_counter() - t0); assert r['completed']\n"
+                      "print(json.dumps(out))")
+
+    def rollouts(self):
+        """One 20 s rollout on one pinned core against the simulator alone (the sim row's benchmark)
+        measured right before it on the same core; rollouts per second on 1 and 2 worker
+        processes; and a small search on the process pool and on Ray."""
+        from . import mujoco_bench
+        cpu = mujoco_bench.quiet_cpu()
+        module_dir = str(paths.build_dir() / "python")
+        taskset = ["taskset", "-c", str(cpu)] if shutil.which("taskset") else []
+        rows, sim_cmd = google_benchmark("bench_simulator", "BM_PhysicsStep_WalkingTripod_Cvode", self.reps,
+                                         prefix=taskset)
+        reps = next(iter(rows.values()), [])
+        alone = [r["dt_ms"] * 1e-3 / (to_ns(r) * 1e-9) for r in reps if r.get("dt_ms")]
+        n = 3 if self.quick else 5
+        out = subprocess.run(taskset + [sys.executable, "-c", self.ROLLOUT_SCRIPT, module_dir, str(n)],
+                             capture_output=True, text=True, check=True, timeout=600).stdout
+        walls = json.loads(out.strip().splitlines()[-1])
+        factors = [20.0 / w for w in walls]
+        ratio = statistics.median(factors) / statistics.median(alone) if alone and factors else None
+        self.add("rollout", "in-process 20 s tripod rollout (hexapod_rollout.rollout: training, controller and "
+                 "simulator, no LCM), start-up included, one pinned core, against the simulator alone "
+                 "(bench_simulator's walking tripod) on the same core just before",
+                 "≥ 0.9× the simulator alone",
+                 f"{spread(factors, '{:.1f}')}× real time by wall clock against {spread(alone, '{:.1f}')}× alone: "
+                 f"{ratio:.2f}×" if ratio else "n/a", ratio is not None and ratio >= 0.9,
+                 f"taskset -c {cpu} python: hexapod_rollout.rollout(gait='tripod', duration_s=20) x{n}; {sim_cmd}")
+        # Rollouts per second: 2 per worker, on a pool of 1 and of 2 worker processes.
+        per_s = {}
+        allowed = sorted(os.sched_getaffinity(0))
+        for workers in sorted({1, min(2, len(allowed))}):
+            per_worker = 2 if self.quick else 4
+            t0 = time.perf_counter()
+            procs = [subprocess.Popen(["taskset", "-c", str(allowed[k % len(allowed)]), sys.executable, "-c",
+                                       self.ROLLOUT_SCRIPT, module_dir, str(per_worker)],
+                                      stdout=subprocess.PIPE, text=True) for k in range(workers)]
+            for proc in procs:
+                proc.communicate(timeout=600)
+            per_s[workers] = workers * per_worker / (time.perf_counter() - t0)
+        scaling = per_s.get(2, 0) / per_s[1] if 2 in per_s else None
+        self.add("rollout_scaling", "20 s tripod rollouts per second of wall time, on 1 and on 2 worker "
+                 "processes (each pinned to its own core, start-up included)", "scaling ≥ 1.8× on 2 cores",
+                 f"1 core {per_s[1]:.2f}/s" + (f", 2 cores {per_s[2]:.2f}/s: {scaling:.2f}×" if scaling else
+                                               " (one core allowed: no scaling measured)"),
+                 scaling is not None and scaling >= 1.8, "python: hexapod_rollout.rollout(...) on 1 and 2 processes")
+        # The same small search on both backends (tools/hexapod learn).
+        from . import learn
+        import argparse
+        import yaml
+        times, results = {}, {}
+        for backend_name in learn.BACKENDS:
+            args = argparse.Namespace(config=paths.default_config(), generations=2, population=4, sigma=0.15,
+                                      duration=8.0, settle=2.0, envelope=0, envelope_seed=7, resume=False, start_from=None,
+                                      backend=backend_name, jobs=len(allowed), ray_address=None)
+            t0 = time.perf_counter()
+            backend = learn.make_backend(args)
+            try:
+                configs = learn.envelope_configs(yaml.safe_load(args.config.read_text()), 0, 7,
+                                                 self.tmp / f"learn-{backend_name}" / "configs")
+                shipped = backend.map([{"config": configs[0][1], "gait": "tripod", "duration": args.duration,
+                                        "settle": args.settle, "refine": {}}])[0]
+                refs = {"base": {"cot": shipped["cot"], "speed": shipped["speed"]}}
+                results[backend_name] = learn.search(args, backend, self.tmp / f"learn-{backend_name}", "cma", 1,
+                                                     "tripod", configs, refs, False)
+            finally:
+                backend.close()
+            times[backend_name] = time.perf_counter() - t0
+        same = results["pool"]["best"] == results["ray"]["best"]
+        self.add("learn_backends", f"tools/hexapod learn, 2 generations of 4 candidates (9 rollouts of 8 s), "
+                 f"{len(allowed)} workers: process pool against a local Ray cluster, start-up included",
+                 "the same best parameters",
+                 f"pool {times['pool']:.1f} s, Ray {times['ray']:.1f} s wall; best parameters "
+                 + ("identical" if same else "DIFFERENT"), same,
+                 "learn.search(..., backend pool | ray) (tests/python/test_learn.py checks the same)")
 
     # -- whole processes ------------------------------------------------------
     def lockstep_run(self, gait, duration, config, out):
@@ -721,7 +803,8 @@ def merge_document(old: dict, doc: dict, command: str) -> None:
 def main(args) -> int:
     bench = Bench(args)
     steps = [("tick", bench.controller_tick), ("train", bench.training), ("sim", bench.simulator),
-             ("stack", bench.lockstep_stack), ("accuracy", bench.accuracy), ("mujoco", bench.mujoco),
+             ("stack", bench.lockstep_stack), ("rollout", bench.rollouts), ("accuracy", bench.accuracy),
+             ("mujoco", bench.mujoco),
              ("rt", bench.realtime_loop), ("lcm", bench.lcm_latency)]
     for key, step in steps:
         if bench.wanted(key):
