@@ -145,3 +145,18 @@ def test_the_help_documents_the_vector_the_cost_the_methods_and_the_backends():
         r = subprocess.run([sys.executable, "-m", "hexapod_tools", "learn", *bad, "--out", "/nonexistent/x"],
                            capture_output=True, text=True)
         assert r.returncode == 2 and "learn: error" in r.stderr, (bad, r.stderr)
+
+
+def test_a_search_starts_from_the_refinement_of_the_libraries_it_is_given(module, tmp_path):
+    import yaml
+    path = tmp_path / "tripod_gait_library.txt"
+    module.train_library(refine=REFINED, out=str(path))
+    base = yaml.safe_load(paths.default_config().read_text())
+    args = argparse.Namespace(start_from=[path])
+    start = learn.refinement(learn.start_point(args, base, "tripod"))
+    assert start["gait.swing_height_b_m"] == 0.04 and start["gait.foot_path.lift_shape_b"] == 5
+    # The fields it does not refine, and the gaits it does not refine, start from the config's values.
+    shipped = dict(zip([p.name for p in learn.PARAMETERS], learn.base_values(base, "tripod")))
+    assert start["gait.foot_path.landing_speed_m_per_s"] == shipped["gait.foot_path.landing_speed_m_per_s"]
+    assert learn.refinement(learn.start_point(args, base, "ripple")) == learn.refinement(
+        learn.start_point(argparse.Namespace(start_from=None), base, "ripple"))

@@ -276,8 +276,8 @@ def library_refinements(path: Path) -> dict:
 def start_point(args, base: dict, gait: str) -> list:
     """The search's start in the unit box: the config's values, or those --start-from names."""
     values = dict(zip([p.name for p in PARAMETERS], base_values(base, gait)))
-    if args.start_from:
-        values.update(library_refinements(args.start_from).get(gait, {}))
+    for path in args.start_from or []:
+        values.update(library_refinements(path).get(gait, {}))
     return [p.unit_of(values[p.name]) for p in PARAMETERS]
 
 
@@ -341,7 +341,7 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
     best_cost, best_x = optimiser.best
     record = {"gait": gait, "method": method, "seed": seed, "parameters": [p.name for p in PARAMETERS],
               "box": {p.name: [p.low, p.high] for p in PARAMETERS}, "start": refinement(x0),
-              "start_from": str(args.start_from) if args.start_from else None,
+              "start_from": [str(p) for p in args.start_from or []],
               "best": refinement(best_x), "best_cost": best_cost, "population": args.population,
               "generations": args.generations, "sigma0": args.sigma, "duration_s": args.duration,
               "settle_s": args.settle, "envelope": {"count": args.envelope, "seed": args.envelope_seed},
@@ -422,9 +422,9 @@ def add_arguments(parser):
     parser.add_argument("--check-count", type=int, default=60,
                         help="random envelope configs of the final check (sweep seed 1; default 60, 0: none)")
     parser.add_argument("--config", type=Path, default=paths.default_config(), help="base config")
-    parser.add_argument("--start-from", type=Path, metavar="LIBRARY",
+    parser.add_argument("--start-from", type=Path, metavar="LIBRARY", action="append",
                         help="start each gait's search from the refinement in this gait library (its 'refine' "
-                             "lines; a gait it does not refine starts from the config's values)")
+                             "lines; a gait none refines starts from the config's values); repeatable")
     parser.add_argument("--backend", choices=BACKENDS, default="pool", help="pool (default) or ray")
     parser.add_argument("--ray-address", help="an existing Ray cluster (default: start a local one)")
     parser.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)),
@@ -462,8 +462,9 @@ def _check_args(args, parser_error):
         parser_error("--envelope and --check-count must be >= 0, --jobs >= 1")
     if not args.config.exists():
         parser_error(f"--config: {args.config} does not exist")
-    if getattr(args, "start_from", None) and not args.start_from.exists():
-        parser_error(f"--start-from: {args.start_from} does not exist")
+    for path in getattr(args, "start_from", None) or []:
+        if not path.exists():
+            parser_error(f"--start-from: {path} does not exist")
 
 
 def run(args) -> int:

@@ -74,8 +74,8 @@ def command_line(args) -> str:
              "--sigma", f"{args.sigma:g}", "--duration", f"{args.duration:g}", "--settle", f"{args.settle:g}",
              "--envelope", str(args.envelope), "--envelope-seed", str(args.envelope_seed),
              "--check-count", str(args.check_count), "--backend", args.backend, "--jobs", str(args.jobs)]
-    if getattr(args, "start_from", None):
-        parts += ["--start-from", str(args.start_from)]
+    for path in getattr(args, "start_from", None) or []:
+        parts += ["--start-from", str(path)]
     if args.library_dir:
         parts += ["--library-dir", str(args.library_dir)]
     if args.doc:
