@@ -339,3 +339,34 @@ def test_resume_runs_only_what_is_missing_and_refuses_other_settings(tiny, tmp_p
     other = sweep_cli("--mode", "cases", "--case", "shipped:", "--gaits", "tripod", "--duration", 4, "--settle", 1,
                       "--out", out, "--doc", tmp_path / "other.md", "--progress", "never", "--resume")
     assert other.returncode == 2 and "other settings" in other.stderr, other.stdout + other.stderr
+
+
+def test_refine_from_walks_the_learned_foot_path_in_every_case(tmp_path):
+    """--refine-from: each case trains the library again with the learned gait's refinement; the
+    runs differ from the shipped foot path's, and the document says which values were walked."""
+    module = paths.rollout_module()
+    library = tmp_path / "tripod_gait_library.txt"
+    refine = {"gait.swing_height_b_m": 0.03, "gait.foot_path.lift_shape_b": 4}
+    module.train_library(refine={"tripod": refine}, out=str(library))
+    results = {}
+    for name, extra in (("shipped", []), ("learned", ["--refine-from", library])):
+        out = tmp_path / name
+        r = sweep_cli("--mode", "cases", "--case", "base:", "--case", "heavy:robot.body.mass_kg=2.5", "--gaits",
+                      "tripod", "--duration", 4, "--settle", 1, "--jobs", 2, "--out", out, "--doc",
+                      tmp_path / f"{name}.md", "--progress", "never", "--engine", "rollout", *extra)
+        assert r.returncode == 0, r.stdout + r.stderr
+        results[name] = {json.loads(line)["case"]: json.loads(line)
+                         for line in (out / "results.jsonl").read_text().splitlines()}
+    for case in ("base", "heavy"):
+        assert results["learned"][case]["checks"] != results["shipped"][case]["checks"], case
+    text = (tmp_path / "learned.md").read_text()
+    assert "tripod walks the learned foot path" in text and "`gait.swing_height_b_m` 0.03" in text
+    assert f"--refine-from {library}" in text
+    # Refused: a library without refinements, a missing file, or the LCM engine.
+    plain = tmp_path / "plain.txt"
+    module.train_library(out=str(plain))
+    for args, message in ((["--refine-from", plain, "--engine", "rollout"], "no 'refine' lines"),
+                          (["--refine-from", tmp_path / "none.txt", "--engine", "rollout"], "does not exist"),
+                          (["--refine-from", library], "needs --engine rollout")):
+        r = sweep_cli("--mode", "cases", "--case", "base:", "--gaits", "tripod", "--out", tmp_path / "x", *args)
+        assert r.returncode == 2 and message in r.stderr, (args, r.stderr)

@@ -432,6 +432,9 @@ def add_arguments(parser):
     parser.add_argument("--out", type=Path, default=paths.ROOT / "runs" / "learn", help="output directory")
     parser.add_argument("--resume", action="store_true", help="go on from the checkpoints in --out")
     parser.add_argument("--doc", type=Path, help="write the table and the curves here (e.g. docs/learning.md)")
+    parser.add_argument("--note", action="append", default=[], metavar="TEXT",
+                        help="a paragraph for --doc, under its header (e.g. where the other learning documents are); "
+                             "repeatable")
     parser.add_argument("--library-dir", type=Path,
                         help="also copy each gait's best library here (e.g. config/learned)")
     add_progress_argument(parser)

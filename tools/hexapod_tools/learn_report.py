@@ -78,6 +78,8 @@ def command_line(args) -> str:
         parts += ["--start-from", str(path)]
     if args.library_dir:
         parts += ["--library-dir", str(args.library_dir)]
+    for note in getattr(args, "note", None) or []:
+        parts += ["--note", note]
     if args.doc:
         parts += ["--doc", str(args.doc)]
     return " ".join(shlex.quote(p) for p in parts)
@@ -100,6 +102,8 @@ def write_document(args, results, wall_s) -> None:
              f"- wall time: {wall_s / 60:.1f} min for {len(records)} searches"
              + (" (this invocation, with --resume: finished searches were read from their checkpoints, and the "
                 "final checks run again; each search's own time is not kept)" if args.resume else ""), ""]
+    for note in getattr(args, "note", None) or []:
+        lines += [note, ""]
     lines += ["## The learned gaits against the shipped ones", "",
               "The best search of each gait, walked 20 s at the base config (judged over t >= 4 s, height and "
               "attitude over the whole run) and across the sweep's 60 seeded random envelope configs (seed 1, "

@@ -56,10 +56,13 @@ def log_data(result: dict) -> logread.LogData:
     return logread.LogData(path=Path("<rollout>"), channels=channels)
 
 
-def run(config=None, gait=None, schedule="", duration_s=20.0):
-    """One rollout: (LogData, the module's summary without its arrays, the config as a dict)."""
+def run(config=None, gait=None, schedule="", duration_s=20.0, refine=None, gait_library=None):
+    """One rollout: (LogData, the module's summary without its arrays, the config as a dict).
+    refine: {gait: {field: value}}, the learned foot-path refinements the library is trained
+    with (FootPathRefinement); gait_library: a library file to load instead of training."""
     module = paths.rollout_module()
     config_path = str(config or paths.default_config())
-    result = module.rollout(config=config_path, gait=gait, schedule=schedule, duration_s=float(duration_s))
+    result = module.rollout(config=config_path, gait=gait, schedule=schedule, duration_s=float(duration_s),
+                            refine=refine, gait_library=str(gait_library or ""))
     summary = {k: v for k, v in result.items() if k not in ("states", "targets", "cpg")}
     return log_data(result), summary, yaml.safe_load(Path(config_path).read_text())

@@ -256,6 +256,7 @@ class Job:
     settle: float
     timeout: float
     engine: str = "lcm"     # lcm: tools/hexapod run, three processes; rollout: in-process (bit-identical states)
+    refine: dict = field(default_factory=dict)  # the gait's learned foot-path refinement (--refine-from), or none
 
     @property
     def key(self) -> str:
@@ -425,7 +426,8 @@ def judge_rollout(job: Job, config_path: Path) -> dict:
     result = {"checks": None, "worst": None, "t_reached_s": None}
     errors, fell = [], []
     try:
-        data, summary, config = in_process.run(config_path, gait=job.gait, duration_s=job.duration)
+        data, summary, config = in_process.run(config_path, gait=job.gait, duration_s=job.duration,
+                                               refine={job.gait: job.refine} if job.refine else None)
     except (ValueError, RuntimeError) as err:  # what the controller or simulator process exits 2 on
         return _verdict(result, [f"the rollout refused it: {err}"], [], [])
     if not summary["completed"]:
@@ -540,6 +542,8 @@ def command_line(args) -> str:
         parts += ["--compare", args.compare]
     if args.engine != "lcm":
         parts += ["--engine", args.engine]
+    for library in getattr(args, "refine_from", None) or []:
+        parts += ["--refine-from", _rel(library)]
     parts += ["--run-timeout", f"{args.run_timeout:g}", "--jobs", str(args.jobs)]
     if Path(args.doc).resolve() != (paths.ROOT / "docs" / "robustness.md").resolve():
         parts += ["--doc", _rel(args.doc)]
@@ -631,6 +635,9 @@ def write_document(args, cases, results, meta, interrupted) -> list:
     ]
     if args.config_field:
         lines.append(f"- every run also sets: {', '.join(f'`{f}`' for f in args.config_field)}")
+    for gait, fields in sorted(getattr(args, "refinements", {}).items()):
+        lines.append(f"- {gait} walks the learned foot path (`--refine-from`, trained again for every case): "
+                     + ", ".join(f"`{k}` {v:g}" for k, v in fields.items()))
     if cmp_key:
         lines.append(f"- every case is run with `{cmp_key}` = " + " and ".join(f"`{v}`" for v in compares)
                      + ", side by side")
@@ -832,6 +839,10 @@ def add_arguments(parser):
                         help="lcm (default): each run is tools/hexapod run --mode lockstep, three processes over "
                              "LCM; rollout: the controller and the simulator in one process (hexapod_rollout), "
                              "the same states bit for bit, about 15 times faster, with no log written")
+    parser.add_argument("--refine-from", type=Path, action="append", metavar="LIBRARY",
+                        help="walk each gait with the learned foot-path refinement of this gait library (its "
+                             "'refine' lines, from tools/hexapod learn), trained again for every case; "
+                             "repeatable (one library per gait); needs --engine rollout")
     parser.add_argument("--run-timeout", type=float,
                         help="wall seconds a run may take before it is stopped and failed "
                              "(default 30 + 2 x duration)")
@@ -907,6 +918,17 @@ def _prepare(args):
         raise Refused("--jobs must be >= 1")
     if args.run_timeout is None:
         args.run_timeout = 30.0 + 2.0 * args.duration
+    args.refinements = {}
+    for library in getattr(args, "refine_from", None) or []:
+        if not library.exists():
+            raise Refused(f"--refine-from: {library} does not exist")
+        from .learn import library_refinements
+        found = library_refinements(library)
+        if not found:
+            raise Refused(f"--refine-from: {library} has no 'refine' lines (not a learned gait library)")
+        args.refinements.update(found)
+    if args.refinements and args.engine != "rollout":
+        raise Refused("--refine-from needs --engine rollout (the processes train the config's library)")
     if not (args.run_timeout > 0):
         raise Refused("--run-timeout must be > 0")
     if not args.config.exists():
@@ -985,7 +1007,7 @@ def jobs_for(args, base, fixed, cases, out: Path) -> list:
                 edits.update(case.edits)
                 name = f"{case.id}-{gait}" + (f"-{cmp}" if cmp else "")
                 jobs.append(Job(case, gait, str(cmp), str(out / "runs" / name), edits, args.duration, args.settle,
-                                args.run_timeout, args.engine))
+                                args.run_timeout, args.engine, args.refinements.get(gait, {})))
     return jobs
 
 
@@ -1029,7 +1051,7 @@ def run(args) -> int:
     # What a result depends on besides its case: --resume refuses results made with other settings.
     settings = {"duration": args.duration, "settle": args.settle, "run_timeout": args.run_timeout,
                 "config_sha": config_sha, "config_field": sorted(args.config_field or []),
-                "compare": args.compare or "", "engine": args.engine}
+                "compare": args.compare or "", "engine": args.engine, "refine": args.refinements}
     results, wall_before = {}, 0.0
     if args.resume and results_path.exists():
         state = json.loads(state_path.read_text()) if state_path.exists() else {}
