@@ -50,7 +50,7 @@ def first_difference(a, b):
 
 
 CASES = [
-    ("tripod", ["--gait", "tripod"], 8),
+    ("tripod", ["--gait", "tripod"], 20),   # issue 16: "the same 20 s tripod"
     ("ripple", ["--gait", "ripple"], 8),
     ("wave", ["--gait", "wave"], 8),
     ("schedule", ["--schedule", "0:tripod,3:ripple,6:wave,9:tripod"], 11),
