@@ -510,10 +510,18 @@ def run(args) -> int:
                     results[(gait, method, seed)] = record
             # The best search of this gait, checked at 20 s and across the envelope.
             best = min((r for k, r in results.items() if k[0] == gait), key=lambda r: r["best_cost"])
-            check = final_check(args, backend, gait, best["best"], args.out / gait)
+            # Kept with what it checked: a --resume that changes none of it reads it back.
+            check_path = args.out / gait / "final_check.json"
+            checked = {"refine": best["best"], "count": args.check_count,
+                       "config": Path(args.config).read_text(), "build": str(paths.build_dir())}
+            saved = json.loads(check_path.read_text()) if args.resume and check_path.exists() else {}
+            if saved.get("checked") == checked:
+                check = saved
+            else:
+                check = dict(final_check(args, backend, gait, best["best"], args.out / gait), checked=checked)
+                check_path.parent.mkdir(parents=True, exist_ok=True)
+                check_path.write_text(json.dumps(check, indent=1))
             best["final_check"] = check
-            (args.out / gait).mkdir(parents=True, exist_ok=True)
-            (args.out / gait / "final_check.json").write_text(json.dumps(check, indent=1))
             summary = learn_report.check_line(gait, best, check)
             print(f"learn: {summary}")
             if args.library_dir:

@@ -101,7 +101,7 @@ def write_document(args, results, wall_s) -> None:
              f"- build: `{b}`", f"- commit: {g.get('commit')}",
              f"- wall time: {wall_s / 60:.1f} min for {len(records)} searches"
              + (" (this invocation, with --resume: finished searches were read from their checkpoints, and the "
-                "final checks run again; each search's own time is not kept)" if args.resume else ""), ""]
+                "final checks read back when what they checked is unchanged; each search's own time is not kept)" if args.resume else ""), ""]
     for note in getattr(args, "note", None) or []:
         lines += [note, ""]
     lines += ["## The learned gaits against the shipped ones", "",
@@ -126,13 +126,18 @@ def write_document(args, results, wall_s) -> None:
             f"{_fmt(l.get('speed'), 4) if ok else '-'} | "
             f"{('all met' if l['pass_'] else 'missed: ' + ', '.join(l['failed'])) if ok else '-'} | "
             f"{env['shipped_passed']} / {env['count']} | {env['learned_passed']} / {env['count']} |")
-    lines += ["", "The learned values (the rest of the foot path is the config's):", "",
-              "| gait | field | shipped | learned |", "|---|---|---|---|"]
+    import yaml
+    from .learn import PARAMETERS, base_values
+    config = yaml.safe_load(Path(args.config).read_text())
+    lines += ["", "The learned values (the rest of the foot path is the config's); *start* is where the search "
+              "began (the config's values, or those of --start-from):", "",
+              "| gait | field | shipped (config) | start | learned |", "|---|---|---|---|---|"]
     for gait in ("tripod", "ripple", "wave"):
         rs = [r for r in records if r["gait"] == gait and r.get("final_check")]
+        shipped = dict(zip([p.name for p in PARAMETERS], base_values(config, gait)))
         for r in rs:
             for field, v in r["best"].items():
-                lines.append(f"| {gait} | `{field}` | {r['start'][field]:g} | {v:g} |")
+                lines.append(f"| {gait} | `{field}` | {shipped[field]:g} | {r['start'][field]:g} | {v:g} |")
     lines += ["", "## Every search", "",
               f"![learning curves]({figure.relative_to(doc.parent)})", "",
               "Best cost so far against rollouts: the mean over the seeds, and the band from the lowest to the "
