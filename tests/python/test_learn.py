@@ -132,6 +132,10 @@ def test_an_interrupted_search_resumes_to_the_uninterrupted_result(tmp_path, met
     assert resumed["best"] == whole["best"]
     record = json.loads((tmp_path / "cut" / "record.json").read_text())
     assert record["parameters"] == [p.name for p in learn.PARAMETERS] and record["seed"] == 5
+    # A checkpoint made with other settings is refused, not mixed into the search.
+    with pytest.raises(SystemExit) as refused:
+        _search(_args(tmp_path, "pool", generations=4, resume=True, population=5), tmp_path / "cut", method)
+    assert refused.value.code == 2
 
 
 def test_the_help_documents_the_vector_the_cost_the_methods_and_the_backends():

@@ -303,9 +303,16 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
     checkpoint = out / "checkpoint.pkl"
     base = yaml.safe_load(Path(args.config).read_text())
     x0 = start_point(args, base, gait)
-    state = None
+    # What the search's result depends on besides --generations: --resume refuses a checkpoint
+    # made with other values.
+    settings = {"method": method, "seed": seed, "gait": gait, "population": args.population, "sigma": args.sigma,
+                "duration": args.duration, "settle": args.settle, "configs": [Path(c).read_text() for _, c in configs],
+                "start": [round(x, 12) for x in x0]}
     if args.resume and checkpoint.exists():
         state = pickle.loads(checkpoint.read_bytes())
+        if state.get("settings", settings) != settings:
+            differ = sorted(k for k in settings if state["settings"].get(k) != settings[k])
+            _refuse(f"--resume: {checkpoint} was made with other {', '.join(differ)}; give another --out")
         np.random.set_state(state["numpy_state"])
         optimiser, history = state["optimiser"], state["history"]
     else:
@@ -329,7 +336,7 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
                         "passed": [all(j.get("pass_", False) for j in judged[i * len(configs):(i + 1) * len(configs)])
                                    for i in range(len(xs))]})
         tmp = checkpoint.with_suffix(".tmp")
-        tmp.write_bytes(pickle.dumps({"optimiser": optimiser, "history": history,
+        tmp.write_bytes(pickle.dumps({"optimiser": optimiser, "history": history, "settings": settings,
                                       "numpy_state": np.random.get_state()}))
         tmp.replace(checkpoint)
         bar.update(1)
