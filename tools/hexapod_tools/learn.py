@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics, paths
+from . import constants, metrics, paths
 from .cli import add_progress_argument, command_main, progress_bar, progress_enabled
 
 describe = ("Improve a gait's foot path by policy search over in-process rollouts (CMA-ES or PI^BB), "
@@ -107,7 +107,7 @@ def evaluate(task: dict) -> dict:
         out["reason"] = f"refused: {err}"
         return out
     data = in_process.log_data(result)
-    times = data.channels["HEXAPOD_STATE"].fields.get("t")
+    times = data.channels[constants.STATE].fields.get("t")
     out["t_reached_s"] = float(times[-1]) if times is not None and len(times) else 0.0
     if not result["completed"]:
         out["reason"] = f"stopped: {result['stopped']}"

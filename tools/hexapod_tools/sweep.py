@@ -1007,7 +1007,7 @@ def jobs_for(args, base, fixed, cases, out: Path) -> list:
                 edits.update(case.edits)
                 name = f"{case.id}-{gait}" + (f"-{cmp}" if cmp else "")
                 jobs.append(Job(case, gait, str(cmp), str(out / "runs" / name), edits, args.duration, args.settle,
-                                args.run_timeout, args.engine, args.refinements.get(gait, {})))
+                                args.run_timeout, args.engine, getattr(args, "refinements", {}).get(gait, {})))
     return jobs
 
 
