@@ -324,7 +324,11 @@ def test_a_log_played_back_reaches_a_client_whole(namespace, tmp_path):
     result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 3, "--quiet")
     assert result.returncode == 0, result.stdout + result.stderr
     data = load_log(out)
-    proc = bridge(namespace, "--log", out, "--speed", 1, "--wait-for-client")
+    # An outbox that holds the whole log (3 s, about 8000 messages): this checks that playback
+    # offers a client every message. A client that stalls for more than the default 256
+    # messages' worth (0.1 s at 2700 messages/s; seen under CI load: 10 of 5738 /tf lost) is the
+    # slow-client case, which the real-time test above checks.
+    proc = bridge(namespace, "--log", out, "--speed", 1, "--wait-for-client", "--client-queue", 20000)
     try:
         wait_serving(proc)
         c = client(namespace, tmp_path / "c.json", 3 + 8, "--in-batches")
