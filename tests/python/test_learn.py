@@ -106,9 +106,7 @@ def _search(args, out, method="cma"):
     backend = learn.make_backend(args)
     try:
         configs = learn.envelope_configs(yaml.safe_load(args.config.read_text()), 0, 7, out / "configs")
-        shipped = backend.map([{"config": configs[0][1], "gait": "tripod", "duration": args.duration,
-                                "settle": args.settle, "refine": {}}])[0]
-        references = {"base": {"cot": shipped["cot"], "speed": shipped["speed"]}}
+        references, _ = learn.shipped_references(backend, "tripod", configs, args.duration, args.settle)
         return learn.search(args, backend, out, method, 5, "tripod", configs, references, False)
     finally:
         backend.close()

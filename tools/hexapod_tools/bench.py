@@ -414,8 +414,8 @@ class Bench:
         for workers in sorted({1, min(2, len(allowed))}):
             per_worker = 2 if self.quick else 4
             t0 = time.perf_counter()
-            procs = [subprocess.Popen(["taskset", "-c", str(allowed[k % len(allowed)]), sys.executable, "-c",
-                                       self.ROLLOUT_SCRIPT, module_dir, str(per_worker)],
+            procs = [subprocess.Popen((["taskset", "-c", str(allowed[k % len(allowed)])] if taskset else [])
+                                      + [sys.executable, "-c", self.ROLLOUT_SCRIPT, module_dir, str(per_worker)],
                                       stdout=subprocess.PIPE, text=True) for k in range(workers)]
             for proc in procs:
                 proc.communicate(timeout=600)
@@ -440,9 +440,7 @@ class Bench:
             try:
                 configs = learn.envelope_configs(yaml.safe_load(args.config.read_text()), 0, 7,
                                                  self.tmp / f"learn-{backend_name}" / "configs")
-                shipped = backend.map([{"config": configs[0][1], "gait": "tripod", "duration": args.duration,
-                                        "settle": args.settle, "refine": {}}])[0]
-                refs = {"base": {"cot": shipped["cot"], "speed": shipped["speed"]}}
+                refs, _ = learn.shipped_references(backend, "tripod", configs, args.duration, args.settle)
                 results[backend_name] = learn.search(args, backend, self.tmp / f"learn-{backend_name}", "cma", 1,
                                                      "tripod", configs, refs, False)
             finally:

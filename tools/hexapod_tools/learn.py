@@ -295,6 +295,25 @@ def envelope_configs(base: dict, count: int, seed: int, out: Path) -> list:
     return written
 
 
+class NoReference(Exception):
+    """The shipped gait does not walk in one of the configs: nothing to learn against."""
+
+
+def shipped_references(backend, gait: str, configs: list, duration: float, settle: float):
+    """The shipped gait in each config: ({config name: {"cot", "speed"}}, which the cost compares
+    a candidate with, and the shipped gait's own mean cost, above 1 where it sits within 80 % of a
+    bound). Raises NoReference naming the configs it does not walk in."""
+    shipped = backend.map([{"config": path, "gait": gait, "duration": duration, "settle": settle, "refine": {}}
+                           for _, path in configs])
+    bad = [(name, j["reason"]) for (name, _), j in zip(configs, shipped) if not j["ok"]]
+    if bad:
+        raise NoReference(f"the shipped {gait} does not walk in " + ", ".join(f"{n} ({why})" for n, why in bad)
+                          + ": no reference to learn against")
+    references = {name: {"cot": j["cot"], "speed": j["speed"]} for (name, _), j in zip(configs, shipped)}
+    own_cost = float(np.mean([cost(j, references[name], duration) for (name, _), j in zip(configs, shipped)]))
+    return references, own_cost
+
+
 def search(args, backend, out: Path, method: str, seed: int, gait: str, configs: list, references: dict,
            show_progress: bool, shipped_cost=None) -> dict:
     """One search; resumes from out/checkpoint.pkl when --resume and it is there."""
@@ -493,19 +512,13 @@ def run(args) -> int:
     backend = make_backend(args)
     try:
         results = {}
+        configs = envelope_configs(base, args.envelope, args.envelope_seed, args.out / "configs")
         for gait in gaits:
-            configs = envelope_configs(base, args.envelope, args.envelope_seed, args.out / "configs")
-            shipped = backend.map([{"config": path, "gait": gait, "duration": args.duration, "settle": args.settle,
-                                    "refine": {}} for _, path in configs])
-            bad = [name for (name, _), j in zip(configs, shipped) if not j["ok"]]
-            if bad:
-                print(f"learn: error: the shipped {gait} does not walk in {', '.join(bad)}: no reference to "
-                      f"learn against ({shipped[0]['reason']})", file=sys.stderr)
+            try:
+                references, shipped_cost = shipped_references(backend, gait, configs, args.duration, args.settle)
+            except NoReference as err:
+                print(f"learn: error: {err}", file=sys.stderr)
                 return 1
-            references = {name: {"cot": j["cot"], "speed": j["speed"]} for (name, _), j in zip(configs, shipped)}
-            # The shipped gait's own cost: above 1 where it sits within 80 % of a bound.
-            shipped_cost = float(np.mean([cost(j, references[name], args.duration)
-                                          for (name, _), j in zip(configs, shipped)]))
             for method in methods:
                 for seed in seeds:
                     out = args.out / f"{gait}-{method}-s{seed}"
