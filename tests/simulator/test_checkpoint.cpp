@@ -246,14 +246,21 @@ struct RolloutCase {
   const char* schedule;
 };
 
-class RolloutResume : public ::testing::TestWithParam<RolloutCase> {};
+class RolloutResume : public ::testing::TestWithParam<RolloutCase> {
+ protected:
+  // The case's gait and schedule for duration_s, keeping the states.
+  RolloutOptions caseOptions(double duration_s) const {
+    RolloutOptions options;
+    options.gait = GetParam().gait;
+    options.schedule = GetParam().schedule;
+    options.duration_s = duration_s;
+    options.keep_states = true;
+    return options;
+  }
+};
 
 TEST_P(RolloutResume, StatesAfterTheCheckpointAreBitIdenticalToTheUninterruptedRollout) {
-  RolloutOptions options;
-  options.gait = GetParam().gait;
-  options.schedule = GetParam().schedule;
-  options.duration_s = 6.0;
-  options.keep_states = true;
+  RolloutOptions options = caseOptions(6.0);
   options.keep_ticks = true;
   const RolloutResult full = rollout(shippedConfig(), shippedLibrary(), options);
   ASSERT_TRUE(full.completed) << full.stopped;
@@ -295,11 +302,7 @@ TEST_P(RolloutResume, StatesAfterTheCheckpointAreBitIdenticalToTheUninterruptedR
 }
 
 TEST_P(RolloutResume, ACheckpointOfAResumedRolloutResumesToo) {
-  RolloutOptions options;
-  options.gait = GetParam().gait;
-  options.schedule = GetParam().schedule;
-  options.duration_s = 4.0;
-  options.keep_states = true;
+  const RolloutOptions options = caseOptions(4.0);
   const RolloutResult full = rollout(shippedConfig(), shippedLibrary(), options);
   ASSERT_TRUE(full.completed) << full.stopped;
   RolloutOptions a = options;
