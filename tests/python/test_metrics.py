@@ -1,5 +1,6 @@
 """Gait metrics on synthetic logs whose answers are known (tolerances as in docs/tools.md)."""
 import math
+from pathlib import Path
 
 import hexapod
 import lcm
@@ -135,6 +136,34 @@ def test_segments_use_the_states_clock_when_the_controller_clock_is_offset(tmp_p
     assert [s["gait"] for s in m["segments"]] == ["tripod", "ripple"]
     assert m["segments"][1]["t_start_s"] == pytest.approx(4.0, abs=0.01)
     assert lag_error(m["segments"][1]["phase_lag_deg"]["cpg"], [0, 90, 180, 180, 270, 0]) < 1.0
+
+
+def _clock_case(controller_offset_s, logger_delay_s, states=400, dt=0.005):
+    """States every dt of simulation time, logged at that time; a CPG message per state with the
+    controller's own t (simulation t + controller_offset_s), logged logger_delay_s after it."""
+    t = np.arange(states) * dt
+    st_utime = np.round(t * 1e6).astype(np.int64)
+    state = logread.Channel("HEXAPOD_STATE", "robot_state_t", {"t": t}, st_utime)
+    cpg = logread.Channel("HEXAPOD_CPG", "cpg_state_t", {"t": t + controller_offset_s},
+                          st_utime + int(round(logger_delay_s * 1e6)))
+    return logread.LogData(path=Path("<clocks>"), channels={"HEXAPOD_STATE": state, "HEXAPOD_CPG": cpg}), cpg
+
+
+@pytest.mark.parametrize("delay_periods", [0.2, 0.6, 0.9, 1.5])
+def test_a_slow_lockstep_answer_does_not_move_the_controller_times(delay_periods):
+    """In lock-step the controller answers state k with t_k; on a loaded machine the logger sees
+    the answer up to two state periods later. The times stay the controller's own, bit for bit
+    (an offset rule alone shifted them by that delay once it passed half a period)."""
+    data, cpg = _clock_case(0.0, delay_periods * 0.005)
+    assert np.array_equal(metrics.channel_time(data, cpg), cpg.t)
+
+
+def test_an_offset_controller_clock_is_mapped_onto_the_states_clock():
+    """The case built for the other branch: a real-time controller whose clock starts 0.3 s after
+    the simulator's (own t on the state grid, as 100 Hz and 200 Hz grids coincide)."""
+    data, cpg = _clock_case(-0.3, 0.001)
+    mapped = metrics.channel_time(data, cpg)
+    assert np.allclose(mapped, np.asarray(cpg.t) + 0.3, atol=1.5e-3)
 
 
 def test_settle_skips_the_start_of_each_segment(tmp_path):

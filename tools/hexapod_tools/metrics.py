@@ -352,8 +352,12 @@ def channel_time(data, channel):
     """A channel's messages on the states' clock (simulation time).
 
     The channel's own t is used, shifted by the median offset between the two
-    clocks measured through the logger's timestamps; an offset under half a
-    state period is taken as zero (the same clock, as in lock-step).
+    clocks measured through the logger's timestamps. It is not shifted when the
+    clocks are one: when (nearly) every own t is a state's t and the logger saw
+    the message within two state periods of that state, as in lock-step, where
+    the controller answers state k with t_k. A slow answer (a loaded machine)
+    moves the logger's offset up to two periods there, which must not move the
+    times; an offset under half a state period is also taken as zero.
     """
     own = np.asarray(channel.t, dtype=float) if "t" in channel.fields else None
     st = data.state
@@ -362,8 +366,12 @@ def channel_time(data, channel):
         if own is None:
             return mapped
         offset = float(np.median(mapped - own))
-        half_period = float(np.median(np.diff(st.t))) / 2.0
-        return own + offset if abs(offset) >= half_period else own
+        period = float(np.median(np.diff(st.t)))
+        on_state_times = np.isin(own, np.asarray(st.t, dtype=float))
+        answered_soon = np.abs(mapped - own) < 2.0 * period
+        if np.mean(on_state_times & answered_soon) >= 0.99:
+            return own
+        return own + offset if abs(offset) >= period / 2.0 else own
     return own if own is not None else np.zeros(0)
 
 
