@@ -36,7 +36,7 @@ joint_control:               # section 4.1
 simulator:
   physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
   state_publish_every: 1     # control periods per HEXAPOD_STATE
-  target_timeout_s: 0.02     # 2 control periods: then hold the last target (the bound is 3)
+  target_timeout_s: 0.025    # 2.5 control periods: then hold the last target (the bound is 3); one target late by a period is no hold
   hold_before_ramp_s: 0.2
   ramp_to_stand_s: 1.0
   gravity_m_per_s2: 9.81

@@ -188,7 +188,7 @@ def test_controller_killed_mid_walk_then_restarted():
     # hold before target_timeout_s, and must hold within issue 9's 3 control
     # periods. The test is RUN_SERIAL (label realtime) and the simulator runs
     # SCHED_FIFO where it can (it wakes 50 us after the watchdog's deadline,
-    # sim_node.cpp); the 10 ms between the 20 ms timeout and the bound is 200
+    # sim_node.cpp); the 5 ms between the 25 ms timeout and the bound is 100
     # times that. At normal priority (a rootless namespace) a loaded 2-core
     # machine can delay a wake-up by a CFS period or two (12 ms each on 2 CPUs),
     # so the bound there is 3 periods plus 4 such periods.
