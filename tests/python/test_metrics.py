@@ -143,10 +143,10 @@ def _clock_case(controller_offset_s, logger_delay_s, states=400, dt=0.005):
     controller's own t (simulation t + controller_offset_s), logged logger_delay_s after it."""
     t = np.arange(states) * dt
     st_utime = np.round(t * 1e6).astype(np.int64)
-    state = logread.Channel("HEXAPOD_STATE", "robot_state_t", {"t": t}, st_utime)
-    cpg = logread.Channel("HEXAPOD_CPG", "cpg_state_t", {"t": t + controller_offset_s},
+    state = logread.Channel(constants.STATE, "robot_state_t", {"t": t}, st_utime)
+    cpg = logread.Channel(constants.CPG, "cpg_state_t", {"t": t + controller_offset_s},
                           st_utime + int(round(logger_delay_s * 1e6)))
-    return logread.LogData(path=Path("<clocks>"), channels={"HEXAPOD_STATE": state, "HEXAPOD_CPG": cpg}), cpg
+    return logread.LogData(path=Path("<clocks>"), channels={constants.STATE: state, constants.CPG: cpg}), cpg
 
 
 @pytest.mark.parametrize("delay_periods", [0.2, 0.6, 0.9, 1.5])
