@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
                    gait_name.c_str());
       return 2;
     }
-    const motion::GaitLibrary library = motion::GaitLibrary::train(config);
+    const motion::GaitLibrary library = motion::GaitLibrary::train(config, {}, sim::gaitsWalked(config, options));
     result = sim::rollout(config, library, options);
   } catch (const std::exception& e) {  // ConfigError, a bad schedule
     std::fprintf(stderr, "hexapod-rollout: %s\n", e.what());

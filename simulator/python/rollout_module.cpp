@@ -44,11 +44,14 @@ hexapod::motion::GaitRefinements refinementsFrom(const py::object& given) {
 
 // Bad input (an unknown or out-of-range refinement, a library trained for
 // another config, demonstrations outside the joint limits) is a ValueError.
+// `walked`: the gaits to train (sim::gaitsWalked); a loaded file has all three.
 hexapod::motion::GaitLibrary libraryFor(const hexapod::Config& config, const std::string& library_path,
-                                        const hexapod::motion::GaitRefinements& refinements) {
+                                        const hexapod::motion::GaitRefinements& refinements,
+                                        const hexapod::motion::GaitSelection& walked) {
   using hexapod::motion::GaitLibrary;
   try {
-    return library_path.empty() ? GaitLibrary::train(config, refinements) : GaitLibrary::load(library_path, config);
+    return library_path.empty() ? GaitLibrary::train(config, refinements, walked)
+                                : GaitLibrary::load(library_path, config);
   } catch (const std::exception& e) {
     throw py::value_error(e.what());
   }
@@ -76,7 +79,7 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   options.keep_ticks = keep_states;
   sim::RolloutResult result;
   {
-    const motion::GaitLibrary library = libraryFor(config, library_path, refinements);
+    const motion::GaitLibrary library = libraryFor(config, library_path, refinements, sim::gaitsWalked(config, options));
     py::gil_scoped_release release;  // the physics needs no Python: other threads may run meanwhile
     result = sim::rollout(config, library, options);
   }
@@ -148,7 +151,7 @@ PYBIND11_MODULE(hexapod_rollout, m) {
       [](const std::string& config_path, const py::object& refine, const std::string& out_path) {
         using namespace hexapod;
         const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);
-        const motion::GaitLibrary library = libraryFor(config, "", refinementsFrom(refine));
+        const motion::GaitLibrary library = libraryFor(config, "", refinementsFrom(refine), motion::kEveryWalkingGait);
         try {
           library.save(out_path);
         } catch (const std::runtime_error& e) {

@@ -9,6 +9,29 @@
 
 namespace hexapod::sim {
 
+motion::GaitSelection gaitsWalked(const Config& config, const RolloutOptions& options) {
+  motion::GaitSelection walked{};
+  auto walk = [&walked](Gait gait) {
+    if (gait != Gait::Stand) walked[static_cast<std::size_t>(gait)] = true;
+  };
+  walk(config.gait.initial_gait == Gait::Stand ? Gait::Tripod : config.gait.initial_gait);
+  walk(options.gait);
+  if (!options.schedule.empty()) {
+    const GaitSchedule schedule = GaitSchedule::parse(options.schedule);  // named: entries() refers into it
+    for (const ScheduleEntry& entry : schedule.entries()) walk(entry.gait);
+  }
+  if (const RolloutCheckpoint* resume = options.resume_from) {
+    const motion::LocomotionState& s = resume->controller;
+    walk(s.walking_gait);
+    for (const motion::GaitBlend* blend : {&s.from, &s.to, &s.current}) {
+      for (int g = 0; g < kNumWalkingGaits; ++g) {
+        if (blend->forcing_weight[g] != 0.0) walked[static_cast<std::size_t>(g)] = true;
+      }
+    }
+  }
+  return walked;
+}
+
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options) {
   RolloutResult result;
   const SimModel model = SimModel::fromConfig(config);

@@ -254,6 +254,63 @@ TEST(GaitLibrary, ALoadedLibraryDrivesTheControllerBitForBitAsTheTrainedOne) {
   EXPECT_EQ(differing, 0) << "ticks whose targets or phases differ";
 }
 
+// A library trained for some gaits (a rollout's own): the chosen gaits are the
+// full library's bits, the others are absent, and it is never saved.
+TEST(GaitLibrary, ASelectionTrainsOnlyItsGaitsEachAsInTheFullLibrary) {
+  const GaitLibrary ripple_only = GaitLibrary::train(defaultConfig(), {}, GaitSelection{false, true, false});
+  EXPECT_TRUE(ripple_only.has(Gait::Ripple));
+  EXPECT_FALSE(ripple_only.has(Gait::Tripod));
+  EXPECT_FALSE(ripple_only.has(Gait::Wave));
+  EXPECT_FALSE(ripple_only.has(Gait::Stand));
+  EXPECT_THROW(ripple_only.dmps(Gait::Tripod), std::invalid_argument);
+  for (int j : {kHip, kKnee}) {
+    const RhythmicDmp& a = defaultLibrary().dmps(Gait::Ripple).joint(j);
+    const RhythmicDmp& b = ripple_only.dmps(Gait::Ripple).joint(j);
+    std::ostringstream wa, wb;
+    wa << std::setprecision(17);
+    wb << std::setprecision(17);
+    a.forcingTerm().write(wa);
+    b.forcingTerm().write(wb);
+    EXPECT_EQ(wa.str(), wb.str()) << jointName(j);
+  }
+  const std::string path = tempPath("partial");
+  EXPECT_THROW(ripple_only.save(path), std::logic_error);
+  EXPECT_FALSE(std::ifstream(path).good()) << "a refused save must leave no file";
+  std::ostringstream out;
+  EXPECT_THROW(ripple_only.write(out), std::logic_error);
+  EXPECT_EQ(ripple_only.evaluate(defaultConfig()).size(), 2u);  // ripple's hip and knee
+}
+
+// The controller on such a library: it starts in a gait it has, refuses the
+// others, and walks the one it has bit for bit as on the full library.
+TEST(GaitLibrary, AControllerOnASelectionRefusesTheGaitsItLacks) {
+  const GaitLibrary tripod_ripple = GaitLibrary::train(defaultConfig(), {}, GaitSelection{true, true, false});
+  LocomotionController partial(defaultConfig(), tripod_ripple);
+  LocomotionController full(defaultConfig(), defaultLibrary());
+  EXPECT_FALSE(partial.requestGait(Gait::Wave, 0.0, 0.0));
+  JointTargets a, b;
+  CpgOutput cpg_a, cpg_b;
+  int differing = 0;
+  for (int tick = 0; tick < 600; ++tick) {
+    if (tick == 250) {
+      ASSERT_TRUE(partial.requestGait(Gait::Ripple, 0.0, 0.0));
+      ASSERT_TRUE(full.requestGait(Gait::Ripple, 0.0, 0.0));
+    }
+    if (tick == 450) {
+      ASSERT_TRUE(partial.requestGait(Gait::Stand, 0.0, 0.0));
+      ASSERT_TRUE(full.requestGait(Gait::Stand, 0.0, 0.0));
+    }
+    partial.step(a, cpg_a);
+    full.step(b, cpg_b);
+    differing += std::memcmp(a.q.data(), b.q.data(), sizeof(double) * kNumJoints) != 0 ||
+                 std::memcmp(a.qd.data(), b.qd.data(), sizeof(double) * kNumJoints) != 0;
+  }
+  EXPECT_EQ(differing, 0) << "ticks whose targets differ";
+  // The config starts in tripod: a library without it cannot drive it.
+  const GaitLibrary wave_only = GaitLibrary::train(defaultConfig(), {}, GaitSelection{false, false, true});
+  EXPECT_THROW(LocomotionController(defaultConfig(), wave_only), std::invalid_argument);
+}
+
 TEST(GaitLibrary, MalformedFilesAreErrorsNamingFileAndLine) {
   const std::string good_path = tempPath("good");
   defaultLibrary().save(good_path);

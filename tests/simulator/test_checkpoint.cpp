@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 #include <ode/ode.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -321,6 +323,33 @@ TEST_P(RolloutResume, ACheckpointOfAResumedRolloutResumesToo) {
   EXPECT_TRUE(sameBits(rows(third.states), rows(full.states, 302)));
 }
 
+// The rollout's own start-up trains only the gaits it walks (gaitsWalked):
+// the states are those of the full library, from the start and resumed.
+TEST_P(RolloutResume, ALibraryOfTheGaitsWalkedGivesTheFullLibrarysStates) {
+  RolloutOptions options = caseOptions(5.0);
+  const motion::GaitSelection walked = gaitsWalked(shippedConfig(), options);
+  EXPECT_EQ(std::count(walked.begin(), walked.end(), true), 2);  // the case's gait and the schedule's
+  EXPECT_TRUE(walked[static_cast<std::size_t>(GetParam().gait)]);
+  const motion::GaitLibrary partial = motion::GaitLibrary::train(shippedConfig(), {}, walked);
+  const RolloutResult full = rollout(shippedConfig(), shippedLibrary(), options);
+  const RolloutResult mine = rollout(shippedConfig(), partial, options);
+  ASSERT_TRUE(full.completed && mine.completed) << full.stopped << mine.stopped;
+  EXPECT_TRUE(sameBits(rows(mine.states), rows(full.states)))
+      << "first differing state " << firstDifference(rows(mine.states), rows(full.states));
+
+  RolloutOptions stop = options;
+  stop.checkpoint_at = 333;  // inside the schedule's transition: both gaits blend
+  const RolloutResult first = rollout(shippedConfig(), shippedLibrary(), stop);
+  ASSERT_TRUE(first.checkpointed);
+  RolloutOptions resume = options;
+  resume.resume_from = &first.checkpoint;
+  const motion::GaitLibrary resumed_library =
+      motion::GaitLibrary::train(shippedConfig(), {}, gaitsWalked(shippedConfig(), resume));
+  const RolloutResult second = rollout(shippedConfig(), resumed_library, resume);
+  ASSERT_TRUE(second.completed) << second.stopped;
+  EXPECT_TRUE(sameBits(rows(second.states), rows(full.states, 333)));
+}
+
 INSTANTIATE_TEST_SUITE_P(TripodAndWave, RolloutResume,
                          ::testing::Values(RolloutCase{"Tripod", Gait::Tripod, "3:ripple"},
                                            RolloutCase{"Wave", Gait::Wave, "3:tripod"}),
@@ -344,6 +373,31 @@ TEST(RolloutResume, ACheckpointOfAnotherScheduleOrRateIsRefused) {
   odd = first.checkpoint;
   odd.schedule_entries_taken = 2;  // the schedule has one entry
   EXPECT_FALSE(rollout(shippedConfig(), shippedLibrary(), resume).completed);
+}
+
+TEST(RolloutGaits, TheGaitsWalkedAreTheStartTheGaitTheScheduleAndTheCheckpointsBlend) {
+  Config stand_first = shippedConfig();
+  stand_first.gait.initial_gait = Gait::Stand;
+  RolloutOptions options;
+  options.gait = Gait::Stand;
+  // Standing, the controller holds tripod's offsets and forcing (at zero amplitude).
+  EXPECT_EQ(gaitsWalked(stand_first, options), (motion::GaitSelection{true, false, false}));
+  options.schedule = "2:wave,4:stand";
+  EXPECT_EQ(gaitsWalked(stand_first, options), (motion::GaitSelection{true, false, true}));
+  options.gait = Gait::Ripple;
+  EXPECT_EQ(gaitsWalked(shippedConfig(), options), (motion::GaitSelection{true, true, true}));
+  options.schedule = "2:gallop";
+  EXPECT_THROW(gaitsWalked(shippedConfig(), options), std::invalid_argument);
+
+  // A library without the gait asked for: the rollout says the controller refused it.
+  RolloutOptions wave;
+  wave.gait = Gait::Wave;
+  wave.duration_s = 0.1;
+  const motion::GaitLibrary tripod_only =
+      motion::GaitLibrary::train(shippedConfig(), {}, motion::GaitSelection{true, false, false});
+  const RolloutResult refused = rollout(shippedConfig(), tripod_only, wave);
+  EXPECT_FALSE(refused.completed);
+  EXPECT_EQ(refused.stopped, "the controller refused the gait");
 }
 
 }  // namespace

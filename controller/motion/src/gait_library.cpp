@@ -151,10 +151,13 @@ GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitRe
           RhythmicDmp(gains, knee.tau, knee.goal, std::make_unique<Elanfis>(std::move(models[1])))};
 }
 
-GaitLibrary GaitLibrary::train(const Config& config, const GaitRefinements& refinements) {
-  std::vector<GaitDmps> gaits;
+GaitLibrary GaitLibrary::train(const Config& config, const GaitRefinements& refinements,
+                               const GaitSelection& selection) {
+  std::vector<std::optional<GaitDmps>> gaits;
   for (Gait g : kWalkingGaits) {
-    gaits.push_back(trainGaitDmps(config, g, nullptr, refinements[static_cast<std::size_t>(g)]));
+    const auto index = static_cast<std::size_t>(g);
+    gaits.push_back(selection[index] ? std::optional<GaitDmps>(trainGaitDmps(config, g, nullptr, refinements[index]))
+                                     : std::nullopt);
   }
   GaitLibrary library(std::move(gaits));
   library.config_ = config;
@@ -162,15 +165,23 @@ GaitLibrary GaitLibrary::train(const Config& config, const GaitRefinements& refi
   return library;
 }
 
+bool GaitLibrary::has(Gait gait) const {
+  const auto index = static_cast<std::size_t>(gait);
+  return gait != Gait::Stand && index < gaits_.size() && gaits_[index].has_value();
+}
+
 const GaitDmps& GaitLibrary::dmps(Gait gait) const {
   if (gait == Gait::Stand) throw std::invalid_argument("GaitLibrary::dmps: Stand has no DMPs");
-  return gaits_.at(static_cast<std::size_t>(gait));
+  if (!has(gait)) throw std::invalid_argument(std::string("GaitLibrary::dmps: ") + gaitName(gait) + " was not trained");
+  return *gaits_[static_cast<std::size_t>(gait)];
 }
 
 std::vector<FitSummary> GaitLibrary::evaluate(const Config& config) const {
   std::vector<FitSummary> out;
   const double dt = 1.0 / config.controller.rate_hz;
-  for (const GaitDmps& g : gaits_) {
+  for (const std::optional<GaitDmps>& trained : gaits_) {
+    if (!trained) continue;
+    const GaitDmps& g = *trained;
     for (int joint : {kHip, kKnee}) {
       const RhythmicDmp& dmp = g.joint(joint);
       const Gait gait = g.gait;
@@ -307,7 +318,17 @@ std::string retrainWith(const Config& config) {
 
 }  // namespace
 
+void GaitLibrary::requireEveryGait(const char* caller) const {
+  for (Gait g : kWalkingGaits) {
+    if (!has(g)) {
+      throw std::logic_error(std::string(caller) + ": not trained for " + gaitName(g) +
+                             "; a library file holds every walking gait");
+    }
+  }
+}
+
 void GaitLibrary::write(std::ostream& out) const {
+  requireEveryGait("GaitLibrary::write");
   out << "hexapod-gait-library " << kFormatVersion << "\n";
   out << "# Trained DMPs (hip and knee, shared by all legs) for tripod, ripple, wave.\n";
   out << "# Written by hexapod-train from " << config_.source << "; docs/motion.md explains the fields.\n";
@@ -325,7 +346,8 @@ void GaitLibrary::write(std::ostream& out) const {
     }
   }
   out << std::setprecision(17);
-  for (const GaitDmps& g : gaits_) {
+  for (const std::optional<GaitDmps>& trained : gaits_) {
+    const GaitDmps& g = *trained;
     out << "gait " << gaitName(g.gait) << "\n";
     for (int joint : {kHip, kKnee}) {
       const RhythmicDmp& dmp = g.joint(joint);
@@ -339,6 +361,7 @@ void GaitLibrary::write(std::ostream& out) const {
 }
 
 void GaitLibrary::save(const std::string& path) const {
+  requireEveryGait("GaitLibrary::save");  // before the file is opened: no empty file is left
   std::ofstream file(path);
   if (!file) throw std::runtime_error(path + ": cannot open for writing");
   write(file);
@@ -427,7 +450,7 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
   }
 
   const double tau_config = tauForPeriod(config.gait.period_s);
-  std::vector<GaitDmps> gaits;
+  std::vector<std::optional<GaitDmps>> gaits;
   for (Gait expected_gait : kWalkingGaits) {
     const std::string name = gaitName(expected_gait);
     if (gaits.size() > 0) tokens = reader.next("'gait " + name + "'");
@@ -458,8 +481,8 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
       }
       joints.emplace_back(DmpGains{config.dmp.alpha_z, config.dmp.beta_z}, tau, goal, std::move(forcing));
     }
-    gaits.push_back({expected_gait, config.gait.duty_factor[static_cast<int>(expected_gait)], std::move(joints[0]),
-                     std::move(joints[1])});
+    gaits.push_back(GaitDmps{expected_gait, config.gait.duty_factor[static_cast<int>(expected_gait)],
+                             std::move(joints[0]), std::move(joints[1])});
   }
   reader.expect("end", 0);
   GaitLibrary library(std::move(gaits));

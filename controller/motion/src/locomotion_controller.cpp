@@ -41,10 +41,20 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
   goal_ = {stand.hip, stand.knee};
   min_ = {config.robot.hip_min_rad, config.robot.knee_min_rad};
   max_ = {config.robot.hip_max_rad, config.robot.knee_max_rad};
+  const Gait first_walking = initial_gait_ == Gait::Stand ? Gait::Tripod : initial_gait_;
+  if (!library.has(first_walking)) {
+    throw std::invalid_argument(config.source + ": the gait library was not trained for " +
+                                gaitName(first_walking) + ", the gait the controller starts in");
+  }
   for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave}) {
-    for (int joint : {kHip, kKnee}) dmps_.push_back(library.dmps(g).joint(joint));
-    const auto* hip = dynamic_cast<const Elanfis*>(&library.dmps(g).hip.forcingTerm());
-    const auto* knee = dynamic_cast<const Elanfis*>(&library.dmps(g).knee.forcingTerm());
+    trained_[static_cast<int>(g)] = library.has(g);
+    // A gait the library lacks holds the first gait's DMPs in its slot, so
+    // that the slots stay indexed by gait. They are never evaluated: the
+    // gait's forcing weight stays 0, since requestGait refuses it.
+    const GaitDmps& source = library.dmps(library.has(g) ? g : first_walking);
+    for (int joint : {kHip, kKnee}) dmps_.push_back(source.joint(joint));
+    const auto* hip = dynamic_cast<const Elanfis*>(&source.hip.forcingTerm());
+    const auto* knee = dynamic_cast<const Elanfis*>(&source.knee.forcingTerm());
     shared_premise_[static_cast<int>(g)] = hip && knee && hip->sharesPremiseWith(*knee);
   }
   // Every gait's DMPs were trained at gait.period_s (GaitLibrary checks tau_s).
@@ -114,6 +124,7 @@ bool LocomotionController::requestGait(Gait gait, double period_s, double transi
   if (!std::isfinite(period_s) || !std::isfinite(transition_s) || transition_s < 0) return false;
   if (period_s != 0.0 && (period_s < minPeriodS() || period_s > kMaxPeriodS)) return false;
   if (gait != Gait::Tripod && gait != Gait::Ripple && gait != Gait::Wave && gait != Gait::Stand) return false;
+  if (gait != Gait::Stand && !trained_[static_cast<int>(gait)]) return false;
   GaitBlend target = s_.to;
   if (period_s != 0.0) target.frequency = kTwoPi / period_s;
   if (gait == Gait::Stand) {

@@ -82,4 +82,13 @@ struct RolloutResult {
 
 RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, const RolloutOptions& options);
 
+// The walking gaits a rollout with these options can walk: the gait the
+// controller starts in (the config's, tripod for stand), options.gait, every
+// gait of the schedule and, resumed, every gait the checkpoint's controller
+// blends. A library trained for these alone (GaitLibrary::train's selection)
+// gives the states of one trained for all three, bit for bit, and saves the
+// others' training: start-up is most of what a short rollout costs beyond
+// its physics. Throws std::invalid_argument on a malformed schedule.
+motion::GaitSelection gaitsWalked(const Config& config, const RolloutOptions& options);
+
 }  // namespace hexapod::sim

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -81,6 +82,10 @@ struct FitSummary {
   double reproduction_max_rad;
 };
 
+// Which walking gaits to train, indexed by Gait (tripod, ripple, wave).
+using GaitSelection = std::array<bool, kNumWalkingGaits>;
+inline constexpr GaitSelection kEveryWalkingGait{true, true, true};
+
 class GaitLibrary {
  public:
   // 2: the file records every config value the training read (by config
@@ -92,7 +97,13 @@ class GaitLibrary {
   // default). The file records the config's inputs as always, and after them
   // the refinements as `refine <gait> <field> <value>` lines; load() checks
   // the first against the config and reads the second back.
-  static GaitLibrary train(const Config& config, const GaitRefinements& refinements = {});
+  // `gaits` trains only some: a run that knows every gait it will walk (an
+  // in-process rollout with its schedule) skips the others' training, about a
+  // third of the start-up each. Each gait trains alone, so a gait's DMPs are
+  // the same bits in any selection. Such a library is not saved (a file holds
+  // every gait), and dmps() of a gait it lacks throws.
+  static GaitLibrary train(const Config& config, const GaitRefinements& refinements = {},
+                           const GaitSelection& gaits = kEveryWalkingGait);
   // Reads a file written by save(). Throws std::runtime_error naming the file,
   // line and field on a malformed file, on another format version (an older
   // file does not record every input: retrain), or on one trained for another
@@ -102,10 +113,11 @@ class GaitLibrary {
   // feed), and the first that differs is named by its config path:
   //   "lib.txt: line 14: ground.ky_n_per_m: library 3910, config 1955 (cfg.yaml); retrain with ..."
   static GaitLibrary load(const std::string& path, const Config& config);
-  void save(const std::string& path) const;
-  void write(std::ostream& out) const;
+  void save(const std::string& path) const;   // throws std::logic_error unless it has every gait
+  void write(std::ostream& out) const;        // likewise
 
-  const GaitDmps& dmps(Gait gait) const;  // tripod, ripple or wave
+  bool has(Gait gait) const;              // trained for this walking gait (false for Stand)
+  const GaitDmps& dmps(Gait gait) const;  // tripod, ripple or wave; throws unless has(gait)
   const GaitRefinements& refinements() const { return refinements_; }
 
   // Integrated reproduction error of every gait and joint against the config's
@@ -113,8 +125,9 @@ class GaitLibrary {
   std::vector<FitSummary> evaluate(const Config& config) const;
 
  private:
-  explicit GaitLibrary(std::vector<GaitDmps> gaits) : gaits_(std::move(gaits)) {}
-  std::vector<GaitDmps> gaits_;  // indexed by Gait
+  void requireEveryGait(const char* caller) const;
+  explicit GaitLibrary(std::vector<std::optional<GaitDmps>> gaits) : gaits_(std::move(gaits)) {}
+  std::vector<std::optional<GaitDmps>> gaits_;  // indexed by Gait; empty where not trained
   Config config_;                // what it was trained for (saved with it)
   GaitRefinements refinements_;  // what refined its demonstrations (saved with it)
 };

@@ -77,6 +77,9 @@ class LocomotionController {
   // Copies the library's models and allocates everything the step needs.
   // The controller is the model (the config's gains, periods and limits, the
   // gaits' DMPs and forcing terms), fixed from here on, and a LocomotionState.
+  // A library trained for some gaits only (GaitLibrary::train's selection)
+  // must hold the config's initial walking gait (tripod for stand); the
+  // others are refused by requestGait. Throws std::invalid_argument otherwise.
   LocomotionController(const Config& config, const GaitLibrary& library);
 
   // The state between two ticks (a checkpoint is a copy of it).
@@ -96,7 +99,8 @@ class LocomotionController {
   // Starts a smooth transition to `gait`. period_s 0 keeps the current period;
   // transition_s 0 uses gait.transition_s. Returns false and changes nothing
   // for a period outside [minPeriodS(), kMaxPeriodS] or a negative or
-  // non-finite transition time. Gait::Stand ramps the amplitude to zero.
+  // non-finite transition time, or a gait the library was not trained for.
+  // Gait::Stand ramps the amplitude to zero.
   bool requestGait(Gait gait, double period_s, double transition_s);
   // Amplitude modulation, clamped to [0, kMaxStrideScale]; slewed at
   // 1 / gait.transition_s per second so it never jumps.
@@ -133,6 +137,7 @@ class LocomotionController {
   Gait initial_gait_;
   std::array<double, kNumWalkingGaits> duty_factor_{};
   std::vector<RhythmicDmp> dmps_;  // index 2 * gait + joint
+  std::array<bool, kNumWalkingGaits> trained_{};  // the library has the gait (requestGait accepts it)
   // The gait's hip and knee forcing terms are ELANFIS with one premise.
   std::array<bool, kNumWalkingGaits> shared_premise_{};
   double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
