@@ -391,40 +391,57 @@ class Bench:
         cpu = mujoco_bench.quiet_cpu()
         module_dir = str(paths.build_dir() / "python")
         taskset = ["taskset", "-c", str(cpu)] if shutil.which("taskset") else []
-        rows, sim_cmd = google_benchmark("bench_simulator", "BM_PhysicsStep_WalkingTripod_Cvode", self.reps,
+        def simulator_alone():
+            rows, cmd = google_benchmark("bench_simulator", "BM_PhysicsStep_WalkingTripod_Cvode", self.reps,
                                          prefix=taskset)
-        reps = next(iter(rows.values()), [])
-        alone = [r["dt_ms"] * 1e-3 / (to_ns(r) * 1e-9) for r in reps if r.get("dt_ms")]
+            reps = next(iter(rows.values()), [])
+            return [r["dt_ms"] * 1e-3 / (to_ns(r) * 1e-9) for r in reps if r.get("dt_ms")], cmd
+
+        # The simulator alone right before and right after the rollouts, on the same core: a
+        # VM's speed drifts by 5-10 % over a minute here, and one side measured alone would
+        # carry that drift into the ratio.
+        alone, sim_cmd = simulator_alone()
         n = 3 if self.quick else 5
         out = subprocess.run(taskset + [sys.executable, "-c", self.ROLLOUT_SCRIPT, module_dir, str(n)],
                              capture_output=True, text=True, check=True, timeout=600).stdout
         walls = json.loads(out.strip().splitlines()[-1])
         factors = [20.0 / w for w in walls]
+        alone += simulator_alone()[0]
         ratio = statistics.median(factors) / statistics.median(alone) if alone and factors else None
         self.add("rollout", "in-process 20 s tripod rollout (hexapod_rollout.rollout: training, controller and "
                  "simulator, no LCM), start-up included, one pinned core, against the simulator alone "
-                 "(bench_simulator's walking tripod) on the same core just before",
+                 "(bench_simulator's walking tripod) on the same core just before and after",
                  "≥ 0.9× the simulator alone",
                  f"{spread(factors, '{:.1f}')}× real time by wall clock against {spread(alone, '{:.1f}')}× alone: "
                  f"{ratio:.2f}×" if ratio else "n/a", ratio is not None and ratio >= 0.9,
                  f"taskset -c {cpu} python: hexapod_rollout.rollout(gait='tripod', duration_s=20) x{n}; {sim_cmd}")
-        # Rollouts per second: 2 per worker, on a pool of 1 and of 2 worker processes.
+        # Rollouts per second: 4 per worker (2 quick), on a pool of 1 and of 2 worker processes,
+        # each pool size measured 3 times (2 quick), alternating, and the best kept: what the
+        # cores can do. Two pinned workers need the whole VM, and any other task on it
+        # for a second or two (seen here: 1.41x to 2.00x in three runs of one build) lowers
+        # one measurement, never raises it.
         per_s = {}
         allowed = sorted(os.sched_getaffinity(0))
-        for workers in sorted({1, min(2, len(allowed))}):
-            per_worker = 2 if self.quick else 4
-            t0 = time.perf_counter()
-            procs = [subprocess.Popen((["taskset", "-c", str(allowed[k % len(allowed)])] if taskset else [])
-                                      + [sys.executable, "-c", self.ROLLOUT_SCRIPT, module_dir, str(per_worker)],
-                                      stdout=subprocess.PIPE, text=True) for k in range(workers)]
-            for proc in procs:
-                proc.communicate(timeout=600)
-            per_s[workers] = workers * per_worker / (time.perf_counter() - t0)
-        scaling = per_s.get(2, 0) / per_s[1] if 2 in per_s else None
+        pools = sorted({1, min(2, len(allowed))})
+        per_worker = 2 if self.quick else 4
+        for _ in range(2 if self.quick else 3):
+            for workers in pools:
+                t0 = time.perf_counter()
+                procs = [subprocess.Popen((["taskset", "-c", str(allowed[k % len(allowed)])] if taskset else [])
+                                          + [sys.executable, "-c", self.ROLLOUT_SCRIPT, module_dir, str(per_worker)],
+                                          stdout=subprocess.PIPE, text=True) for k in range(workers)]
+                for proc in procs:
+                    proc.communicate(timeout=600)
+                per_s.setdefault(workers, []).append(workers * per_worker / (time.perf_counter() - t0))
+        best = {workers: max(v) for workers, v in per_s.items()}
+        scaling = best.get(2, 0) / best[1] if 2 in best else None
+        shown = {w: ", ".join(f"{x:.2f}" for x in v) for w, v in per_s.items()}
         self.add("rollout_scaling", "20 s tripod rollouts per second of wall time, on 1 and on 2 worker "
-                 "processes (each pinned to its own core, start-up included)", "scaling ≥ 1.8× on 2 cores",
-                 f"1 core {per_s[1]:.2f}/s" + (f", 2 cores {per_s[2]:.2f}/s: {scaling:.2f}×" if scaling else
-                                               " (one core allowed: no scaling measured)"),
+                 "processes (each pinned to its own core, start-up included), the best of "
+                 f"{len(per_s[1])} alternating measurements each", "scaling ≥ 1.8× on 2 cores",
+                 f"1 core {best[1]:.2f}/s (of {shown[1]})" + (
+                     f", 2 cores {best[2]:.2f}/s (of {shown[2]}): {scaling:.2f}×" if scaling else
+                     " (one core allowed: no scaling measured)"),
                  scaling is not None and scaling >= 1.8, "python: hexapod_rollout.rollout(...) on 1 and 2 processes")
         # The same small search on both backends (tools/hexapod learn).
         from . import learn
