@@ -250,6 +250,13 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
       c.controller.feedback.phase_reset_gain = f.number("phase_reset_gain", 0.0, 1.0);
       f.done();
     }
+    {
+      Section st = s.child("steering");
+      c.controller.steering.heading_gain_per_rad = st.number("heading_gain_per_rad", 0.0, 100.0);
+      c.controller.steering.max_differential = st.number("max_differential", 0.0, 1.0);
+      c.controller.steering.max_turn_rate_rad_s = st.number("max_turn_rate_rad_s", 0.0, 10.0);
+      st.done();
+    }
     s.done();
   }
   {

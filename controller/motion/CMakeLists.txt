@@ -9,6 +9,7 @@ set(HEXAPOD_MOTION_SOURCES
   src/rhythmic_dmp.cpp
   src/cpg.cpp
   src/sensory_feedback.cpp
+  src/steering.cpp
   src/gait_schedule.cpp
   src/gait_library.cpp
   src/locomotion_controller.cpp)

@@ -105,8 +105,9 @@ void ControllerNode::tick() { runTick(controller_.time()); }
 void ControllerNode::runTick(double t) {
   const auto start = std::chrono::steady_clock::now();
   if (const ScheduleEntry* due = options_.schedule.takeDue(t)) {
-    controller_.requestGait(due->gait, 0.0, 0.0);
-    std::fprintf(stderr, "controller: t=%.3f s: schedule: %s\n", t, gaitName(due->gait));
+    const bool applied = motion::applyScheduleEntry(*due, controller_);
+    std::fprintf(stderr, "controller: t=%.3f s: schedule: %s%s\n", t, describe(*due).c_str(),
+                 applied ? "" : " (refused)");
   }
   controller_.step(joint_out_, cpg_out_);
   last_tick_t_ = t;

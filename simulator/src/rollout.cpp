@@ -18,7 +18,9 @@ motion::GaitSelection gaitsWalked(const Config& config, const RolloutOptions& op
   walk(options.gait);
   if (!options.schedule.empty()) {
     const GaitSchedule schedule = GaitSchedule::parse(options.schedule);  // named: entries() refers into it
-    for (const ScheduleEntry& entry : schedule.entries()) walk(entry.gait);
+    for (const ScheduleEntry& entry : schedule.entries()) {
+      if (entry.has_gait) walk(entry.gait);
+    }
   }
   if (const RolloutCheckpoint* resume = options.resume_from) {
     const motion::LocomotionState& s = resume->controller;
@@ -80,7 +82,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     controller.setSensedState(sensed);
     if (const ScheduleEntry* due = schedule.takeDue(state.t)) {
       ++entries_taken;
-      controller.requestGait(due->gait, 0.0, 0.0);
+      motion::applyScheduleEntry(*due, controller);
     }
     controller.step(targets, cpg);
     if (options.keep_ticks) result.ticks.push_back({state.t, targets, cpg});

@@ -147,12 +147,22 @@ struct FeedbackParams {
   double phase_reset_gain = 0;         // 1: phase to touchdown at each touchdown
 };
 
+// Skid-steering by the left and right strides (docs/steering.md): a
+// commanded turn rate or heading moves a reference heading, and the stride
+// differential is this gain times the measured heading's error from it.
+struct SteeringParams {
+  double heading_gain_per_rad = 0;  // stride differential per radian of heading error
+  double max_differential = 0;      // the differential's bound: right legs' stride scale s + d, left s - d
+  double max_turn_rate_rad_s = 0;   // a heading target's reference turns at most this fast
+};
+
 struct ControllerParams {
   double rate_hz = 0;             // control (and DMP integration) rate
   double stats_period_s = 0;      // HEXAPOD_CONTROLLER_STATS period
   double state_timeout_s = 0;     // lock-step: give up when states stop
   double gait_command_min_interval_s = 0;  // rate limit on gait commands
   FeedbackParams feedback;
+  SteeringParams steering;
 };
 
 struct Config {

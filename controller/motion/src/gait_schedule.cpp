@@ -1,9 +1,61 @@
 #include "hexapod/motion/gait_schedule.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
+#include "hexapod/motion/locomotion_controller.hpp"
+
 namespace hexapod {
+
+namespace {
+
+constexpr double kPiOver180 = motion::kPi / 180.0;
+constexpr double kMaxStrideScale = motion::LocomotionController::kMaxStrideScale;
+
+// The whole of `text` as a finite number, or throw naming the entry.
+double numberIn(const std::string& text, const std::string& item, const char* what) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(value)) return value;
+  } catch (const std::exception&) {
+  }
+  throw std::invalid_argument("schedule entry '" + item + "': " + what + " must be a number, got '" + text + "'");
+}
+
+void parseItem(const std::string& word, const std::string& item, ScheduleEntry& entry) {
+  const auto eq = word.find('=');
+  const std::string key = word.substr(0, eq), value = eq == std::string::npos ? "" : word.substr(eq + 1);
+  if (eq == std::string::npos) {
+    if (word == "straight") {
+      entry.straight = true;
+    } else if (parseGaitName(word, entry.gait) && !entry.has_gait) {
+      entry.has_gait = true;
+    } else {
+      throw std::invalid_argument("schedule entry '" + item + "': '" + word +
+                                  "' is not one gait (tripod, ripple, wave or stand) or a steering item "
+                                  "(turn=RAD_S, heading=DEG, straight, stride=SCALE)");
+    }
+  } else if (key == "turn" && !entry.has_turn_rate) {
+    entry.has_turn_rate = true;
+    entry.turn_rate_rad_s = numberIn(value, item, "turn (rad/s)");
+  } else if (key == "heading" && !entry.has_heading) {
+    entry.has_heading = true;
+    entry.heading_rad = numberIn(value, item, "heading (degrees)") * kPiOver180;
+  } else if (key == "stride" && !entry.has_stride_scale) {
+    entry.has_stride_scale = true;
+    entry.stride_scale = numberIn(value, item, "stride (a scale)");
+    if (std::fabs(entry.stride_scale) > kMaxStrideScale) {
+      throw std::invalid_argument("schedule entry '" + item + "': stride must be within -1.5 and 1.5");
+    }
+  } else {
+    throw std::invalid_argument("schedule entry '" + item + "': '" + word +
+                                "' is not turn=RAD_S, heading=DEG or stride=SCALE (each once)");
+  }
+}
+
+}  // namespace
 
 GaitSchedule GaitSchedule::parse(const std::string& text) {
   GaitSchedule schedule;
@@ -27,9 +79,21 @@ GaitSchedule GaitSchedule::parse(const std::string& text) {
       throw std::invalid_argument("schedule entry '" + item +
                                   "': times must be >= 0 and increasing");
     }
-    if (!parseGaitName(item.substr(colon + 1), entry.gait)) {
-      throw std::invalid_argument("schedule entry '" + item +
-                                  "': gait must be tripod, ripple, wave or stand");
+    std::stringstream words(item.substr(colon + 1));
+    std::string word;
+    bool any = false;
+    while (std::getline(words, word, ':')) {
+      parseItem(word, item, entry);
+      any = true;
+    }
+    if (!any) {
+      throw std::invalid_argument("schedule entry '" + item + "': gait must be tripod, ripple, wave or stand");
+    }
+    if (entry.straight && (entry.has_turn_rate || entry.has_heading)) {
+      throw std::invalid_argument("schedule entry '" + item + "': straight with a turn or heading");
+    }
+    if (entry.has_turn_rate && entry.has_heading) {
+      throw std::invalid_argument("schedule entry '" + item + "': a turn rate or a heading, not both");
     }
     last_t = entry.t_s;
     schedule.entries_.push_back(entry);
@@ -44,5 +108,39 @@ const ScheduleEntry* GaitSchedule::takeDue(double t) {
   if (next_ < entries_.size() && entries_[next_].t_s <= t + kSlack) return &entries_[next_++];
   return nullptr;
 }
+
+std::string describe(const ScheduleEntry& entry) {
+  std::string out;
+  auto add = [&out](const std::string& part) { out += (out.empty() ? "" : ", ") + part; };
+  char buf[64];
+  if (entry.has_gait) add(gaitName(entry.gait));
+  if (entry.has_stride_scale) {
+    std::snprintf(buf, sizeof buf, "stride %.3f", entry.stride_scale);
+    add(buf);
+  }
+  if (entry.has_turn_rate) {
+    std::snprintf(buf, sizeof buf, "turn %.3f rad/s", entry.turn_rate_rad_s);
+    add(buf);
+  }
+  if (entry.has_heading) {
+    std::snprintf(buf, sizeof buf, "heading %.1f deg", entry.heading_rad / kPiOver180);
+    add(buf);
+  }
+  if (entry.straight) add("straight");
+  return out;
+}
+
+namespace motion {
+
+bool applyScheduleEntry(const ScheduleEntry& entry, LocomotionController& controller) {
+  if (entry.has_gait && !controller.requestGait(entry.gait, 0.0, 0.0)) return false;
+  if (entry.has_stride_scale) controller.setStrideScale(entry.stride_scale);
+  if (entry.has_turn_rate) controller.setTurnRate(entry.turn_rate_rad_s);
+  if (entry.has_heading) controller.setHeading(entry.heading_rad);
+  if (entry.straight) controller.stopSteering();
+  return true;
+}
+
+}  // namespace motion
 
 }  // namespace hexapod

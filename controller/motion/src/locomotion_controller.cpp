@@ -35,7 +35,8 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       duty_factor_(config.gait.duty_factor),
       feedback_(config.controller.feedback,
                 (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
-                    config.simulator.gravity_m_per_s2) {
+                    config.simulator.gravity_m_per_s2),
+      steering_(config.controller.steering) {
   cpg_params_.coupling_k = config.gait.coupling_k;
   const LegAngles stand = standingPose(config.robot);
   goal_ = {stand.hip, stand.knee};
@@ -143,7 +144,7 @@ bool LocomotionController::requestGait(Gait gait, double period_s, double transi
 
 void LocomotionController::setStrideScale(double scale) {
   if (!std::isfinite(scale)) return;
-  s_.stride_scale_target = std::clamp(scale, 0.0, kMaxStrideScale);
+  s_.stride_scale_target = std::clamp(scale, -kMaxStrideScale, kMaxStrideScale);
 }
 
 std::array<double, 2> LocomotionController::blendedForcing(double phase) const {
@@ -175,7 +176,23 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   s_.stride_scale += std::clamp(s_.stride_scale_target - s_.stride_scale, -max_scale_change, max_scale_change);
 
   const double tau = 1.0 / s_.current.frequency;
-  const double amplitude = s_.stride_scale * s_.current.gait_amplitude;
+  // Each leg's stride scale: the commanded s, and with skid-steering
+  // (steering.hpp) the right legs' s + d - e and the left legs' s - d - e.
+  // The shift e slows both sides just enough that the outer one never walks
+  // a longer stride than max(1, |s|): the trained stride or the commanded
+  // one (at 1.5 the shipped tripod's hips would pass their limit). Its sign
+  // goes to the hip (the stride: negative walks backwards), its size to the
+  // knee (the lift), so that every leg's foot path keeps its shape.
+  stepSteering(steering_, dt_, s_.sensed.valid, s_.sensed.body_quat, s_.steering);
+  const double d = s_.steering.differential;
+  const double s = s_.stride_scale;
+  const double e = std::copysign(std::max(0.0, std::fabs(s) + std::fabs(d) - std::max(1.0, std::fabs(s))), s);
+  LegArray hip_amplitude{}, knee_amplitude{};
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const double leg_scale = d == 0.0 ? s : s + (isLeftLeg(leg) ? -d : d) - e;
+    hip_amplitude[leg] = leg_scale * s_.current.gait_amplitude;
+    knee_amplitude[leg] = std::fabs(leg_scale) * s_.current.gait_amplitude;
+  }
   // The DMPs sample the forcing term along the CPG's phase through the tick:
   // from its phase at the tick's start (before any reset below, which the next
   // tick starts from), at the rate of its explicit Euler step.
@@ -207,8 +224,8 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
     }
     for (int leg = 0; leg < kNumLegs; ++leg) {
       for (int joint : {kHip, kKnee}) {
-        stepTransformationSystem(gains_, tau, goal_[joint], amplitude * forcing[leg][joint], dt_sub,
-                                 s_.dmp[2 * leg + joint]);
+        const double a = joint == kHip ? hip_amplitude[leg] : knee_amplitude[leg];
+        stepTransformationSystem(gains_, tau, goal_[joint], a * forcing[leg][joint], dt_sub, s_.dmp[2 * leg + joint]);
       }
     }
   }

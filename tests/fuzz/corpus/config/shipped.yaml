@@ -36,7 +36,7 @@ joint_control:               # section 4.1
 simulator:
   physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
   state_publish_every: 1     # control periods per HEXAPOD_STATE
-  target_timeout_s: 0.02     # 2 control periods: then hold the last target (the bound is 3)
+  target_timeout_s: 0.025    # 2.5 control periods: then hold the last target (the bound is 3); one target late by a period is no hold
   hold_before_ramp_s: 0.2
   ramp_to_stand_s: 1.0
   gravity_m_per_s2: 9.81
@@ -52,6 +52,10 @@ controller:
     law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown)
     tegotae_sigma_rad_per_s: 0.75  # tegotae: sigma at the mean stance load m g / (6 beta); 3.0 chatters more (docs/motion.md)
     phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
+  steering:                  # skid-steering by the left and right strides (docs/steering.md), when a turn rate or heading is commanded
+    heading_gain_per_rad: 4.0   # stride differential per radian of heading error from the reference
+    max_differential: 0.8       # d's bound: the right legs walk stride scale s + d, the left s - d (and |s| + d <= 1.5)
+    max_turn_rate_rad_s: 0.1    # a heading target's reference turns at most this fast
 
 gait:                        # section 4.2, Table 4.1
   stride_a_m: 0.05

@@ -1,6 +1,14 @@
 // A gait schedule: "0:tripod,10:ripple,20:wave" switches gait at controller
 // times 0 s, 10 s and 20 s. Applied in controller time, so a lock-step run
 // switches at the same tick every time.
+//
+// An entry is TIME:ITEM[:ITEM...], and an item is a gait name or a steering
+// command (steering.hpp, docs/steering.md):
+//   turn=R      hold a turn rate of R rad/s (positive turns left)
+//   heading=D   turn to the absolute heading D degrees (world frame) and hold it
+//   straight    stop steering: equal strides again
+//   stride=S    the stride scale S (negative walks backwards; |S| <= 1.5)
+// e.g. "0:tripod,2:turn=0.05,22:turn=0" or "0:ripple:stride=-1".
 #pragma once
 
 #include <stdexcept>
@@ -13,7 +21,15 @@ namespace hexapod {
 
 struct ScheduleEntry {
   double t_s = 0;
+  bool has_gait = false;
   Gait gait = Gait::Tripod;
+  bool has_turn_rate = false;
+  double turn_rate_rad_s = 0;
+  bool has_heading = false;
+  double heading_rad = 0;
+  bool straight = false;
+  bool has_stride_scale = false;
+  double stride_scale = 1.0;
 };
 
 class GaitSchedule {
@@ -30,5 +46,16 @@ class GaitSchedule {
   std::vector<ScheduleEntry> entries_;
   std::size_t next_ = 0;
 };
+
+// What an entry sets, for a log line: "ripple, turn 0.050 rad/s".
+std::string describe(const ScheduleEntry& entry);
+
+namespace motion {
+class LocomotionController;
+// Applies an entry as the controller node and the rollout do: the gait (at
+// the current period, the config's transition), the stride scale, then the
+// steering command. False if the controller refused the gait.
+bool applyScheduleEntry(const ScheduleEntry& entry, LocomotionController& controller);
+}  // namespace motion
 
 }  // namespace hexapod

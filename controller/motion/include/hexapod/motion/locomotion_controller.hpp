@@ -18,6 +18,7 @@
 #include "hexapod/motion/cpg.hpp"
 #include "hexapod/motion/gait_library.hpp"
 #include "hexapod/motion/sensory_feedback.hpp"
+#include "hexapod/motion/steering.hpp"
 
 namespace hexapod::motion {
 
@@ -59,6 +60,7 @@ struct LocomotionState {
   SensedState sensed;
   LegArray feedback_rate{};  // the feedback's rate at the last tick, rad/s
   FeedbackMemory feedback;
+  SteeringState steering;  // steering.hpp: Off unless a turn rate or heading is commanded
 };
 
 class LocomotionController {
@@ -102,9 +104,20 @@ class LocomotionController {
   // non-finite transition time, or a gait the library was not trained for.
   // Gait::Stand ramps the amplitude to zero.
   bool requestGait(Gait gait, double period_s, double transition_s);
-  // Amplitude modulation, clamped to [0, kMaxStrideScale]; slewed at
-  // 1 / gait.transition_s per second so it never jumps.
+  // Amplitude modulation, clamped to [-kMaxStrideScale, kMaxStrideScale];
+  // slewed at 1 / gait.transition_s per second so it never jumps. Its size
+  // scales the hip's and the knee's forcing; a negative scale walks backwards:
+  // it reverses the hip's swing (the stride) and keeps the knee's (the lift).
   void setStrideScale(double scale);
+  // Skid-steering (steering.hpp, docs/steering.md): hold a turn rate, turn to
+  // an absolute heading (world frame, at most controller.steering.
+  // max_turn_rate_rad_s), or stop steering (equal strides again). Both read
+  // the heading from the sensed body_quat. False, and nothing changed, for a
+  // non-finite value.
+  bool setTurnRate(double rate_rad_s) { return commandTurnRate(rate_rad_s, s_.steering); }
+  bool setHeading(double heading_rad) { return commandHeading(heading_rad, s_.steering); }
+  void stopSteering() { motion::stopSteering(s_.steering); }
+  const SteeringState& steering() const { return s_.steering; }
   // The measured state the next step()'s feedback uses (controller.feedback,
   // sensory_feedback.hpp); open loop ignores it. Copies, allocates nothing.
   void setSensedState(const SensedState& sensed) { s_.sensed = sensed; }
@@ -142,6 +155,7 @@ class LocomotionController {
   std::array<bool, kNumWalkingGaits> shared_premise_{};
   double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
   SensoryFeedback feedback_;  // its law and gains; its memory is in s_.feedback
+  SteeringParams steering_;
 
   LocomotionState s_;
 };
