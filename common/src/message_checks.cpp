@@ -17,6 +17,8 @@ const char* verdictText(Verdict verdict) {
     case Verdict::BadPeriod: return "period out of range";
     case Verdict::BadTransition: return "transition time out of range";
     case Verdict::RateLimited: return "too many gait commands (rate limit)";
+    case Verdict::BadStride: return "stride scale out of range";
+    case Verdict::BadSteering: return "unknown steering mode";
   }
   return "?";
 }
@@ -57,6 +59,37 @@ bool decodeMessage(const void* data, uint32_t size, gait_command_t& msg) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+bool decodeMessage(const void* data, uint32_t size, gait_command_v2_t& msg) {
+  // Fixed size (no strings or variable arrays): a wrong size is another type.
+  constexpr uint32_t kSize = 8 + 8 + 8 + 1 + 8 + 8 + 8 + 1 + 8 + 8;
+  if (size != kSize) return false;
+  try {
+    return msg.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+Verdict checkGaitCommand(const gait_command_v2_t& msg, Gait& gait, bool& keep_gait) {
+  for (double v : {msg.period_s, msg.transition_s, msg.stride_scale, msg.turn_rate_rad_s, msg.heading_rad}) {
+    if (!std::isfinite(v)) return Verdict::NotFinite;
+  }
+  keep_gait = msg.gait == gait_command_v2_t::KEEP_GAIT;
+  if (!keep_gait) {
+    if (msg.gait < joint_targets_t::TRIPOD || msg.gait > joint_targets_t::STAND) return Verdict::UnknownGait;
+    gait = static_cast<Gait>(msg.gait);
+  }
+  if (msg.period_s != 0.0 && (msg.period_s < kMinGaitPeriodS || msg.period_s > kMaxGaitPeriodS)) {
+    return Verdict::BadPeriod;
+  }
+  if (msg.transition_s < 0.0 || msg.transition_s > kMaxTransitionS) return Verdict::BadTransition;
+  if (std::fabs(msg.stride_scale) > kMaxStrideScale) return Verdict::BadStride;
+  if (msg.steering < gait_command_v2_t::STEER_KEEP || msg.steering > gait_command_v2_t::STEER_STRAIGHT) {
+    return Verdict::BadSteering;
+  }
+  return Verdict::Ok;
 }
 
 Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait) {

@@ -25,6 +25,7 @@ class Inbox {
     // arrives while the loop is busy; a second of states fits in 1000.
     lcm.subscribe(channels::kState, &Inbox::onState, this)->setQueueCapacity(kQueueCapacity);
     lcm.subscribe(channels::kGaitCommand, &Inbox::onCommand, this)->setQueueCapacity(kQueueCapacity);
+    lcm.subscribe(channels::kGaitCommandV2, &Inbox::onCommandV2, this)->setQueueCapacity(kQueueCapacity);
   }
   static constexpr int kQueueCapacity = 1000;
   bool gotState() const { return got_state_; }
@@ -37,6 +38,9 @@ class Inbox {
   }
   void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     node_.onGaitCommand(rbuf->data, rbuf->data_size, secondsNow());
+  }
+  void onCommandV2(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    node_.onGaitCommandV2(rbuf->data, rbuf->data_size, secondsNow());
   }
   ControllerNode& node_;
   bool got_state_ = false;
@@ -210,6 +214,9 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
     } else if (event->channel == channels::kGaitCommand) {
       node.onGaitCommand(event->data, static_cast<uint32_t>(event->datalen),
                          static_cast<double>(event->timestamp) * 1e-6);
+    } else if (event->channel == channels::kGaitCommandV2) {
+      node.onGaitCommandV2(event->data, static_cast<uint32_t>(event->datalen),
+                           static_cast<double>(event->timestamp) * 1e-6);
     } else if (std::strcmp(channel, channels::kJointTargets) == 0) {
       joint_targets_t logged{};  // value-initialised: GCC 12 cannot see that decode fills it
       if (logged.decode(event->data, 0, event->datalen) != event->datalen) continue;

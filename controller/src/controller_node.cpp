@@ -100,6 +100,42 @@ void ControllerNode::onGaitCommand(const void* data, uint32_t size, double now_s
                controller_.time(), gaitName(gait), command_in_.period, command_in_.transition_s);
 }
 
+void ControllerNode::onGaitCommandV2(const void* data, uint32_t size, double now_s) {
+  if (!decodeMessage(data, size, command_v2_in_)) {
+    ++wrong_type_;
+    if (shouldLog(wrong_type_)) {
+      std::fprintf(stderr, "controller: %s: not a gait_command_v2_t, ignored\n", channels::kGaitCommandV2);
+    }
+    return;
+  }
+  const gait_command_v2_t& c = command_v2_in_;
+  Gait gait = Gait::Tripod;
+  bool keep_gait = false;
+  Verdict verdict = checkGaitCommand(c, gait, keep_gait);
+  if (verdict == Verdict::Ok && c.seq != 0 && c.seq <= last_command_v2_seq_) verdict = Verdict::SeqBackwards;
+  if (verdict == Verdict::Ok && now_s - last_command_s_ < config_.controller.gait_command_min_interval_s) {
+    verdict = Verdict::RateLimited;
+  }
+  // The gait first: a refused period (outside the controller's range at this
+  // rate) changes nothing, the stride and steering included.
+  if (verdict == Verdict::Ok && !keep_gait && !controller_.requestGait(gait, c.period_s, c.transition_s)) {
+    verdict = Verdict::BadPeriod;
+  }
+  if (verdict != Verdict::Ok) return reject(channels::kGaitCommandV2, verdict);
+  controller_.setStrideScale(c.stride_scale);
+  if (c.steering == gait_command_v2_t::STEER_TURN_RATE) controller_.setTurnRate(c.turn_rate_rad_s);
+  if (c.steering == gait_command_v2_t::STEER_HEADING) controller_.setHeading(c.heading_rad);
+  if (c.steering == gait_command_v2_t::STEER_STRAIGHT) controller_.stopSteering();
+  last_command_v2_seq_ = c.seq;
+  last_command_s_ = now_s;
+  ++received_;
+  std::fprintf(stderr,
+               "controller: t=%.3f s: gait command v2 (seq %lld): %s, period %.3f s, transition %.3f s, stride %.3f, "
+               "steering %d (turn %.3f rad/s, heading %.3f rad)\n",
+               controller_.time(), static_cast<long long>(c.seq), keep_gait ? "gait kept" : gaitName(gait), c.period_s,
+               c.transition_s, c.stride_scale, static_cast<int>(c.steering), c.turn_rate_rad_s, c.heading_rad);
+}
+
 void ControllerNode::tick() { runTick(controller_.time()); }
 
 void ControllerNode::runTick(double t) {

@@ -48,14 +48,20 @@ class ControllerNode {
   // tick at that time; a repeated t re-sends the last targets (the simulator
   // repeats its state until a target for it arrives).
   void onState(const void* data, uint32_t size);
-  // `now_s` is any monotonic clock in seconds; it drives the rate limit.
+  // `now_s` is any monotonic clock in seconds; it drives the rate limit,
+  // shared by both command types.
   void onGaitCommand(const void* data, uint32_t size, double now_s);
+  // gait_command_v2_t (HEXAPOD_GAIT_COMMAND_V2): the gait, the stride scale
+  // and the steering. A seq not after the last applied one is refused unless
+  // it is 0 (a restarted sender).
+  void onGaitCommandV2(const void* data, uint32_t size, double now_s);
 
   // One tick on the controller's own clock (real-time mode).
   void tick();
   void publishStats(const TimingSummary& timing, int64_t period_ns);
 
   int64_t ticks() const { return ticks_; }
+  const motion::LocomotionController& controller() const { return controller_; }
   int64_t rejectedMessages() const { return rejected_; }
   int64_t wrongTypeMessages() const { return wrong_type_; }
   bool seenState() const { return state_order_.seen(); }
@@ -86,6 +92,8 @@ class ControllerNode {
   loop_stats_t stats_{};
   robot_state_t state_in_{};
   gait_command_t command_in_{};
+  gait_command_v2_t command_v2_in_{};
+  int64_t last_command_v2_seq_ = -1;
   std::vector<uint8_t> targets_buffer_, cpg_buffer_, stats_buffer_;
 
   StreamOrder state_order_;

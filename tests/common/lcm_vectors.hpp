@@ -7,6 +7,7 @@
 
 #include <hexapod/cpg_state_t.hpp>
 #include <hexapod/gait_command_t.hpp>
+#include <hexapod/gait_command_v2_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 #include <hexapod/robot_state_t.hpp>
@@ -66,6 +67,14 @@ inline gait_command_t vectorGaitCommand() {
   gait_command_t m;
   VectorFill f;
   f(m.utime); f(m.gait); f(m.period); f(m.transition_s);
+  return m;
+}
+
+inline gait_command_v2_t vectorGaitCommandV2() {
+  gait_command_v2_t m;
+  VectorFill f;
+  f(m.utime); f(m.seq); f(m.gait); f(m.period_s); f(m.transition_s); f(m.stride_scale); f(m.steering);
+  f(m.turn_rate_rad_s); f(m.heading_rad);
   return m;
 }
 

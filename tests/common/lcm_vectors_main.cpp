@@ -22,6 +22,7 @@ int main() {
   print("robot_state_t", vectorRobotState());
   print("cpg_state_t", vectorCpgState());
   print("gait_command_t", vectorGaitCommand());
+  print("gait_command_v2_t", vectorGaitCommandV2());
   print("loop_stats_t", vectorLoopStats());
   return 0;
 }

@@ -69,6 +69,17 @@ class ControllerNodeTest : public ::testing::Test {
     c.transition_s = transition;
     return bytesOf(c);
   }
+  std::vector<uint8_t> commandV2(int64_t seq, int8_t gait, double stride, int8_t steering, double turn = 0,
+                                 double heading = 0) {
+    gait_command_v2_t c{};
+    c.seq = seq;
+    c.gait = gait;
+    c.stride_scale = stride;
+    c.steering = steering;
+    c.turn_rate_rad_s = turn;
+    c.heading_rad = heading;
+    return bytesOf(c);
+  }
   double dt() const { return 1.0 / config.controller.rate_hz; }
 
   Config config;
@@ -268,6 +279,60 @@ TEST(GaitSchedule, ParsesAndRefusesWithTheEntryNamed) {
   for (const char* bad : {"", "0:tripod,5", "0:trot", "5:tripod,3:wave", "x:tripod", "-1:wave"}) {
     EXPECT_THROW(GaitSchedule::parse(bad), std::invalid_argument) << bad;
   }
+}
+
+// Issue 15's schema rule: the deprecated gait_command_t and its successor
+// gait_command_v2_t both drive the controller, each on its own channel.
+TEST_F(ControllerNodeTest, BothCommandTypesDriveTheController) {
+  auto node = makeNode(false);
+  double now = 0;
+  auto send_v1 = [&](const std::string& gait) {
+    const auto bytes = command(gait, 0, 0);
+    node->onGaitCommand(bytes.data(), static_cast<uint32_t>(bytes.size()), now += 1.0);
+  };
+  auto send_v2 = [&](const std::vector<uint8_t>& bytes) {
+    node->onGaitCommandV2(bytes.data(), static_cast<uint32_t>(bytes.size()), now += 1.0);
+  };
+  send_v1("ripple");
+  node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Ripple));
+  send_v2(commandV2(0, joint_targets_t::WAVE, 1.0, gait_command_v2_t::STEER_KEEP));
+  node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Wave));
+  EXPECT_EQ(node->controller().steering().mode, motion::SteeringMode::Off);
+  send_v2(commandV2(1, gait_command_v2_t::KEEP_GAIT, -1.0, gait_command_v2_t::STEER_TURN_RATE, 0.05));
+  EXPECT_EQ(node->controller().gait(), Gait::Wave);
+  EXPECT_EQ(node->controller().steering().mode, motion::SteeringMode::TurnRate);
+  EXPECT_EQ(node->controller().steering().turn_rate_rad_s, 0.05);
+  send_v2(commandV2(2, gait_command_v2_t::KEEP_GAIT, 1.0, gait_command_v2_t::STEER_HEADING, 0, 1.5));
+  EXPECT_EQ(node->controller().steering().mode, motion::SteeringMode::Heading);
+  EXPECT_EQ(node->controller().steering().commanded_heading_rad, 1.5);
+  send_v2(commandV2(3, gait_command_v2_t::KEEP_GAIT, 1.0, gait_command_v2_t::STEER_STRAIGHT));
+  EXPECT_EQ(node->controller().steering().mode, motion::SteeringMode::Off);
+  send_v1("tripod");  // the old type still works after the new one
+  node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Tripod));
+  EXPECT_EQ(node->rejectedMessages(), 0);
+}
+
+TEST_F(ControllerNodeTest, BadVersionTwoCommandsAreRefusedAndChangeNothing) {
+  auto node = makeNode(false);
+  double now = 0;
+  const double nan = std::nan("");
+  for (const auto& bad : {commandV2(0, 9, 1.0, 0), commandV2(0, 1, 2.0, 0), commandV2(0, 1, nan, 0),
+                          commandV2(0, 1, 1.0, 7), commandV2(0, 1, 1.0, 1, INFINITY)}) {
+    node->onGaitCommandV2(bad.data(), static_cast<uint32_t>(bad.size()), now += 1.0);
+  }
+  EXPECT_EQ(node->rejectedMessages(), 5);
+  const auto first = commandV2(5, joint_targets_t::RIPPLE, 1.0, 0), stale = commandV2(4, joint_targets_t::WAVE, 1.0, 0);
+  node->onGaitCommandV2(first.data(), static_cast<uint32_t>(first.size()), now += 1.0);
+  node->onGaitCommandV2(stale.data(), static_cast<uint32_t>(stale.size()), now += 1.0);
+  EXPECT_EQ(node->rejectedMessages(), 6) << "a seq not after the last applied one";
+  const auto old_type = command("wave", 0, 0);  // the old type's bytes on the new channel
+  node->onGaitCommandV2(old_type.data(), static_cast<uint32_t>(old_type.size()), now += 1.0);
+  EXPECT_EQ(node->wrongTypeMessages(), 1);
+  node->tick();
+  EXPECT_EQ(sink.last_cpg.gait, static_cast<int8_t>(Gait::Ripple));
 }
 
 }  // namespace

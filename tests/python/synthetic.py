@@ -166,6 +166,10 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
             cmd = hexapod.gait_command_t()
             cmd.utime, cmd.gait, cmd.period, cmd.transition_s = utime, gait, period, 0.0
             log.write_event(utime, constants.GAIT_COMMAND, cmd.encode())
+            v2 = hexapod.gait_command_v2_t()  # the successor type, on its own channel
+            v2.utime, v2.seq, v2.gait, v2.period_s = utime, seq["state"], constants.gait_ids()[gait], period
+            v2.stride_scale = 1.0
+            log.write_event(utime, constants.GAIT_COMMAND_V2, v2.encode())
             last_gait = gait
 
         s = hexapod.robot_state_t()

@@ -58,7 +58,7 @@ def string_literals(path):
 
 
 # A channel name quoted inside a string that is itself a program (a script run with -c).
-QUOTED_IN_CODE = re.compile(r"""(?:publish|subscribe)\(\s*\\?["'](HEXAPOD_[A-Z_]+)""")
+QUOTED_IN_CODE = re.compile(r"""(?:publish|subscribe)\(\s*\\?["'](HEXAPOD_[A-Z0-9_]+)""")
 
 
 def test_no_python_file_spells_a_channel_name_out():
@@ -129,7 +129,7 @@ def test_each_known_cpp_copy_is_still_a_copy_and_agrees():
 
 
 def test_the_cpp_home_and_the_python_home_name_the_same_channels():
-    cpp = dict(re.findall(r'constexpr const char\* (k\w+) = "([A-Z_]+)";', CPP_HOME.read_text()))
+    cpp = dict(re.findall(r'constexpr const char\* (k\w+) = "([A-Z0-9_]+)";', CPP_HOME.read_text()))
     assert sorted(cpp.values()) == sorted(constants.CHANNELS), (cpp, constants.CHANNELS)
     assert len(set(constants.CHANNELS)) == len(constants.CHANNELS)
 

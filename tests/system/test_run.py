@@ -180,6 +180,48 @@ def test_a_gait_command_from_python_changes_the_gait(namespace):
     assert "gait command: wave" in (out / "controller.log").read_text()
 
 
+PUBLISH_COMMAND_V2 = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import lcm, hexapod
+msg = hexapod.gait_command_v2_t()
+msg.utime = int(time.time() * 1e6)
+msg.seq = 0
+msg.gait = hexapod.gait_command_v2_t.KEEP_GAIT
+msg.stride_scale = 1.0
+msg.steering = hexapod.gait_command_v2_t.STEER_TURN_RATE
+msg.turn_rate_rad_s = 0.08
+lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
+"""
+
+
+def test_a_version_two_command_from_python_turns_the_robot(namespace):
+    """issue 15: the new command type, sent from Python as the old one is, on its own channel:
+    the robot holds its heading until the command and turns at the commanded rate after it."""
+    from hexapod_tools import metrics, paths
+    out = OUT / "gait_command_v2"
+    url = netns.PRIVATE_URL
+    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 14,
+                        "--lcm-url", url, "--quiet")
+    time.sleep(3.0)
+    types = str(paths.build_dir() / "lcmtypes" / "python")
+    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND_V2, types, url, constants.GAIT_COMMAND_V2),
+                   check=True, timeout=20)
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, output
+    data = load_log(out)
+    assert len(data.commands_v2.log_utime) == 1, "the command is in the log"
+    assert "gait command v2 (seq 0)" in (out / "controller.log").read_text()
+    t = np.asarray(data.state.t)
+    _, _, yaw = metrics.quat_to_rpy(np.asarray(data.state.body_quat))
+    yaw = np.unwrap(yaw)
+    # Real time: the states' clock is the simulator's; the command came about 3 s in.
+    after = t >= t[-1] - 6.0
+    rate = np.polyfit(t[after], yaw[after], 1)[0]
+    assert abs(rate / 0.08 - 1) <= 0.15, rate
+    assert abs(yaw[t <= 2.0][-1] - yaw[0]) < 0.02, "no turn before the command"
+
+
 def test_a_killed_controller_fails_the_run_and_keeps_the_log(namespace):
     out = OUT / "controller_sigkill"
     url = netns.PRIVATE_URL

@@ -141,7 +141,14 @@ msg.utime = int(time.time() * 1e6)
 msg.gait = "tripod"
 msg.period = 0.0
 msg.transition_s = 0.0
-lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
+lc = lcm.LCM(sys.argv[2])
+lc.publish(sys.argv[3], msg.encode())
+time.sleep(0.3)  # past the controller's gait_command_min_interval_s
+v2 = hexapod.gait_command_v2_t()  # its successor, on its own channel
+v2.utime = msg.utime
+v2.gait = hexapod.gait_command_v2_t.KEEP_GAIT
+v2.stride_scale = 1.0
+lc.publish(sys.argv[4], v2.encode())
 """
 
 
@@ -258,7 +265,8 @@ def test_lcm_spy_window_lists_every_project_channel_with_its_decoded_type(xvfb, 
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=ENV)
         time.sleep(3.0)
         types = str(paths.build_dir() / "lcmtypes" / "python")
-        subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND), check=True, timeout=30,
+        subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND,
+                                     constants.GAIT_COMMAND_V2), check=True, timeout=30,
                        env=ENV)
         # Until the table holds every project channel (stats arrive once a second).
         deadline, dump = time.time() + 30, None

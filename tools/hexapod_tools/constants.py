@@ -12,14 +12,15 @@ import functools
 JOINT_TARGETS = "HEXAPOD_JOINT_TARGETS"        # hexapod.joint_targets_t, controller -> simulator
 STATE = "HEXAPOD_STATE"                        # hexapod.robot_state_t, simulator -> everyone
 CPG = "HEXAPOD_CPG"                            # hexapod.cpg_state_t, controller -> everyone
-GAIT_COMMAND = "HEXAPOD_GAIT_COMMAND"          # hexapod.gait_command_t, anyone -> controller
+GAIT_COMMAND = "HEXAPOD_GAIT_COMMAND"          # hexapod.gait_command_t (deprecated), anyone -> controller
+GAIT_COMMAND_V2 = "HEXAPOD_GAIT_COMMAND_V2"    # hexapod.gait_command_v2_t, anyone -> controller
 CONTROLLER_STATS = "HEXAPOD_CONTROLLER_STATS"  # hexapod.loop_stats_t, about 1 Hz
 SIM_STATS = "HEXAPOD_SIM_STATS"                # hexapod.loop_stats_t, about 1 Hz
 # tools/hexapod run's marks at a run's start and end (raw bytes, not an LCM type).
 RUN_MARK = "HEXAPOD_RUN_MARK"
 
 # Every channel the processes publish or listen on, in the README's order.
-CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, CONTROLLER_STATS, SIM_STATS)
+CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, CONTROLLER_STATS, SIM_STATS)
 
 # SCHED_FIFO priorities of what `run` starts under chrt (as root). The processes'
 # own requests are in common/include/hexapod/channels.hpp (controller 80, its

@@ -6,6 +6,7 @@ every channel (no seq gaps, and as many messages as each process says it sent).
 """
 import argparse
 import json
+import math
 import os
 import re
 import shutil
@@ -243,7 +244,11 @@ CHANNELS_BY_PROCESS = {
 def add_arguments(parser):
     parser.add_argument("--gait", choices=["tripod", "ripple", "wave", "stand"],
                         help="walk one gait (default: a tour of all three with transitions)")
-    parser.add_argument("--schedule", help='gait changes in simulated time, e.g. "0:tripod,10:ripple,20:wave"')
+    parser.add_argument("--schedule", help='gait changes and steering in simulated time, e.g. '
+                        '"0:tripod,10:ripple,20:wave" or "0:tripod,2:turn=0.05,30:heading=0" (docs/steering.md)')
+    parser.add_argument("--turn-rate", type=float, metavar="RAD_S",
+                        help="hold this turn rate from the start (positive turns left; docs/steering.md), "
+                             "as a schedule's 0:turn=RAD_S")
     parser.add_argument("--period", type=float, default=0.0, help="gait period in seconds (default: the config's)")
     parser.add_argument("--duration", type=float,
                         help=f"seconds to run (default {DEFAULT_DURATION_S:g}; the tour: {TOUR_DURATION_S:g})")
@@ -285,7 +290,29 @@ def plan(args):
         duration = TOUR_DURATION_S if schedule == TOUR_SCHEDULE else DEFAULT_DURATION_S
     if duration <= 0:
         raise RunFailed("--duration must be > 0")
-    return schedule, duration
+    return with_turn_rate(schedule, getattr(args, "turn_rate", None)), duration
+
+
+def with_turn_rate(schedule, turn_rate):
+    """The schedule with a turn rate held from t = 0: joined to its entry at 0, or a new entry
+    before its first; alone, a schedule of its own beside --gait. None: unchanged."""
+    if turn_rate is None:
+        return schedule
+    if not math.isfinite(turn_rate):
+        raise RunFailed("--turn-rate must be a finite number of rad/s")
+    item = f"turn={turn_rate!r}"
+    if not schedule:
+        return f"0:{item}"
+    first, sep, rest = schedule.partition(",")
+    try:
+        at_zero = float(first.split(":", 1)[0]) == 0.0
+    except ValueError:
+        at_zero = False  # the controller names the bad entry
+    if not at_zero:
+        return f"0:{item},{schedule}"
+    if any(word in first for word in ("turn=", "heading=", "straight")):
+        raise RunFailed(f"--turn-rate and the schedule's first entry '{first}' both steer")
+    return f"{first}:{item}{sep}{rest}"
 
 
 def main(args) -> int:
@@ -387,7 +414,7 @@ class Process:
         counts = {}
         for line in text.splitlines():
             if re.match(rf"^{self.name}: sent ", line):
-                counts.update({k: int(v) for k, v in re.findall(r"(HEXAPOD_[A-Z_]+)=(\d+)", line)})
+                counts.update({k: int(v) for k, v in re.findall(r"(HEXAPOD_[A-Z0-9_]+)=(\d+)", line)})
         return counts
 
     def tail(self, lines=5):
@@ -492,7 +519,8 @@ class Run:
             self.processes["simulator"] = Process(
                 "simulator", [*pin_prefix(sim_cpu), *prefix, simulator, *common, "--duration", self.duration, *self.fault_options()],
                 self.out)
-            options = ["--schedule", self.schedule] if self.schedule else ["--gait", args.gait]
+            # With --gait, a schedule is the --turn-rate's alone (with_turn_rate).
+            options = (["--gait", args.gait] if args.gait else []) + (["--schedule", self.schedule] if self.schedule else [])
             if args.period:
                 options += ["--period", str(args.period)]
             if args.gait_library:

@@ -21,6 +21,9 @@ constexpr int kneeIndex(int leg) { return 2 * leg + 1; }
 
 enum class Gait : int { Tripod = 0, Ripple = 1, Wave = 2, Stand = 3 };
 constexpr int kNumWalkingGaits = 3;
+// The largest stride scale a command, a schedule or the controller accepts
+// (LocomotionController::setStrideScale; negative walks backwards).
+constexpr double kMaxStrideScale = 1.5;
 
 const char* gaitName(Gait gait);
 // Returns false for an unknown name; `gait` is then left unchanged.

@@ -5,6 +5,7 @@
 
 #include <hexapod/cpg_state_t.hpp>
 #include <hexapod/gait_command_t.hpp>
+#include <hexapod/gait_command_v2_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
 #include <hexapod/robot_state_t.hpp>
 
@@ -26,6 +27,8 @@ enum class Verdict {
   BadPeriod,
   BadTransition,
   RateLimited,
+  BadStride,      // |stride_scale| over the controller's bound
+  BadSteering,    // not one of the STEER_ constants
 };
 
 const char* verdictText(Verdict verdict);
@@ -55,6 +58,10 @@ constexpr double kMaxTransitionS = 30.0;
 
 // Fills `gait` on success. A period of 0 means "keep the current one".
 Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait);
+// A version 2 command (gait_command_v2_t): finite fields, a known gait or
+// KEEP_GAIT (`keep_gait` then true), a period and transition as above, a
+// stride scale within +-1.5 and a known steering mode.
+Verdict checkGaitCommand(const gait_command_v2_t& msg, Gait& gait, bool& keep_gait);
 
 // Decodes a raw LCM payload; false on a fingerprint mismatch, short data or a
 // malformed field. lcm-gen 1.3.1's string decoding throws std::length_error on
@@ -73,5 +80,6 @@ bool decodeMessage(const void* data, uint32_t size, Msg& msg) {
 // decoder sees it, because a negative length makes that decoder read (and
 // allocate) far past the payload.
 bool decodeMessage(const void* data, uint32_t size, gait_command_t& msg);
+bool decodeMessage(const void* data, uint32_t size, gait_command_v2_t& msg);
 
 }  // namespace hexapod

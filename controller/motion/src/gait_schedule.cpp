@@ -11,7 +11,6 @@ namespace hexapod {
 namespace {
 
 constexpr double kPiOver180 = motion::kPi / 180.0;
-constexpr double kMaxStrideScale = motion::LocomotionController::kMaxStrideScale;
 
 // The whole of `text` as a finite number, or throw naming the entry.
 double numberIn(const std::string& text, const std::string& item, const char* what) {

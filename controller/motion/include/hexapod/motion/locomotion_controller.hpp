@@ -74,7 +74,7 @@ class LocomotionController {
   // coarsely (a tenth of a cycle is 3 targets at 30 ticks).
   static constexpr int kMinTicksPerCycle = 30;
   static constexpr double kMaxPeriodS = 10.0;
-  static constexpr double kMaxStrideScale = 1.5;
+  static constexpr double kMaxStrideScale = hexapod::kMaxStrideScale;
 
   // Copies the library's models and allocates everything the step needs.
   // The controller is the model (the config's gains, periods and limits, the
