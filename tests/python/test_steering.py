@@ -143,3 +143,14 @@ def test_the_turn_rate_is_tracked_beyond_the_shipped_config(tmp_path, change):
     measured = yaw_rate("tripod", RATES[1], path)
     print(f"{change}: turn {RATES[1]} rad/s commanded, {measured:+.4f} measured")
     assert tracking_error(measured, RATES[1]) <= TRACKING, (change, measured)
+
+
+def test_run_turn_rate_joins_the_schedule_at_its_start():
+    from hexapod_tools import run
+    assert run.with_turn_rate("", 0.05) == "0:turn=0.05"               # with --gait: a schedule of its own
+    assert run.with_turn_rate("0:tripod,8:ripple", -0.02) == "0:tripod:turn=-0.02,8:ripple"
+    assert run.with_turn_rate("2:ripple", 0.1) == "0:turn=0.1,2:ripple"
+    assert run.with_turn_rate("0:tripod", None) == "0:tripod"
+    for schedule, rate in (("0:tripod:heading=90", 0.1), ("0:tripod", float("nan"))):
+        with pytest.raises(run.RunFailed):
+            run.with_turn_rate(schedule, rate)

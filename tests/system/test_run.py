@@ -159,17 +159,23 @@ lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
 """
 
 
-def test_a_gait_command_from_python_changes_the_gait(namespace):
+def run_with_a_command_from_python(namespace, out, duration_s, after_s, script, channel):
+    """A real-time tripod run of duration_s, and `script` publishing one command on `channel`
+    from another Python process after_s into it; the run must end well."""
     from hexapod_tools import paths
-    out = OUT / "gait_command"
     url = netns.PRIVATE_URL
-    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 8,
+    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", duration_s,
                         "--lcm-url", url, "--quiet")
-    time.sleep(4.0)
+    time.sleep(after_s)
     types = str(paths.build_dir() / "lcmtypes" / "python")
-    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND), check=True, timeout=20)
+    subprocess.run(namespace.cmd(sys.executable, "-c", script, types, url, channel), check=True, timeout=20)
     output, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, output
+
+
+def test_a_gait_command_from_python_changes_the_gait(namespace):
+    out = OUT / "gait_command"
+    run_with_a_command_from_python(namespace, out, 8, 4.0, PUBLISH_COMMAND, constants.GAIT_COMMAND)
     data = load_log(out)
     assert len(data.commands.log_utime) == 1, "the command is in the log"
     gait = data.targets.gait
@@ -198,17 +204,9 @@ lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
 def test_a_version_two_command_from_python_turns_the_robot(namespace):
     """issue 15: the new command type, sent from Python as the old one is, on its own channel:
     the robot holds its heading until the command and turns at the commanded rate after it."""
-    from hexapod_tools import metrics, paths
+    from hexapod_tools import metrics
     out = OUT / "gait_command_v2"
-    url = netns.PRIVATE_URL
-    proc = start_run_in(namespace, out, "--mode", "realtime", "--gait", "tripod", "--duration", 14,
-                        "--lcm-url", url, "--quiet")
-    time.sleep(3.0)
-    types = str(paths.build_dir() / "lcmtypes" / "python")
-    subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND_V2, types, url, constants.GAIT_COMMAND_V2),
-                   check=True, timeout=20)
-    output, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 0, output
+    run_with_a_command_from_python(namespace, out, 14, 3.0, PUBLISH_COMMAND_V2, constants.GAIT_COMMAND_V2)
     data = load_log(out)
     assert len(data.commands_v2.log_utime) == 1, "the command is in the log"
     assert "gait command v2 (seq 0)" in (out / "controller.log").read_text()
