@@ -43,6 +43,7 @@ endfunction()
 
 hexapod_system_test(lockstep_tripod_10s test_run.py test_lockstep_tripod_walks_forward_with_a_complete_log integration)
 hexapod_system_test(rollout test_rollout.py "" integration)
+hexapod_system_test(stall_guard test_stall_guard.py "" integration)
 hexapod_system_test(realtime_100hz test_run.py test_realtime_overruns_stay_under_one_percent[100] "integration;realtime")
 hexapod_system_test(realtime_1khz test_run.py test_realtime_overruns_stay_under_one_percent[1000] "integration;realtime;sched_fifo")
 hexapod_system_test(gait_command_from_python test_run.py test_a_gait_command_from_python_changes_the_gait "integration;realtime")

@@ -25,13 +25,33 @@ beyond a network namespace, which the tests decide for themselves:
   time is reported as skipped, with the measured share, not as passed and
   not as a failure of the code: its bounds could not be judged on this
   machine. With less steal than that, a failure stays a failure.
+  A pause of the whole machine can also come with little steal accounted
+  (seen in CI: both processes silent for 0.23 s at once, steal under the
+  limit). So an observer on each CPU, at the highest SCHED_FIFO priority
+  where it can have it, wakes every STALL_TICK_S and records its longest
+  gap: nothing in the guest below that priority can delay it, so a gap of
+  STALL_MAX_S or more is the machine's. So are the 1 ms slots its gaps
+  cover (a gap of g ms would make a 1 kHz loop on that CPU miss g of its
+  deadlines): where they pass MACHINE_MISSED_MAX_FRACTION of the slots, a
+  quarter of the 1 kHz test's 1 % bound on missed cycles, the machine alone
+  takes too much of that bound to judge the code by. A quarter, since the
+  observer counts only whole slots, while a loop with its own work to do
+  misses a deadline for less, and both processes' losses add up (one run
+  here: the simulator missed 102 deadlines of 10000 where the worse
+  observer lost 55 slots). A failure
+  during either is a skip too, with the figures; the observers' figures are
+  printed with every real-time failure.
   Without real-time priority (no root, RLIMIT_RTPRIO 0) the run's processes
   also share the CPU with every other process on the machine: a failure while
   other processes used more than OTHERS_MAX_FRACTION of the CPU time is a skip
   too, with the measured share. With SCHED_FIFO that load does not count.
 """
+import json
 import os
 import resource
+import shutil
+import signal
+import subprocess
 import sys
 from pathlib import Path
 
@@ -109,6 +129,79 @@ def _why_unjudgeable(start) -> str:
     return ""
 
 
+STALL_TICK_S = 0.005
+STALL_MAX_S = 0.020  # under the simulator's 25 ms target timeout: a stall this long can hold it
+LATE_S = 0.001       # one 1 kHz control period
+MACHINE_MISSED_MAX_FRACTION = 0.0025
+
+# The observer: sleeps STALL_TICK_S at a time and, on SIGTERM, prints its longest
+# gap beyond the tick, when it ended (seconds since it started), its elapsed
+# time and the LATE_S slots its gaps covered.
+STALL_OBSERVER = """
+import json, signal, sys, time
+tick, late_s = %r, %r
+longest, at, slots, start = 0.0, 0.0, 0, time.monotonic()
+def report(*_):
+    print(json.dumps({"gap_s": longest, "at_s": at, "elapsed_s": time.monotonic() - start, "slots": slots}),
+          flush=True)
+    sys.exit(0)
+signal.signal(signal.SIGTERM, report)
+last = time.monotonic()
+while True:
+    time.sleep(tick)
+    now = time.monotonic()
+    gap = now - last - tick
+    slots += int(gap / late_s)
+    if gap > longest:
+        longest, at = gap, now - start
+    last = now
+""" % (STALL_TICK_S, LATE_S)
+
+
+def start_stall_observers():
+    """One observer pinned to each CPU this process may use (SCHED_FIFO 99 as root)."""
+    observers = []
+    for cpu in sorted(os.sched_getaffinity(0)):
+        prefix = ["taskset", "-c", str(cpu)] if shutil.which("taskset") else []
+        if netns.is_root() and shutil.which("chrt"):
+            prefix += ["chrt", "-f", "99"]
+        proc = subprocess.Popen(prefix + [sys.executable, "-c", STALL_OBSERVER], stdout=subprocess.PIPE, text=True)
+        observers.append((cpu, proc))
+    return observers
+
+
+def stop_stall_observers(observers):
+    """{cpu: (gap_s, at_s, elapsed_s, slots)} of the observers that reported."""
+    out = {}
+    for cpu, proc in observers:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            text, _ = proc.communicate(timeout=5)
+            report = json.loads(text.strip().splitlines()[-1])
+            out[cpu] = (report["gap_s"], report["at_s"], report["elapsed_s"], report["slots"])
+        except (subprocess.TimeoutExpired, ValueError, IndexError, KeyError):
+            proc.kill()
+    return out
+
+
+def _stall(observed) -> str:
+    """Why a failure is the machine's by the stall observers, or ""."""
+    stalls = {cpu: g for cpu, g in observed.items() if g[0] >= STALL_MAX_S}
+    if stalls:
+        cpu, (gap, at, _, _) = max(stalls.items(), key=lambda kv: kv[1][0])
+        return (f"the machine stalled: an observer at the highest real-time priority on CPU {cpu} missed its "
+                f"{1e3 * STALL_TICK_S:.0f} ms wake-ups for {1e3 * gap:.0f} ms, {at:.1f} s into the test "
+                f"(limit {1e3 * STALL_MAX_S:.0f} ms)")
+    share = {cpu: g[3] * LATE_S / g[2] for cpu, g in observed.items() if g[2] > 0}
+    jittery = {cpu: f for cpu, f in share.items() if f > MACHINE_MISSED_MAX_FRACTION}
+    if jittery:
+        cpu, fraction = max(jittery.items(), key=lambda kv: kv[1])
+        return (f"the machine kept an observer at the highest real-time priority on CPU {cpu} off the CPU for "
+                f"{100 * fraction:.2f} % of the test's {1e3 * LATE_S:.0f} ms slots (limit "
+                f"{100 * MACHINE_MISSED_MAX_FRACTION:.2f} %, a quarter of the 1 kHz loop's bound on missed cycles)")
+    return ""
+
+
 def _needs():
     return set(filter(None, os.environ.get("HEXAPOD_TEST_NEEDS", "").split(",")))
 
@@ -120,9 +213,12 @@ def pytest_runtest_makereport(item, call):
         return
     report = outcome.get_result()
     start = getattr(item, "_hexapod_jiffies", None)
+    observed = stop_stall_observers(getattr(item, "_hexapod_stall_observers", []))
     if not report.failed or start is None:
         return
-    why = _why_unjudgeable(start)
+    report.sections.append(("hexapod stall observers", "cpu: (longest gap s, at s, elapsed s, 1 ms slots lost) "
+                            + repr(observed)))
+    why = _why_unjudgeable(start) or _stall(observed)
     if why:
         failure = report.longrepr.reprcrash.message if hasattr(report.longrepr, "reprcrash") else ""
         report.outcome = "skipped"
@@ -133,6 +229,8 @@ def pytest_runtest_makereport(item, call):
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_call(item):
     item._hexapod_jiffies = (cpu_jiffies(), own_cpu_s())
+    if "realtime" in _needs():
+        item._hexapod_stall_observers = start_stall_observers()
 
 
 def pytest_collection_modifyitems(config, items):

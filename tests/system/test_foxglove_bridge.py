@@ -150,8 +150,7 @@ from hexapod_tools import constants, lcm_jsonschema, logread, netns  # noqa: E40
 PORT = 8765
 URL = f"ws://127.0.0.1:{PORT}"
 ENV = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
-PROJECT_TOPICS = {constants.STATE, constants.JOINT_TARGETS, constants.CPG, constants.GAIT_COMMAND,
-                  constants.CONTROLLER_STATS, constants.SIM_STATS, "/tf", "/scene"}
+PROJECT_TOPICS = set(constants.CHANNELS) | {"/tf", "/scene"}  # both command channels among them
 RUN_S = 10
 
 
