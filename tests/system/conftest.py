@@ -59,7 +59,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
 
-from hexapod_tools import netns  # noqa: E402
+from hexapod_tools import constants, netns  # noqa: E402
 
 _outcomes = {}  # nodeid -> "passed" | "failed" | "skipped", the worst of its phases
 
@@ -164,7 +164,7 @@ def start_stall_observers():
     for cpu in sorted(os.sched_getaffinity(0)):
         prefix = ["taskset", "-c", str(cpu)] if shutil.which("taskset") else []
         if netns.is_root() and shutil.which("chrt"):
-            prefix += ["chrt", "-f", "99"]
+            prefix += ["chrt", "-f", str(constants.STALL_OBSERVER_FIFO_PRIORITY)]
         proc = subprocess.Popen(prefix + [sys.executable, "-c", STALL_OBSERVER], stdout=subprocess.PIPE, text=True)
         observers.append((cpu, proc))
     return observers

@@ -30,6 +30,9 @@ CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, CONTROLLER
 LOGGER_FIFO_PRIORITY = 20
 LOCKSTEP_FIFO_PRIORITY = 30
 LOCKSTEP_LOGGER_FIFO_PRIORITY = 31
+# The real-time tests' stall observers (tests/system/conftest.py): the highest
+# priority, above everything the processes and the logger ask for.
+STALL_OBSERVER_FIFO_PRIORITY = 99
 
 
 @functools.lru_cache(maxsize=None)
