@@ -159,12 +159,14 @@ while True:
 
 
 def start_stall_observers():
-    """One observer pinned to each CPU this process may use (SCHED_FIFO 99 as root)."""
+    """One observer pinned to each CPU this process may use, at SCHED_FIFO 99. None without root
+    (or chrt or taskset): at normal priority any load could delay an observer, and its gaps would
+    not be the machine's (the OTHERS_MAX_FRACTION rule covers that case)."""
+    if not (netns.is_root() and shutil.which("chrt") and shutil.which("taskset")):
+        return []
     observers = []
     for cpu in sorted(os.sched_getaffinity(0)):
-        prefix = ["taskset", "-c", str(cpu)] if shutil.which("taskset") else []
-        if netns.is_root() and shutil.which("chrt"):
-            prefix += ["chrt", "-f", str(constants.STALL_OBSERVER_FIFO_PRIORITY)]
+        prefix = ["taskset", "-c", str(cpu), "chrt", "-f", str(constants.STALL_OBSERVER_FIFO_PRIORITY)]
         proc = subprocess.Popen(prefix + [sys.executable, "-c", STALL_OBSERVER], stdout=subprocess.PIPE, text=True)
         observers.append((cpu, proc))
     return observers

@@ -5,7 +5,11 @@ import os
 import signal
 import time
 
+import pytest
+
 import conftest
+
+pytestmark = pytest.mark.skipif(not conftest.netns.is_root(), reason="the observers run at SCHED_FIFO 99, as root only")
 
 
 def test_an_observer_stopped_for_a_tenth_of_a_second_reports_the_stall():
