@@ -104,8 +104,7 @@ def test_a_square_of_1_m_sides_by_headings_returns_within_15_cm(gait):
 @pytest.mark.parametrize("gait", ["tripod", "ripple"])
 def test_walking_backwards_reaches_80_percent_of_the_design_speed_without_a_fall(gait):
     data, config = walk(gait, f"0:{gait},0.5:stride=-1", 20.0)
-    settled = metrics.gait_metrics(data, config, settle_s=6.0)["segments"][-1]
-    verdict = metrics.judge_walk(settled, metrics.gait_metrics(data, config))  # height, attitude: the whole run
+    _, settled, verdict = metrics.judge_gait(data, config, gait, 6.0)  # height, attitude: the whole run
     speed, design = settled["forward_speed_m_s"], settled["design_speed_m_s"]
     print(f"{gait}: backwards at {speed:+.4f} m/s, design {design:.4f}; checks "
           + ", ".join(f"{c['name']} {c['ratio']:.2f}" for c in verdict["checks"] if c["ratio"] is not None))

@@ -115,12 +115,10 @@ def evaluate(task: dict) -> dict:
     if result["fell"]:
         out["reason"] = "fell"
         return out
-    m = metrics.gait_metrics(data, config, settle_s=float(task["settle"]))
-    settled = next((s for s in m.get("segments", []) if s.get("gait") == gait), None)
-    if settled is None or settled.get("error") or settled.get("cost_of_transport") is None:
+    _, settled, verdict = metrics.judge_gait(data, config, gait, float(task["settle"]))
+    if settled is None or settled.get("cost_of_transport") is None:
         out["reason"] = "nothing to judge"
         return out
-    verdict = metrics.judge_walk(settled, m)
     out.update(ok=True, pass_=bool(verdict["pass"]), failed=verdict["failed"],
                ratios={c["name"]: c["ratio"] for c in verdict["checks"]},
                cot=float(settled["cost_of_transport"]), speed=float(settled["forward_speed_m_s"]),

@@ -620,6 +620,17 @@ def _get(d, *keys):
     return d
 
 
+def judge_gait(data, config: dict, gait: str, settle_s: float):
+    """A run judged as the sweep and the learning judge it: (gait_metrics with settle_s, the
+    settled segment of `gait` or None, its judge_walk verdict or None). The verdict judges height
+    and attitude on the whole run (the metrics' top level, which settle_s does not cut)."""
+    m = gait_metrics(data, config, settle_s=settle_s)
+    settled = next((s for s in m.get("segments", []) if s.get("gait") == gait), None)
+    if settled is None or settled.get("error"):
+        return m, None, None
+    return m, settled, judge_walk(settled, m)
+
+
 def judge_walk(settled: dict, whole: dict = None, bounds: dict = None) -> dict:
     """Judges a walk against the walking bounds (WALKING_BOUNDS, issue 14).
 

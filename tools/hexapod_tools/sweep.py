@@ -442,14 +442,12 @@ def judge_rollout(job: Job, config_path: Path) -> dict:
 def _judge_walk_data(data, config: dict, job: Job, result: dict, errors: list) -> list:
     """Fills result's checks from the settled walk of job.gait in `data`; returns the failed checks."""
     result["t_reached_s"] = _last_state_time(data)
-    m = metrics.gait_metrics(data, config, settle_s=job.settle)
-    settled = next((s for s in m.get("segments", []) if s.get("gait") == job.gait), None)
-    if settled is None or settled.get("error"):
+    _, settled, verdict = metrics.judge_gait(data, config, job.gait, job.settle)
+    if settled is None:
         errors.append(f"no {job.gait} walk in the log to judge"
                       + (f" (the states reach t = {result['t_reached_s']:.2f} s)"
                          if result["t_reached_s"] is not None else " (no states)"))
         return []
-    verdict = metrics.judge_walk(settled, m)
     result["checks"] = verdict["checks"]
     result["worst"] = verdict["worst"]
     result["touchdowns_per_cycle"] = settled["touchdowns"]["per_cycle"]
