@@ -54,7 +54,7 @@ controller:
     phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
   steering:                  # skid-steering by the left and right strides (docs/steering.md), when a turn rate or heading is commanded
     heading_gain_per_rad: 4.0   # stride differential per radian of heading error from the reference
-    max_differential: 0.8       # d's bound: the right legs walk stride scale s + d, the left s - d (and |s| + d <= 1.5)
+    max_differential: 0.8       # d's bound: the right legs walk stride scale s + d, the left s - d (the outer one at most max(1, |s|))
     max_turn_rate_rad_s: 0.1    # a heading target's reference turns at most this fast
 
 gait:                        # section 4.2, Table 4.1
