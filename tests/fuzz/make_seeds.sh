@@ -23,7 +23,7 @@ sed -E 's/^(  rules:) [0-9]+/\1 2/' "$root/config/hexapod.yaml" > "$tmp/config.y
 grep -Eq '^  rules: 2( |$)' "$tmp/config.yaml" || { echo "make_seeds.sh: no elanfis 'rules:' line to set" >&2; exit 1; }
 "$bin/hexapod-train" --config "$tmp/config.yaml" --out "$tmp/trained.txt" > /dev/null
 # The comment naming the config the library came from would name $tmp.
-sed 's|^# Written by hexapod-train from .*|# Written by tests/fuzz/make_seeds.sh: hexapod-train, config/hexapod.yaml with elanfis.rules 2.|' \
+sed 's|^# Trained from .*|# Written by tests/fuzz/make_seeds.sh: hexapod-train, config/hexapod.yaml with elanfis.rules 2.|' \
   "$tmp/trained.txt" > "$corpus/gait_library/trained.txt"
 size=$(wc -c < "$corpus/gait_library/trained.txt")
 head -c $((size * 2 / 3)) "$corpus/gait_library/trained.txt" > "$corpus/gait_library/truncated.txt"

@@ -331,7 +331,8 @@ void GaitLibrary::write(std::ostream& out) const {
   requireEveryGait("GaitLibrary::write");
   out << "hexapod-gait-library " << kFormatVersion << "\n";
   out << "# Trained DMPs (hip and knee, shared by all legs) for tripod, ripple, wave.\n";
-  out << "# Written by hexapod-train from " << config_.source << "; docs/motion.md explains the fields.\n";
+  // Who wrote the file is not the library's to know (hexapod-train, tools/hexapod learn).
+  out << "# Trained from " << config_.source << "; docs/motion.md explains the fields.\n";
   out << "# Every config value the training read, by its config path:\n";
   for (const RecordedInput& r : trainingInputs(config_)) out << r.field << ' ' << text(r) << "\n";
   bool refined = false;
