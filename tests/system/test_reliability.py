@@ -206,7 +206,11 @@ def test_controller_killed_mid_walk_then_restarted():
 
     _, hold_ms = watchdog_line("holding the last command", float(stats.t[holding[0]]))
     _, stand_ms = watchdog_line("ramping to the standing pose", float(stats.t[standing[0]]))
-    assert timeout_ms < hold_ms <= bound_ms, f"held {hold_ms:.1f} ms after the last target (bound {bound_ms:.0f} ms)"
+    # The watchdog holds strictly after target_timeout_s (watchdog.hpp: now - last > timeout);
+    # the log prints milliseconds to 3 decimals, so a hold less than 0.5 us after the timeout
+    # reads as 25.000 (one CI run: a last target stamped at a physics step's wake, held at the
+    # wake 5 steps on).
+    assert timeout_ms <= hold_ms <= bound_ms, f"held {hold_ms:.3f} ms after the last target (bound {bound_ms:.0f} ms)"
     assert stand_ms > timeout_ms + ramp_after_ms, f"ramped to stand {stand_ms:.1f} ms after the last target"
 
     # The body never drops below half its standing height (standing = before the first target).
