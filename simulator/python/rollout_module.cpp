@@ -125,6 +125,16 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   falls["body_lowest_z_m"] = f.body_lowest_z_m;
   falls["held_steps"] = 0;
   out["falls"] = falls;
+  const sim::GroundStats& g = result.ground;
+  py::dict ground;
+  ground["touchdowns"] = g.touchdowns;
+  ground["liftoffs"] = g.liftoffs;
+  ground["cvode_failures"] = g.cvode_failures;
+  ground["internal_steps"] = g.internal_steps;
+  ground["max_solver_calls_in_a_step"] = g.max_solver_calls_in_a_step;
+  ground["max_roots_in_a_step"] = g.max_roots_in_a_step;
+  ground["call_limit_fallbacks"] = g.call_limit_fallbacks;
+  out["ground"] = ground;
   out["states"] = states;
   out["targets"] = targets;
   out["cpg"] = cpg;

@@ -22,11 +22,26 @@ constexpr double kVelocityAtolPerPositionAtol = 1e3;
 // CVODE's limit on internal steps per call (one call is one step here).
 constexpr long kMaxInternalStepsPerCall = 20000;
 // Calls of CVode (one internal step each) per physics step before giving up
-// (the step then falls back to the explicit force and is counted).
-constexpr int kMaxCvodeCallsPerStep = 100000;
+// (the step then falls back to the explicit force and is counted): it bounds a
+// step's cost at about 3.5 ms (3.5 us a call), inside a real-time 5 ms step.
+// Over the sweep's 138 runs and turning at up to 0.15 rad/s the worst step took
+// 49 calls (tests/simulator/test_step_cost.cpp).
+constexpr int kMaxCvodeCallsPerStep = 1000;
 // CVODE stops at the stop time to rounding: an end time this far (relative)
 // short of h is a failure.
 constexpr double kStopTimeRelTolerance = 1e-12;
+
+// An anchored foot lifts off when it rises this high, not at 0: the position
+// tolerance, the smallest height the integrator resolves. With both crossings
+// at 0 a foot whose bounces shrink (it meets the ground with a small speed,
+// the overdamped contact sends it back at a smaller one, the mobility
+// coupling to the other feet pulls it down again) touched down and lifted off
+// without end inside one step, a Zeno cascade: 99816 roots in one 5 ms step
+// of ripple turning at 0.1 rad/s, about 0.4 s of CPU, where a real-time step
+// has 5 ms. Below this height the bounce is absorbed into the contact (the
+// normal force is 0 above ground; clamped, it never pulls), and every root is
+// at least this far of travel from the last (docs/simulator.md).
+double liftoffHeight(const GroundParams& g) { return g.cvode_atol_m; }
 
 // Force and its derivatives d f / d p and d f / d v (3 x 3, row-major).
 void forceAndJacobian(const GroundParams& g, const FootContact& c, const double p[3],
@@ -332,7 +347,11 @@ struct GroundForceIntegrator::Solver {
   static int root(sunrealtype, N_Vector y, sunrealtype* g, void* user) {
     auto* w = static_cast<Work*>(user);
     const double* Y = N_VGetArrayPointer(y);
-    for (int i = 0; i < w->k; ++i) g[i] = Y[3 * i + 2];  // foot height
+    for (int i = 0; i < w->k; ++i) {
+      // Touchdown at height 0, lift-off at liftoffHeight(): foot height against its crossing height.
+      const bool anchored = (*w->contacts)[w->foot[i]].anchored;
+      g[i] = Y[3 * i + 2] - (anchored ? liftoffHeight(*w->params) : 0.0);
+    }
     return 0;
   }
 
@@ -456,7 +475,7 @@ void GroundForceIntegrator::catchCrossingsOfTheRigidBodyStep(const GroundProblem
       c.anchor[0] = s.p[0];
       c.anchor[1] = s.p[1];
       ++stats_.late_touchdowns;
-    } else if (c.anchored && s.p[2] > 0) {
+    } else if (c.anchored && s.p[2] > liftoffHeight(params_)) {
       // The mirror case: the rigid-body step lifted an anchored foot above
       // ground (its first-order position update differs from the sub-model's
       // by up to h dv / 2), so no upward crossing is left for the root
@@ -542,14 +561,16 @@ bool GroundForceIntegrator::integrateActiveFeet(Solver& sv, double h, std::array
   bool ok = restartSolver(sv, 0.0, h, std::min(sv.h_next, h), contacts);
   bool rooted = false;
   double t = 0;
+  int calls = 0, roots = 0;
   // One internal BDF step at a time (roots are handled as they come); CVODE
   // stops exactly at h.
-  for (int call = 0; ok && t < h && call < kMaxCvodeCallsPerStep; ++call) {
+  for (; ok && t < h && calls < kMaxCvodeCallsPerStep; ++calls) {
     const int flag = CVode(sv.mem, h, sv.y, &t, CV_ONE_STEP);
     if (flag < 0) {
       ok = false;
     } else if (flag == CV_ROOT_RETURN) {
       rooted = true;
+      ++roots;
       double t_quad = 0;
       ok = toggleContactsAtRoots(sv, contacts) && CVodeGetQuad(sv.mem, &t_quad, sv.impulse) >= 0 &&
            // The force law changed: the BDF history restarts from here (the
@@ -557,6 +578,9 @@ bool GroundForceIntegrator::integrateActiveFeet(Solver& sv, double h, std::array
            restartSolver(sv, t, h, 0.0, contacts);
     }
   }
+  stats_.max_solver_calls_in_a_step = std::max<int64_t>(stats_.max_solver_calls_in_a_step, calls);
+  stats_.max_roots_in_a_step = std::max<int64_t>(stats_.max_roots_in_a_step, roots);
+  if (ok && calls >= kMaxCvodeCallsPerStep && t < h) ++stats_.call_limit_fallbacks;
   ok = ok && t >= h * (1 - kStopTimeRelTolerance);
   double h_last = 0;
   sv.h_next = ok && !rooted && CVodeGetCurrentStep(sv.mem, &h_last) >= 0 ? h_last : 0.0;

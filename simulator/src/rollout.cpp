@@ -121,6 +121,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   if (result.completed && options.keep_ticks && stateIsFinite(state)) controllerTick();
   result.falls = sim.fallStats();
   result.physics_steps = sim.steps();
+  result.ground = sim.groundStats();
   return result;
 }
 

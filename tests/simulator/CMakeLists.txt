@@ -85,3 +85,9 @@ add_executable(test_simulator_checkpoint test_checkpoint.cpp ${PROJECT_SOURCE_DI
 target_include_directories(test_simulator_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
 target_link_libraries(test_simulator_checkpoint PRIVATE hexapod_rollout GTest::gtest_main)
 gtest_discover_tests(test_simulator_checkpoint PROPERTIES LABELS integration)
+
+# A physics step's cost is bounded: the ground integrator's worst step over
+# straight and turning walks takes few roots and CVODE steps, and never falls back.
+add_executable(test_simulator_step_cost test_step_cost.cpp)
+target_link_libraries(test_simulator_step_cost PRIVATE hexapod_rollout GTest::gtest_main)
+gtest_discover_tests(test_simulator_step_cost PROPERTIES LABELS integration)

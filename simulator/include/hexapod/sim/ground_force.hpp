@@ -8,7 +8,7 @@
 //
 // with SUNDIALS CVODES (BDF, the Newton matrix solved through its Schur
 // complement, analytic Jacobian, the impulse as a quadrature), locating
-// touchdown (z = 0 going down) and lift-off (z = 0 going up) inside the step by
+// touchdown (z = 0 going down) and lift-off (z = cvode_atol_m going up) inside the step by
 // CVODE's root finding. It returns the impulse-averaged force of each foot,
 // (1/h) * integral of F dt, which the caller hands to the rigid-body engine as a
 // constant force for the step. docs/simulator.md explains the split and its
@@ -63,6 +63,11 @@ struct GroundStats {
   int64_t rhs_evals = 0;      // right-hand side evaluations, summed
   int64_t lu_setups = 0;      // LU factorisations of the Newton matrix (its 3n x 3n Schur complement)
   int64_t reinits = 0;        // CVodeReInit calls (a step's start, a touchdown or lift-off)
+  // The worst physics step: what bounds one step's cost (the real-time
+  // simulator must finish each step within its period).
+  int64_t max_solver_calls_in_a_step = 0;  // CVode calls (one internal step each) in one physics step
+  int64_t max_roots_in_a_step = 0;         // root returns (touchdowns and lift-offs) in one physics step
+  int64_t call_limit_fallbacks = 0;        // steps that reached kMaxCvodeCallsPerStep (counted in cvode_failures too)
 };
 
 // What the integrator carries from one physics step to the next: each

@@ -66,6 +66,10 @@ struct NodeCounters {
 //   first at t = T s, body first at t = T s, body's lowest point z = Z m; watchdog held H of N steps
 // with "none" for a time that never came.
 std::string fallLine(const FallStats& falls, int64_t steps, int64_t held_steps);
+// The stiff ground integrator's end-of-run line: touchdowns, lift-offs, the
+// worst physics step's CVODE steps and roots (what bounds a step's cost), and
+// its failures (each such step used the explicit force).
+std::string groundLine(const GroundStats& ground);
 
 class SimulatorNode {
  public:
@@ -104,7 +108,8 @@ class SimulatorNode {
   bool commandHeld() const {
     return watchdog_.state() == WatchdogState::Holding || watchdog_.state() == WatchdogState::Standing;
   }
-  // At the end of a run, on stdout: fallLine() of this run.
+  // At the end of a run, on stdout: fallLine() of this run, then with the
+  // cvode ground model its groundLine().
   void printFallLine() const;
 
   const SimModel& model_;
