@@ -23,6 +23,15 @@ const char* gaitName(Gait gait) {
   return "unknown";
 }
 
+const char* legFailureName(LegFailure failure) {
+  switch (failure) {
+    case LegFailure::None: return "restored";
+    case LegFailure::Limp: return "limp";
+    case LegFailure::Locked: return "locked";
+  }
+  return "unknown";
+}
+
 bool parseGaitName(const std::string& name, Gait& gait) {
   for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave, Gait::Stand}) {
     if (name == gaitName(g)) {

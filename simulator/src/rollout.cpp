@@ -20,6 +20,7 @@ motion::GaitSelection gaitsWalked(const Config& config, const RolloutOptions& op
     const GaitSchedule schedule = GaitSchedule::parse(options.schedule);  // named: entries() refers into it
     for (const ScheduleEntry& entry : schedule.entries()) {
       if (entry.has_gait) walk(entry.gait);
+      if (entry.has_leg_failure) walk(Gait::Wave);  // the five-leg gait walks the wave's DMPs
     }
   }
   if (const RolloutCheckpoint* resume = options.resume_from) {
@@ -82,7 +83,12 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     controller.setSensedState(sensed);
     if (const ScheduleEntry* due = schedule.takeDue(state.t)) {
       ++entries_taken;
-      motion::applyScheduleEntry(*due, controller);
+      // The controller node publishes an accepted leg failure on
+      // HEXAPOD_LEG_COMMAND before this tick's targets, and the simulator
+      // node applies it before the targets.
+      if (motion::applyScheduleEntry(*due, controller) && due->has_leg_failure) {
+        sim.setLegFailure(due->leg, due->leg_failure);
+      }
     }
     controller.step(targets, cpg);
     if (options.keep_ticks) result.ticks.push_back({state.t, targets, cpg});

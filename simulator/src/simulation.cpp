@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "hexapod/periodic_loop.hpp"
 
@@ -91,14 +93,26 @@ void Simulation::step() {
   // the explicit one.
   const double t_cmd = implicit_spring ? t + h : t;
   for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], t_cmd, qc[j], qdc[j]);
+  // The joint gains, with a failed leg's: limp no torque, locked its angles held.
+  std::array<double, kNumJoints> kp = model_.kp, kd = model_.kd;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    if (leg_failure_[leg] == LegFailure::None) continue;
+    for (int j : {hipIndex(leg), kneeIndex(leg)}) {
+      if (leg_failure_[leg] == LegFailure::Limp) {
+        kp[j] = kd[j] = 0.0;
+      } else {
+        qc[j] = locked_q_[j];
+        qdc[j] = 0.0;
+      }
+    }
+  }
   if (model_.ground_model == GroundModel::OdeSoftContact) {
     // The contact force is inside ODE's step: ODE's hinge motor is the PD,
     // kd (v - qd_new) with v = qd_cmd + kp / kd (q_cmd - q).
-    std::array<double, kNumJoints> v, kd;
+    std::array<double, kNumJoints> v;
     for (int j = 0; j < kNumJoints; ++j) {
-      kd[j] = model_.kd[j];
-      v[j] = kd[j] > 0 ? qdc[j] + model_.kp[j] / kd[j] * (qc[j] - q[j]) : 0.0;
-      tau_[j] = kd[j] > 0 ? 0.0 : pdTorque(model_.kp[j], 0.0, limit, qc[j], qdc[j], q[j], qd[j]);
+      v[j] = kd[j] > 0 ? qdc[j] + kp[j] / kd[j] * (qc[j] - q[j]) : 0.0;
+      tau_[j] = kd[j] > 0 ? 0.0 : pdTorque(kp[j], 0.0, limit, qc[j], qdc[j], q[j], qd[j]);
     }
     world_->setJointMotors(v, kd, limit);
   } else {
@@ -111,10 +125,9 @@ void Simulation::step() {
     // alone implicit): tau0 = kp (q_cmd - q) + kd (qd_cmd - qd), mass h kd.
     bool beyond = false;
     for (int j = 0; j < kNumJoints; ++j) {
-      const double kp = model_.kp[j], kd = model_.kd[j];
       const double q_end = implicit_spring ? q[j] + h * qd[j] : q[j];
-      tau_[j] = kp * (qc[j] - q_end) + kd * (qdc[j] - qd[j]);
-      pd_mass_[j] = h * kd + (implicit_spring ? h * h * kp : 0.0);
+      tau_[j] = kp[j] * (qc[j] - q_end) + kd[j] * (qdc[j] - qd[j]);
+      pd_mass_[j] = h * kd[j] + (implicit_spring ? h * h * kp[j] : 0.0);
       beyond = beyond || std::abs(tau_[j]) > limit;
     }
     if (beyond) {
@@ -159,10 +172,14 @@ void Simulation::step() {
   // The body and the links on the ground are ODE contacts inside its step
   // (the feet are not: their force is above, Table 2.2).
   link_contacts_ = world_->addLinkContacts();
-  if (link_contacts_.total() > 0) {
+  int fall_contacts = link_contacts_.body;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    if (leg_failure_[leg] == LegFailure::None) fall_contacts += link_contacts_.leg[leg];
+  }
+  if (fall_contacts > 0) {
     if (falls_.link_steps++ == 0) falls_.first_t_s = t;
     if (link_contacts_.body > 0 && falls_.body_steps++ == 0) falls_.body_first_t_s = t;
-    falls_.contact_points += link_contacts_.total();
+    falls_.contact_points += fall_contacts;
   }
   world_->step(h);
   const int64_t t3 = monotonicNs();
@@ -191,6 +208,16 @@ void Simulation::step() {
   timing_.mobility_ns += mobility_ns_;
   mobility_ns_ = 0;
   timing_.ode_ns += t3 - t2;
+}
+
+void Simulation::setLegFailure(int leg, LegFailure failure) {
+  if (leg < 0 || leg >= kNumLegs) throw std::invalid_argument("setLegFailure: leg " + std::to_string(leg) + " is not 0 to 5");
+  if (failure == LegFailure::Locked && leg_failure_[leg] != LegFailure::Locked) {
+    std::array<double, kNumJoints> q, qd;
+    world_->jointState(q, qd);
+    for (int j : {hipIndex(leg), kneeIndex(leg)}) locked_q_[j] = q[j];
+  }
+  leg_failure_[leg] = failure;
 }
 
 void Simulation::advance(int n) {
@@ -225,6 +252,8 @@ void Simulation::checkpoint(SimCheckpoint& out) const {
   ground_->saveState(out.ground);
   out.falls = falls_;
   out.link_contacts = link_contacts_;
+  out.leg_failure = leg_failure_;
+  out.locked_q = locked_q_;
   out.ode_random_seed = dRandGetSeed();
 }
 
@@ -254,6 +283,8 @@ void Simulation::restore(const SimCheckpoint& c) {
   ground_->restore(c.ground);
   falls_ = c.falls;
   link_contacts_ = c.link_contacts;
+  leg_failure_ = c.leg_failure;
+  locked_q_ = c.locked_q;
   if (model_.config.simulator.ode_stepper == "quickstep") dRandSetSeed(c.ode_random_seed);
 }
 

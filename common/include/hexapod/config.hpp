@@ -25,6 +25,13 @@ constexpr int kNumWalkingGaits = 3;
 // (LocomotionController::setStrideScale; negative walks backwards).
 constexpr double kMaxStrideScale = 1.5;
 
+// A leg taken out of service mid-run (issue 15, item 4): in the simulator its
+// joints go limp (no torque) or lock (held at their angles when it failed);
+// the controller walks the five-leg gait either way (cpg.hpp,
+// fiveLegPhaseOffsets). The values are leg_command_t's ACTION_ constants.
+enum class LegFailure : int { None = 0, Limp = 1, Locked = 2 };
+const char* legFailureName(LegFailure failure);  // "restored", "limp", "locked"
+
 const char* gaitName(Gait gait);
 // Returns false for an unknown name; `gait` is then left unchanged.
 bool parseGaitName(const std::string& name, Gait& gait);

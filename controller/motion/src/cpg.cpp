@@ -1,7 +1,9 @@
 #include "hexapod/motion/cpg.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "hexapod/motion/gait_demo.hpp"
 
@@ -28,6 +30,36 @@ LegArray gaitPhaseOffsets(Gait gait) {
     case Gait::Stand: break;
   }
   throw std::invalid_argument("gaitPhaseOffsets: Stand has no phase offsets");
+}
+
+LegArray fiveLegPhaseOffsets(int failed_leg) {
+  if (failed_leg < 0 || failed_leg >= kNumLegs) {
+    throw std::invalid_argument("fiveLegPhaseOffsets: leg " + std::to_string(failed_leg) + " is not 0 to 5");
+  }
+  // The wave's phases relative to leg 0, in touchdown order: each leg a sixth
+  // of a cycle behind the one before.
+  const LegArray wave = equilibriumPhases(gaitPhaseOffsets(Gait::Wave));
+  std::array<int, kNumLegs> order{};
+  for (int i = 0; i < kNumLegs; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&wave](int a, int b) { return wave[a] > wave[b]; });
+  // Spaced 2 pi / 5 apart from the first working leg in that order, the same
+  // way round; the failed leg halfway to the next.
+  const int at = static_cast<int>(std::find(order.begin(), order.end(), failed_leg) - order.begin());
+  LegArray phase{};
+  int k = 0;
+  for (int n = 1; n <= kNumLegs; ++n) {
+    const int leg = order[(at + n) % kNumLegs];
+    if (leg == failed_leg) continue;
+    phase[leg] = -kTwoPi * k++ / 5.0;
+  }
+  phase[failed_leg] = kTwoPi / 10.0;  // halfway between the last working leg and the first
+  // Eq 4.9 at the limit cycle: phi_i - phi_0 = alpha_0 - alpha_i (+ pi across
+  // the sides), with alpha_0 = 0.
+  LegArray alpha{};
+  for (int i = 0; i < kNumLegs; ++i) {
+    alpha[i] = wrapPhase(phase[0] - phase[i] + (isLeftLeg(i) ? 0.0 : kPi));
+  }
+  return alpha;
 }
 
 LegArray equilibriumPhases(const LegArray& alpha, double theta) {

@@ -34,7 +34,7 @@ void parseItem(const std::string& word, const std::string& item, ScheduleEntry& 
     } else {
       throw std::invalid_argument("schedule entry '" + item + "': '" + word +
                                   "' is not one gait (tripod, ripple, wave or stand) or a steering item "
-                                  "(turn=RAD_S, heading=DEG, straight, stride=SCALE)");
+                                  "(turn=RAD_S, heading=DEG, straight, stride=SCALE) or a leg item (limp=LEG, lock=LEG, restore=LEG)");
     }
   } else if (key == "turn" && !entry.has_turn_rate) {
     entry.has_turn_rate = true;
@@ -48,9 +48,19 @@ void parseItem(const std::string& word, const std::string& item, ScheduleEntry& 
     if (std::fabs(entry.stride_scale) > kMaxStrideScale) {
       throw std::invalid_argument("schedule entry '" + item + "': stride must be within -1.5 and 1.5");
     }
+  } else if ((key == "limp" || key == "lock" || key == "restore") && !entry.has_leg_failure) {
+    const double number = numberIn(value, item, "the leg (1 to 6)");
+    if (number != std::floor(number) || number < 1 || number > kNumLegs) {
+      throw std::invalid_argument("schedule entry '" + item + "': " + key + "= takes a leg number 1 to 6, got '" +
+                                  value + "'");
+    }
+    entry.has_leg_failure = true;
+    entry.leg = static_cast<int>(number) - 1;
+    entry.leg_failure = key == "limp" ? LegFailure::Limp : key == "lock" ? LegFailure::Locked : LegFailure::None;
   } else {
     throw std::invalid_argument("schedule entry '" + item + "': '" + word +
-                                "' is not turn=RAD_S, heading=DEG or stride=SCALE (each once)");
+                                "' is not turn=RAD_S, heading=DEG, stride=SCALE, limp=LEG, lock=LEG or "
+                                "restore=LEG (each once)");
   }
 }
 
@@ -126,6 +136,10 @@ std::string describe(const ScheduleEntry& entry) {
     add(buf);
   }
   if (entry.straight) add("straight");
+  if (entry.has_leg_failure) {
+    std::snprintf(buf, sizeof buf, "leg %d %s", entry.leg + 1, legFailureName(entry.leg_failure));
+    add(buf);
+  }
   return out;
 }
 
@@ -137,6 +151,7 @@ bool applyScheduleEntry(const ScheduleEntry& entry, LocomotionController& contro
   if (entry.has_turn_rate) controller.setTurnRate(entry.turn_rate_rad_s);
   if (entry.has_heading) controller.setHeading(entry.heading_rad);
   if (entry.straight) controller.stopSteering();
+  if (entry.has_leg_failure && !controller.setLegFailure(entry.leg, entry.leg_failure)) return false;
   return true;
 }
 

@@ -87,6 +87,8 @@ void LocomotionController::reset() {
   s_.progress = 1.0;
   s_.feedback = FeedbackMemory{};
   s_.sensed = SensedState{};
+  s_.failed_leg = -1;
+  s_.leg_failure = LegFailure::None;
   if (initial_gait_ != Gait::Stand) {
     GaitBlend walking = start;
     walking.gait_amplitude = 1.0;
@@ -132,13 +134,36 @@ bool LocomotionController::requestGait(Gait gait, double period_s, double transi
     target.gait_amplitude = 0.0;
   } else {
     s_.walking_gait = gait;
-    target.alpha = gaitPhaseOffsets(gait);
-    target.forcing_weight = oneHot(gait);
+    setWalkingShape(gait, target);
     target.gait_amplitude = 1.0;
-    target.duty_factor = duty_factor_[static_cast<int>(gait)];
   }
   s_.gait = gait;
   startTransition(target, transition_s > 0 ? transition_s : default_transition_s_);
+  return true;
+}
+
+void LocomotionController::setWalkingShape(Gait gait, GaitBlend& target) const {
+  const Gait shape = s_.failed_leg >= 0 ? Gait::Wave : gait;
+  target.alpha = s_.failed_leg >= 0 ? fiveLegPhaseOffsets(s_.failed_leg) : gaitPhaseOffsets(gait);
+  target.forcing_weight = oneHot(shape);
+  target.duty_factor = duty_factor_[static_cast<int>(shape)];
+}
+
+bool LocomotionController::setLegFailure(int leg, LegFailure failure) {
+  if (leg < 0 || leg >= kNumLegs) return false;
+  if (failure == LegFailure::None) {
+    if (s_.failed_leg != leg) return true;
+    s_.failed_leg = -1;
+  } else {
+    if (s_.failed_leg >= 0 && s_.failed_leg != leg) return false;
+    if (!trained_[static_cast<int>(Gait::Wave)]) return false;
+    s_.failed_leg = leg;
+    if (s_.steering.mode == SteeringMode::Off) commandTurnRate(0.0, s_.steering);
+  }
+  s_.leg_failure = failure;
+  GaitBlend target = s_.to;
+  setWalkingShape(s_.walking_gait, target);
+  startTransition(target, default_transition_s_);
   return true;
 }
 

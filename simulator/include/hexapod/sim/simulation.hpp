@@ -29,6 +29,8 @@ struct StepTiming {
 // Whether the robot fell: the steps in which the body or a leg link touched
 // the ground (ODE contacts, model.link_collision; a foot on the ground is not
 // one), and how low the body got.
+// A failed leg's own links on the ground (a limp leg folds under the body)
+// are not the robot falling, and are not counted here.
 struct FallStats {
   int64_t link_steps = 0;   // physics steps with any body, thigh or shank contact
   int64_t body_steps = 0;   // of which the body box touched
@@ -66,6 +68,8 @@ struct SimCheckpoint {
   GroundIntegratorState ground;
   FallStats falls;
   LinkContacts link_contacts;
+  std::array<LegFailure, kNumLegs> leg_failure{};
+  std::array<double, kNumJoints> locked_q{};
   unsigned long ode_random_seed = 0;  // dWorldQuickStep reorders its constraints at random
 };
 
@@ -84,6 +88,12 @@ class Simulation {
   // Watchdog actions: hold the current command; ramp to the standing pose.
   void holdCommand();
   void rampToStand(double duration_s);
+  // A leg out of service (issue 15, item 4) from the next step on: Limp, its
+  // two joints get no torque; Locked, their PD holds the angles they have now,
+  // whatever the targets; None, they follow the command again. Throws
+  // std::invalid_argument for a leg outside 0-5.
+  void setLegFailure(int leg, LegFailure failure);
+  LegFailure legFailure(int leg) const { return leg_failure_[leg]; }
 
   void step();                 // one physics step
   void advance(int steps);     // several
@@ -137,6 +147,8 @@ class Simulation {
   StepTiming timing_;
   FallStats falls_;
   LinkContacts link_contacts_;
+  std::array<LegFailure, kNumLegs> leg_failure_{};
+  std::array<double, kNumJoints> locked_q_{};  // a locked leg's joints' angles when it locked
   int64_t mobility_ns_ = 0;  // this step's, set by groundStep
 };
 

@@ -27,6 +27,16 @@ inline bool isLeftLeg(int leg) { return leg < 3; }
 // Table 4.1. Stand has none of its own: throws std::invalid_argument.
 LegArray gaitPhaseOffsets(Gait gait);
 
+// The gait for five legs when `failed_leg` (0-based) is out of service
+// (issue 15, item 4): the wave's order of touchdowns (right fore to hind, then
+// left fore to hind, Table 4.1) with the failed leg taken out and the other
+// five spaced evenly, 2 pi / 5 apart, as the fault-tolerant wave gaits of
+// Yang & Kim (1998) and Chu & Pang (2002) space the legs left. With the wave's
+// duty factor 5/6 one leg swings at a time, four or five in stance. The
+// failed leg's own oscillator sits halfway between its neighbours (its
+// targets drive no joint). Throws std::invalid_argument for a leg outside 0-5.
+LegArray fiveLegPhaseOffsets(int failed_leg);
+
 // The phases on the gait's limit cycle with phi_0 = theta (leg 0 touching down at theta = 0).
 LegArray equilibriumPhases(const LegArray& alpha, double theta = 0.0);
 

@@ -8,7 +8,12 @@
 //   heading=D   turn to the absolute heading D degrees (world frame) and hold it
 //   straight    stop steering: equal strides again
 //   stride=S    the stride scale S (negative walks backwards; |S| <= 1.5)
-// e.g. "0:tripod,2:turn=0.05,22:turn=0" or "0:ripple:stride=-1".
+// or a leg failure (issue 15 item 4; legs numbered 1-6 as the docs number them:
+// 1-3 left fore, middle, hind, 4-6 right):
+//   limp=N      leg N goes limp in the simulator; the controller walks the five-leg gait
+//   lock=N      leg N locks at its angles; the same five-leg gait
+//   restore=N   leg N works again; the controller walks the commanded gait
+// e.g. "0:tripod,2:turn=0.05,22:turn=0", "0:ripple:stride=-1" or "5:limp=2,15:restore=2".
 #pragma once
 
 #include <stdexcept>
@@ -30,6 +35,9 @@ struct ScheduleEntry {
   bool straight = false;
   bool has_stride_scale = false;
   double stride_scale = 1.0;
+  bool has_leg_failure = false;
+  int leg = 0;  // 0-based (the item's N - 1)
+  LegFailure leg_failure = LegFailure::None;
 };
 
 class GaitSchedule {
@@ -53,8 +61,10 @@ std::string describe(const ScheduleEntry& entry);
 namespace motion {
 class LocomotionController;
 // Applies an entry as the controller node and the rollout do: the gait (at
-// the current period, the config's transition), the stride scale, then the
-// steering command. False if the controller refused the gait.
+// the current period, the config's transition), the stride scale, the
+// steering command, then the leg failure (the controller's side of it: the
+// simulator's is the caller's). False if the controller refused the gait or
+// the leg failure.
 bool applyScheduleEntry(const ScheduleEntry& entry, LocomotionController& controller);
 }  // namespace motion
 

@@ -61,6 +61,8 @@ struct LocomotionState {
   LegArray feedback_rate{};  // the feedback's rate at the last tick, rad/s
   FeedbackMemory feedback;
   SteeringState steering;  // steering.hpp: Off unless a turn rate or heading is commanded
+  int failed_leg = -1;     // 0-based, walking the five-leg gait; -1: all six work
+  LegFailure leg_failure = LegFailure::None;
 };
 
 class LocomotionController {
@@ -118,6 +120,17 @@ class LocomotionController {
   bool setHeading(double heading_rad) { return commandHeading(heading_rad, s_.steering); }
   void stopSteering() { motion::stopSteering(s_.steering); }
   const SteeringState& steering() const { return s_.steering; }
+  // A leg out of service (issue 15, item 4; docs/leg-failure.md): `failure`
+  // Limp or Locked blends, over gait.transition_s, to the five-leg gait of
+  // fiveLegPhaseOffsets (the wave's forcing and duty factor, the current
+  // period and amplitude) and, if nothing steers, holds the heading it has
+  // then (a turn rate of 0), since five legs push unevenly; None on the failed
+  // leg blends back to the commanded gait (the steering stays as it is). A
+  // gait requested meanwhile is the one returned to. False, and nothing
+  // changed, for a leg outside 0-5, a second leg while one is out, or a
+  // library without the wave; restoring a leg that works is a no-op.
+  bool setLegFailure(int leg, LegFailure failure);
+  int failedLeg() const { return s_.failed_leg; }
   // The measured state the next step()'s feedback uses (controller.feedback,
   // sensory_feedback.hpp); open loop ignores it. Copies, allocates nothing.
   void setSensedState(const SensedState& sensed) { s_.sensed = sensed; }
@@ -135,6 +148,9 @@ class LocomotionController {
 
  private:
   GaitBlend blendAt(double weight) const;
+  // `target` with the offsets, forcing and duty factor of the walking gait
+  // `gait`, or of the five-leg gait while a leg is out.
+  void setWalkingShape(Gait gait, GaitBlend& target) const;
   // The current blend of the gaits' hip and knee forcing terms at a phase.
   std::array<double, 2> blendedForcing(double phase) const;
   void startTransition(const GaitBlend& target, double duration_s);
