@@ -19,6 +19,8 @@ const char* verdictText(Verdict verdict) {
     case Verdict::RateLimited: return "too many gait commands (rate limit)";
     case Verdict::BadStride: return "stride scale out of range";
     case Verdict::BadSteering: return "unknown steering mode";
+    case Verdict::BadLeg: return "leg index outside 0-5";
+    case Verdict::BadAction: return "unknown leg action";
   }
   return "?";
 }
@@ -89,6 +91,22 @@ Verdict checkGaitCommand(const gait_command_v2_t& msg, Gait& gait, bool& keep_ga
   if (msg.steering < gait_command_v2_t::STEER_KEEP || msg.steering > gait_command_v2_t::STEER_STRAIGHT) {
     return Verdict::BadSteering;
   }
+  return Verdict::Ok;
+}
+
+Verdict checkLegCommand(const leg_command_t& msg, int& leg, LegFailure& failure) {
+  if (msg.leg_index < 0 || msg.leg_index >= kNumLegs) return Verdict::BadLeg;
+  switch (msg.action) {
+    case leg_command_t::ACTION_RESTORE: failure = LegFailure::None; break;
+    case leg_command_t::ACTION_LIMP: failure = LegFailure::Limp; break;
+    case leg_command_t::ACTION_LOCK: failure = LegFailure::Locked; break;
+    default: return Verdict::BadAction;
+  }
+  static_assert(static_cast<int>(LegFailure::None) == leg_command_t::ACTION_RESTORE &&
+                    static_cast<int>(LegFailure::Limp) == leg_command_t::ACTION_LIMP &&
+                    static_cast<int>(LegFailure::Locked) == leg_command_t::ACTION_LOCK,
+                "LegFailure is leg_command_t's ACTION_ values");
+  leg = msg.leg_index;
   return Verdict::Ok;
 }
 

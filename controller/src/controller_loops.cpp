@@ -26,6 +26,7 @@ class Inbox {
     lcm.subscribe(channels::kState, &Inbox::onState, this)->setQueueCapacity(kQueueCapacity);
     lcm.subscribe(channels::kGaitCommand, &Inbox::onCommand, this)->setQueueCapacity(kQueueCapacity);
     lcm.subscribe(channels::kGaitCommandV2, &Inbox::onCommandV2, this)->setQueueCapacity(kQueueCapacity);
+    lcm.subscribe(channels::kLegCommand, &Inbox::onLegCommand, this)->setQueueCapacity(kQueueCapacity);
   }
   static constexpr int kQueueCapacity = 1000;
   bool gotState() const { return got_state_; }
@@ -41,6 +42,9 @@ class Inbox {
   }
   void onCommandV2(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     node_.onGaitCommandV2(rbuf->data, rbuf->data_size, secondsNow());
+  }
+  void onLegCommand(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    node_.onLegCommand(rbuf->data, rbuf->data_size);
   }
   ControllerNode& node_;
   bool got_state_ = false;
@@ -217,6 +221,8 @@ int checkLog(const std::string& log_path, const Config& config, const motion::Ga
     } else if (event->channel == channels::kGaitCommandV2) {
       node.onGaitCommandV2(event->data, static_cast<uint32_t>(event->datalen),
                            static_cast<double>(event->timestamp) * 1e-6);
+    } else if (event->channel == channels::kLegCommand) {
+      node.onLegCommand(event->data, static_cast<uint32_t>(event->datalen));
     } else if (std::strcmp(channel, channels::kJointTargets) == 0) {
       joint_targets_t logged{};  // value-initialised: GCC 12 cannot see that decode fills it
       if (logged.decode(event->data, 0, event->datalen) != event->datalen) continue;

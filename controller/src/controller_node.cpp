@@ -27,7 +27,8 @@ ControllerNode::ControllerNode(const Config& config, const motion::GaitLibrary& 
       controller_(config, library),
       targets_buffer_(bufferFor(targets_)),
       cpg_buffer_(bufferFor(cpg_)),
-      stats_buffer_(bufferFor(stats_)) {
+      stats_buffer_(bufferFor(stats_)),
+      leg_buffer_(bufferFor(leg_out_)) {
   controller_.reset();
   if (options_.initial_gait != config.gait.initial_gait || options_.initial_period_s != 0) {
     if (!controller_.requestGait(options_.initial_gait, options_.initial_period_s, 0.0)) {
@@ -136,6 +137,29 @@ void ControllerNode::onGaitCommandV2(const void* data, uint32_t size, double now
                c.transition_s, c.stride_scale, static_cast<int>(c.steering), c.turn_rate_rad_s, c.heading_rad);
 }
 
+void ControllerNode::onLegCommand(const void* data, uint32_t size) {
+  if (!decodeMessage(data, size, leg_in_)) {
+    ++wrong_type_;
+    if (shouldLog(wrong_type_)) std::fprintf(stderr, "controller: %s: not a leg_command_t, ignored\n", channels::kLegCommand);
+    return;
+  }
+  int leg = 0;
+  LegFailure failure = LegFailure::None;
+  Verdict verdict = checkLegCommand(leg_in_, leg, failure);
+  const bool repeat = verdict == Verdict::Ok && (failure == LegFailure::None
+                                                     ? controller_.failedLeg() != leg
+                                                     : controller_.failedLeg() == leg &&
+                                                           controller_.state().leg_failure == failure);
+  if (verdict == Verdict::Ok && !controller_.setLegFailure(leg, failure)) verdict = Verdict::BadLeg;
+  if (verdict != Verdict::Ok) return reject(channels::kLegCommand, verdict);
+  ++received_;
+  if (!repeat) {
+    std::fprintf(stderr, "controller: t=%.3f s: leg command (seq %lld): leg %d %s: %s\n", controller_.time(),
+                 static_cast<long long>(leg_in_.seq), leg + 1, legFailureName(failure),
+                 failure == LegFailure::None ? "the commanded gait" : "the five-leg gait");
+  }
+}
+
 void ControllerNode::tick() { runTick(controller_.time()); }
 
 void ControllerNode::runTick(double t) {
@@ -144,6 +168,12 @@ void ControllerNode::runTick(double t) {
     const bool applied = motion::applyScheduleEntry(*due, controller_);
     std::fprintf(stderr, "controller: t=%.3f s: schedule: %s%s\n", t, describe(*due).c_str(),
                  applied ? "" : " (refused)");
+    if (applied && due->has_leg_failure) {
+      // To the simulator, before this tick's targets (the rollout applies it there too).
+      leg_out_.leg_index = static_cast<int8_t>(due->leg);
+      leg_out_.action = static_cast<int8_t>(due->leg_failure);
+      send(channels::kLegCommand, leg_out_, leg_buffer_, sent_leg_commands_);
+    }
   }
   controller_.step(joint_out_, cpg_out_);
   last_tick_t_ = t;

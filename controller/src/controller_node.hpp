@@ -9,6 +9,7 @@
 
 #include <hexapod/cpg_state_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
+#include <hexapod/leg_command_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 
 #include <cstdint>
@@ -55,6 +56,12 @@ class ControllerNode {
   // and the steering. A seq not after the last applied one is refused unless
   // it is 0 (a restarted sender).
   void onGaitCommandV2(const void* data, uint32_t size, double now_s);
+  // leg_command_t (HEXAPOD_LEG_COMMAND): a leg out of service or back
+  // (LocomotionController::setLegFailure). Not rate-limited: the five-leg
+  // gait must follow a failure at once. A schedule's leg entry is published
+  // on the same channel before its tick's targets, so that the simulator
+  // fails the leg from that tick on; the node hears it back as a repeat.
+  void onLegCommand(const void* data, uint32_t size);
 
   // One tick on the controller's own clock (real-time mode).
   void tick();
@@ -71,6 +78,7 @@ class ControllerNode {
   int64_t sentTargets() const { return sent_targets_; }
   int64_t sentCpg() const { return sent_cpg_; }
   int64_t sentStats() const { return sent_stats_; }
+  int64_t sentLegCommands() const { return sent_leg_commands_; }
 
  private:
   void runTick(double t);
@@ -94,13 +102,14 @@ class ControllerNode {
   gait_command_t command_in_{};
   gait_command_v2_t command_v2_in_{};
   int64_t last_command_v2_seq_ = -1;
-  std::vector<uint8_t> targets_buffer_, cpg_buffer_, stats_buffer_;
+  leg_command_t leg_in_{}, leg_out_{};
+  std::vector<uint8_t> targets_buffer_, cpg_buffer_, stats_buffer_, leg_buffer_;
 
   StreamOrder state_order_;
   double last_tick_t_ = -1;
   double last_command_s_ = -1e300;
   int64_t ticks_ = 0;
-  int64_t sent_targets_ = 0, sent_cpg_ = 0, sent_stats_ = 0;
+  int64_t sent_targets_ = 0, sent_cpg_ = 0, sent_stats_ = 0, sent_leg_commands_ = 0;
   int64_t rejected_ = 0;
   int64_t wrong_type_ = 0;
   int64_t received_ = 0;

@@ -1,6 +1,7 @@
 #include "hexapod/sim/sim_node.hpp"
 
 #include "hexapod/loop_stats.hpp"
+#include "hexapod/message_checks.hpp"
 
 #include <poll.h>
 
@@ -67,10 +68,31 @@ SimulatorNode::SimulatorNode(const SimModel& model, lcm::LCM& lcm, WorldOptions 
   // LCM's default queue of 30 messages per subscription drops a burst that
   // arrives while a step runs; a second of 1 kHz targets fits in 1000.
   if (subscription_) subscription_->setQueueCapacity(1000);
+  leg_subscription_ = lcm_.subscribe(kLegCommandChannel, &SimulatorNode::onLegCommand, this);
 }
 
 SimulatorNode::~SimulatorNode() {
   if (subscription_) lcm_.unsubscribe(subscription_);
+  if (leg_subscription_) lcm_.unsubscribe(leg_subscription_);
+}
+
+void SimulatorNode::onLegCommand(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  leg_command_t msg;
+  if (!decodeMessage(rbuf->data, rbuf->data_size, msg)) {
+    ++counters_.wrong_type_messages;
+    return;
+  }
+  int leg = 0;
+  LegFailure failure = LegFailure::None;
+  if (checkLegCommand(msg, leg, failure) != Verdict::Ok) {
+    ++counters_.rejected_messages;
+    return;
+  }
+  ++counters_.leg_commands;
+  if (sim_.legFailure(leg) == failure) return;  // a repeat
+  sim_.setLegFailure(leg, failure);
+  std::fprintf(stderr, "simulator: t=%.3f s: leg command (seq %lld): leg %d %s\n", sim_.time(),
+               static_cast<long long>(msg.seq), leg + 1, legFailureName(failure));
 }
 
 void SimulatorNode::onTargets(const lcm::ReceiveBuffer* rbuf, const std::string&) {

@@ -525,7 +525,6 @@ LinkContacts SimWorld::addLinkContacts() {
       dJointAttach(j, dGeomGetBody(found[i].g1), dGeomGetBody(found[i].g2));
     }
     (k == 0 ? n.body : k <= kNumLegs ? n.thigh : n.shank) += count;
-    if (k > 0) n.leg[(k - 1) % kNumLegs] += count;
   }
   return n;
 }

@@ -172,14 +172,10 @@ void Simulation::step() {
   // The body and the links on the ground are ODE contacts inside its step
   // (the feet are not: their force is above, Table 2.2).
   link_contacts_ = world_->addLinkContacts();
-  int fall_contacts = link_contacts_.body;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    if (leg_failure_[leg] == LegFailure::None) fall_contacts += link_contacts_.leg[leg];
-  }
-  if (fall_contacts > 0) {
+  if (link_contacts_.total() > 0) {
     if (falls_.link_steps++ == 0) falls_.first_t_s = t;
     if (link_contacts_.body > 0 && falls_.body_steps++ == 0) falls_.body_first_t_s = t;
-    falls_.contact_points += fall_contacts;
+    falls_.contact_points += link_contacts_.total();
   }
   world_->step(h);
   const int64_t t3 = monotonicNs();

@@ -9,6 +9,7 @@
 #include <hexapod/gait_command_t.hpp>
 #include <hexapod/gait_command_v2_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
+#include <hexapod/leg_command_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 #include <hexapod/robot_state_t.hpp>
 
@@ -75,6 +76,13 @@ inline gait_command_v2_t vectorGaitCommandV2() {
   VectorFill f;
   f(m.utime); f(m.seq); f(m.gait); f(m.period_s); f(m.transition_s); f(m.stride_scale); f(m.steering);
   f(m.turn_rate_rad_s); f(m.heading_rad);
+  return m;
+}
+
+inline leg_command_t vectorLegCommand() {
+  leg_command_t m;
+  VectorFill f;
+  f(m.utime); f(m.seq); f(m.leg_index); f(m.action);
   return m;
 }
 

@@ -23,6 +23,7 @@ int main() {
   print("cpg_state_t", vectorCpgState());
   print("gait_command_t", vectorGaitCommand());
   print("gait_command_v2_t", vectorGaitCommandV2());
+  print("leg_command_t", vectorLegCommand());
   print("loop_stats_t", vectorLoopStats());
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -29,9 +30,19 @@ class RecordingSink : public MessageSink {
     } else if (std::strcmp(channel, channels::kControllerStats) == 0) {
       ++stats;
       last_stats.decode(data, 0, size);
+    } else if (std::strcmp(channel, channels::kLegCommand) == 0) {
+      ++leg_commands;
+      targets_before_leg_command = targets;
+      last_leg.decode(data, 0, size);
+      std::memcpy(last_leg_bytes.data(), data, std::min<std::size_t>(size, last_leg_bytes.size()));
+      last_leg_size = size;
     }
   }
-  int targets = 0, cpg = 0, stats = 0;
+  int targets = 0, cpg = 0, stats = 0, leg_commands = 0;
+  int targets_before_leg_command = -1;
+  leg_command_t last_leg{};
+  std::array<uint8_t, 64> last_leg_bytes{};
+  int last_leg_size = 0;
   joint_targets_t last_targets{};
   cpg_state_t last_cpg{};
   loop_stats_t last_stats{};
@@ -170,6 +181,54 @@ TEST_F(ControllerNodeTest, TheScheduleSwitchesGaitAtItsControllerTime) {
     const int8_t expected = k * dt() < 0.5 - 1e-9 ? 0 : 1;
     ASSERT_EQ(sink.last_cpg.gait, expected) << "tick " << k;
   }
+}
+
+// Issue 15, item 4: a schedule's leg entry goes to the simulator on
+// HEXAPOD_LEG_COMMAND before the tick's targets; the node hears it back as a
+// repeat; a leg command from anyone else fails or restores the leg.
+TEST_F(ControllerNodeTest, AScheduledLegFailureIsPublishedBeforeItsTicksTargets) {
+  ControllerOptions options;
+  options.lockstep = true;
+  options.schedule = GaitSchedule::parse("0:tripod,0.5:limp=2");
+  ControllerNode node(config, library, sink, options);
+  for (int k = 0; k <= 50; ++k) {
+    const auto bytes = state(k, k * dt());
+    node.onState(bytes.data(), static_cast<uint32_t>(bytes.size()));
+  }
+  ASSERT_EQ(sink.leg_commands, 1);
+  EXPECT_EQ(sink.targets_before_leg_command, 50) << "ticks 0-49's targets, not tick 50's";
+  EXPECT_EQ(sink.last_leg.leg_index, 1);
+  EXPECT_EQ(sink.last_leg.action, leg_command_t::ACTION_LIMP);
+  EXPECT_EQ(node.controller().failedLeg(), 1);
+  const double progress = node.controller().state().progress;
+  node.onLegCommand(sink.last_leg_bytes.data(), static_cast<uint32_t>(sink.last_leg_size));  // its own, heard back
+  EXPECT_EQ(node.controller().state().progress, progress);
+  EXPECT_EQ(node.rejectedMessages(), 0);
+}
+
+TEST_F(ControllerNodeTest, LegCommandsFailAndRestoreALegAndBadOnesAreRefused) {
+  auto node = makeNode(false);
+  auto send = [&](int leg, int action) {
+    leg_command_t c{};
+    c.leg_index = static_cast<int8_t>(leg);
+    c.action = static_cast<int8_t>(action);
+    const auto bytes = bytesOf(c);
+    node->onLegCommand(bytes.data(), static_cast<uint32_t>(bytes.size()));
+  };
+  send(4, leg_command_t::ACTION_LOCK);
+  EXPECT_EQ(node->controller().failedLeg(), 4);
+  EXPECT_EQ(node->rejectedMessages(), 0);
+  send(1, leg_command_t::ACTION_LIMP);  // a second leg while one is out
+  send(6, leg_command_t::ACTION_LIMP);
+  send(-1, leg_command_t::ACTION_RESTORE);
+  send(2, 3);
+  EXPECT_EQ(node->rejectedMessages(), 4);
+  EXPECT_EQ(node->controller().failedLeg(), 4);
+  send(4, leg_command_t::ACTION_RESTORE);
+  EXPECT_EQ(node->controller().failedLeg(), -1);
+  const auto wrong = state(0, 0.0);
+  node->onLegCommand(wrong.data(), static_cast<uint32_t>(wrong.size()));
+  EXPECT_EQ(node->wrongTypeMessages(), 1);
 }
 
 TEST_F(ControllerNodeTest, StatsCarryTheCounters) {

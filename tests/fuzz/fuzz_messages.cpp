@@ -41,7 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // The first byte picks the channel, the rest is the payload.
   const uint8_t* payload = data + 1;
   const auto n = static_cast<uint32_t>(size - 1);
-  switch (data[0] % 3) {
+  switch (data[0] % 5) {
     case 0: {
       f.lockstep.onState(payload, n);
       robot_state_t s;
@@ -51,6 +51,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 1:
       f.lockstep.onGaitCommand(payload, n, static_cast<double>(f.lockstep.rejectedMessages()));
       break;
+    case 3:
+      f.lockstep.onGaitCommandV2(payload, n, static_cast<double>(f.lockstep.rejectedMessages()));
+      break;
+    case 4: {
+      f.lockstep.onLegCommand(payload, n);
+      // A leg command that passed its check names a leg the controller has.
+      leg_command_t c;
+      int leg = -1;
+      LegFailure failure = LegFailure::None;
+      if (decodeMessage(payload, n, c) && checkLegCommand(c, leg, failure) == Verdict::Ok &&
+          (leg < 0 || leg >= kNumLegs)) {
+        __builtin_trap();
+      }
+      if (f.lockstep.controller().failedLeg() >= kNumLegs) __builtin_trap();
+      break;
+    }
     default: {
       joint_targets_t t;
       if (decodeMessage(payload, n, t) && checkJointTargets(t, f.config.robot) == Verdict::Ok) {

@@ -11,7 +11,8 @@ add_executable(motion_test
   controller_test.cpp
   checkpoint_test.cpp
   determinism_test.cpp
-  steering_test.cpp)
+  steering_test.cpp
+  leg_failure_test.cpp)
 target_link_libraries(motion_test PRIVATE hexapod_motion GTest::gtest_main)
 target_include_directories(motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(motion_test PRIVATE HEXAPOD_TRAIN_EXE="$<TARGET_FILE:hexapod-train>")

@@ -170,6 +170,10 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
             v2.utime, v2.seq, v2.gait, v2.period_s = utime, seq["state"], constants.gait_ids()[gait], period
             v2.stride_scale = 1.0
             log.write_event(utime, constants.GAIT_COMMAND_V2, v2.encode())
+            leg = hexapod.leg_command_t()  # a restore of a working leg: a no-op, but on the channel
+            leg.utime, leg.seq, leg.leg_index = utime, seq["state"], 1
+            leg.action = hexapod.leg_command_t.ACTION_RESTORE
+            log.write_event(utime, constants.LEG_COMMAND, leg.encode())
             last_gait = gait
 
         s = hexapod.robot_state_t()

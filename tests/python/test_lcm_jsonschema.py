@@ -132,6 +132,8 @@ def random_message(type_name, rng):
                 return rng.choice(["tripod", "wave", "ripple", "stand"])
             if f.name in ("gait", "watchdog"):
                 return rng.randrange(4)
+            if f.name == "action":  # leg_command_t's ACTION_ constants, 0-2
+                return rng.randrange(3)
             lo, hi = {"int8_t": (-128, 127), "int64_t": (-(1 << 63), (1 << 63) - 1)}.get(f.lcm_type, (0, 255))
             return rng.randint(lo, hi)
         if not f.dims:

@@ -60,7 +60,7 @@ def test_five_legs_keep_half_the_speed_and_the_heading_without_a_fall(gait, leg,
           f"({on_five / before:.2f}), heading drift {drift:.2f} deg/m, fell {summary['fell']}, "
           f"lowest body height {m['body_height_m']['min']:.3f} m, "
           f"roll {m['roll_deg']['max_abs']:.1f} deg, pitch {m['pitch_deg']['max_abs']:.1f} deg (max |.|)")
-    # A fall is the body or a working leg's link on the ground (the failed leg's own are not).
+    # A fall is the body or any leg link on the ground (the failed leg's too: counted conservatively).
     assert not summary["fell"], summary["falls"]
     assert on_five >= SPEED_KEPT * before, (before, on_five)
     assert drift < DRIFT_DEG_PER_M, drift
@@ -97,3 +97,47 @@ def test_the_lag_check_fails_while_the_leg_is_still_out(gait):
     lags = lags_after(data, config, gait, judged_from)
     assert lags["touchdown_max_error"] > LAG_TOL_DEG, lags
 
+
+
+# Beyond the shipped config, one value at a time (docs/leg-failure.md, "Beyond the shipped
+# config"): none falls, which is asserted; the speed, the drift and the restored lags are
+# printed, since some of them miss their bounds there (a finding, reported in the docs).
+CHANGED = {
+    "ground Ky x0.5": {"ground": {"ky_n_per_m": 1955.0}},
+    "Coulomb mu 0.5": {"ground": {"mu": 0.5}},
+    "body 3 kg": {"robot": {"body": {"mass_kg": 3.0}}},
+    "PD kp 100": {"joint_control": {"hip_kp_n_m_per_rad": 100.0, "knee_kp_n_m_per_rad": 100.0}},
+    "period 1.5 s": {"gait": {"period_s": 1.5}},
+    "period 0.7 s": {"gait": {"period_s": 0.7}},
+}
+
+
+def merged(base, edits):
+    out = dict(base)
+    for key, value in edits.items():
+        out[key] = merged(base[key], value) if isinstance(value, dict) else value
+    return out
+
+
+@pytest.mark.parametrize("change", list(CHANGED))
+def test_five_legs_beyond_the_shipped_config_do_not_fall(tmp_path, change):
+    import yaml
+    from hexapod_tools import paths
+    config = tmp_path / "config.yaml"
+    config.write_text(yaml.safe_dump(merged(yaml.safe_load(paths.default_config().read_text()), CHANGED[change])))
+    for gait in ("tripod", "ripple"):
+        for mode in ("limp", "lock"):
+            data, summary, cfg = rollout.run(config=config, gait=gait, duration_s=20.0,
+                                             schedule=f"0:{gait},{FAIL_AT_S:g}:{mode}=2,{RESTORE_AT_S:g}:restore=2")
+            assert summary["completed"], summary
+            period = cfg["gait"]["period_s"]
+            t, x, y, h = track(data)
+            before = speed_between(t, x, y, FAIL_AT_S - 2 * period, FAIL_AT_S)
+            on_five = speed_between(t, x, y, FAIL_AT_S + 2 * period, RESTORE_AT_S)
+            k = (t >= FAIL_AT_S) & (t <= RESTORE_AT_S)
+            drift = float(np.degrees(np.max(np.abs(h[k] - h[k][0])))) / float(
+                np.hypot(x[k][-1] - x[k][0], y[k][-1] - y[k][0]))
+            lags = lags_after(data, cfg, gait, RESTORE_AT_S + CYCLES_TO_RECOVER * period)
+            print(f"{change}, {gait}, leg 2 {mode}: speed kept {on_five / before:.2f}, drift {drift:.2f} deg/m, "
+                  f"fell {summary['fell']}, restored lag error {lags['touchdown_max_error']:.1f} deg")
+            assert not summary["fell"], (gait, mode, summary["falls"])

@@ -91,3 +91,8 @@ gtest_discover_tests(test_simulator_checkpoint PROPERTIES LABELS integration)
 add_executable(test_simulator_step_cost test_step_cost.cpp)
 target_link_libraries(test_simulator_step_cost PRIVATE hexapod_rollout GTest::gtest_main)
 gtest_discover_tests(test_simulator_step_cost PROPERTIES LABELS integration)
+
+# Leg failure in the simulator (issue 15, item 4): limp, locked, restored, no fall, checkpointed.
+add_executable(test_simulator_leg_failure test_leg_failure.cpp)
+target_link_libraries(test_simulator_leg_failure PRIVATE hexapod_sim_core GTest::gtest_main)
+gtest_discover_tests(test_simulator_leg_failure PROPERTIES LABELS unit)

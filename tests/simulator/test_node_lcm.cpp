@@ -166,6 +166,56 @@ TEST(LockstepLcm, InvalidAndWrongTypeMessagesAreCountedAndNeverApplied) {
   for (std::size_t i = 0; i < clean.size(); ++i) EXPECT_TRUE(sameState(dirty[i], clean[i])) << "state " << i;
 }
 
+// Issue 15, item 4: a leg command sent before a tick's targets fails the leg
+// from that control period on: the limp leg's torque is 0 in every state
+// after it, a restore gives it back, and bad commands are counted, not applied.
+TEST(LockstepLcm, ALegCommandBeforeTheTargetsMakesTheLegLimpFromThatPeriod) {
+  const SimModel model = defaultModel();
+  constexpr int kFailAt = 10, kRestoreAt = 30, kLeg = 4;
+  NodeCounters c;
+  lcm::LCM* lcm_ptr = nullptr;
+  auto send = [&](int leg, int action) {
+    leg_command_t m{};
+    m.leg_index = static_cast<int8_t>(leg);
+    m.action = static_cast<int8_t>(action);
+    lcm_ptr->publish(kLegCommandChannel, &m);
+  };
+  std::vector<robot_state_t> states;
+  {
+    lcm::LCM lcm("memq://");
+    lcm_ptr = &lcm;
+    SimulatorNode node(model, lcm);
+    FakeController ctrl(lcm, model);
+    ctrl.inject = [&](int i, const robot_state_t&) {
+      if (i == kFailAt) {
+        send(kLeg, leg_command_t::ACTION_LIMP);
+        send(kLeg, leg_command_t::ACTION_LIMP);  // a repeat changes nothing
+        send(kNumLegs, leg_command_t::ACTION_LIMP);
+        send(0, 7);
+      }
+      if (i == kRestoreAt) send(kLeg, leg_command_t::ACTION_RESTORE);
+    };
+    std::atomic<bool> stop{false};
+    node.runLockstep(0.5, stop);
+    c = node.counters();
+    while (lcm.handleTimeout(0) > 0) {
+    }
+    states = ctrl.states;
+  }
+  EXPECT_EQ(c.leg_commands, 3);
+  EXPECT_EQ(c.rejected_messages, 2);
+  for (int i = 0; i < static_cast<int>(states.size()); ++i) {
+    const bool limp = i > kFailAt && i <= kRestoreAt;  // state i is after period i - 1's physics
+    const double hip = states[i].tau[hipIndex(kLeg)], knee = states[i].tau[kneeIndex(kLeg)];
+    if (limp) {
+      EXPECT_EQ(hip, 0.0) << "state " << i;
+      EXPECT_EQ(knee, 0.0) << "state " << i;
+    } else if (i > 0) {
+      EXPECT_NE(hip, 0.0) << "state " << i;
+    }
+  }
+}
+
 TEST(LockstepLcm, RepublishesTheStateWhileNoTargetArrives) {
   // No controller: the node must publish its first state again, same t and a
   // new seq, about every lockstepRepublishS() of wall time, and never advance.

@@ -54,6 +54,9 @@ CASES = [
     ("ripple", ["--gait", "ripple"], 8),
     ("wave", ["--gait", "wave"], 8),
     ("schedule", ["--schedule", "0:tripod,3:ripple,6:wave,9:tripod"], 11),
+    # A leg failure goes to the simulator over HEXAPOD_LEG_COMMAND before the tick's targets;
+    # the rollout applies it at the same tick (issue 15, item 4).
+    ("leg_failure", ["--schedule", "0:tripod,2:limp=2,5:restore=2,6:lock=5,8:restore=5"], 10),
 ]
 
 

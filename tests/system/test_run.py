@@ -220,6 +220,46 @@ def test_a_version_two_command_from_python_turns_the_robot(namespace):
     assert abs(yaw[t <= 2.0][-1] - yaw[0]) < 0.02, "no turn before the command"
 
 
+PUBLISH_LEG_COMMAND = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import lcm, hexapod
+msg = hexapod.leg_command_t()
+msg.utime = int(time.time() * 1e6)
+msg.leg_index = 4  # leg 5, right middle
+msg.action = hexapod.leg_command_t.ACTION_LIMP
+lcm.LCM(sys.argv[2]).publish(sys.argv[3], msg.encode())
+"""
+
+
+def test_a_leg_command_from_python_makes_the_leg_limp_and_the_robot_walk_on_five_legs(namespace):
+    """issue 15, item 4: one leg_command_t from Python reaches both processes of a live run: the
+    simulator's leg 5 gets no torque from then on, and the controller walks the five-leg gait
+    (its CPG offsets leave the tripod's), and the robot keeps walking."""
+    out = OUT / "leg_command"
+    run_with_a_command_from_python(namespace, out, 10, 4.0, PUBLISH_LEG_COMMAND, constants.LEG_COMMAND)
+    data = load_log(out)
+    assert len(data.leg_commands.log_utime) == 1, "the command is in the log"
+    assert "leg command (seq 0): leg 5 limp: the five-leg gait" in (out / "controller.log").read_text()
+    assert "leg command (seq 0): leg 5 limp" in (out / "simulator.log").read_text()
+    sent = data.leg_commands.log_utime[0]
+    tau = np.asarray(data.state.tau)[:, 8:10]  # leg 5's hip and knee (joint 2 (leg - 1) + 0, 1)
+    logged = np.asarray(data.state.log_utime)
+    working = np.flatnonzero((tau != 0).any(axis=1))
+    assert working.size > 0 and working[-1] + 1 < len(tau), "leg 5 never went limp"
+    first_limp = working[-1] + 1  # from here to the end, no torque on either joint
+    assert logged[first_limp] >= sent, "limp before the command"
+    assert (t_limp := float(np.asarray(data.state.t)[first_limp])) > 3.0, t_limp
+    alpha = np.asarray(data.cpg.alpha)
+    tripod = np.asarray(data.cpg.alpha)[0]
+    assert not np.allclose(alpha[-1], tripod), "the controller's offsets left the tripod's"
+    t = np.asarray(data.state.t)
+    x = np.asarray(data.state.body_pos)[:, 0]
+    after = t >= t[first_limp] + 2.0
+    assert x[after][-1] - x[after][0] > 0.05, "it walks on five legs"
+    assert not run_summary(out)["falls"]["fell"], "no fall"
+
+
 def test_a_killed_controller_fails_the_run_and_keeps_the_log(namespace):
     out = OUT / "controller_sigkill"
     url = netns.PRIVATE_URL

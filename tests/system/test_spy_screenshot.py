@@ -149,6 +149,11 @@ v2.utime = msg.utime
 v2.gait = hexapod.gait_command_v2_t.KEEP_GAIT
 v2.stride_scale = 1.0
 lc.publish(sys.argv[4], v2.encode())
+leg = hexapod.leg_command_t()  # a restore of a working leg: on the channel, and changes nothing
+leg.utime = msg.utime
+leg.leg_index = 1
+leg.action = hexapod.leg_command_t.ACTION_RESTORE
+lc.publish(sys.argv[5], leg.encode())
 """
 
 
@@ -266,7 +271,7 @@ def test_lcm_spy_window_lists_every_project_channel_with_its_decoded_type(xvfb, 
         time.sleep(3.0)
         types = str(paths.build_dir() / "lcmtypes" / "python")
         subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND,
-                                     constants.GAIT_COMMAND_V2), check=True, timeout=30,
+                                     constants.GAIT_COMMAND_V2, constants.LEG_COMMAND), check=True, timeout=30,
                        env=ENV)
         # Until the table holds every project channel (stats arrive once a second).
         deadline, dump = time.time() + 30, None

@@ -14,13 +14,17 @@ STATE = "HEXAPOD_STATE"                        # hexapod.robot_state_t, simulato
 CPG = "HEXAPOD_CPG"                            # hexapod.cpg_state_t, controller -> everyone
 GAIT_COMMAND = "HEXAPOD_GAIT_COMMAND"          # hexapod.gait_command_t (deprecated), anyone -> controller
 GAIT_COMMAND_V2 = "HEXAPOD_GAIT_COMMAND_V2"    # hexapod.gait_command_v2_t, anyone -> controller
+LEG_COMMAND = "HEXAPOD_LEG_COMMAND"            # hexapod.leg_command_t, anyone -> controller and simulator
 CONTROLLER_STATS = "HEXAPOD_CONTROLLER_STATS"  # hexapod.loop_stats_t, about 1 Hz
 SIM_STATS = "HEXAPOD_SIM_STATS"                # hexapod.loop_stats_t, about 1 Hz
 # tools/hexapod run's marks at a run's start and end (raw bytes, not an LCM type).
 RUN_MARK = "HEXAPOD_RUN_MARK"
 
 # Every channel the processes publish or listen on, in the README's order.
-CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, CONTROLLER_STATS, SIM_STATS)
+CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, LEG_COMMAND, CONTROLLER_STATS, SIM_STATS)
+# Channels more than one sender may publish on in one run (the controller's schedule and a
+# script both send leg commands): their seq is each sender's own, so a jump is no loss.
+SHARED_CHANNELS = (LEG_COMMAND,)
 
 # SCHED_FIFO priorities of what `run` starts under chrt (as root). The processes'
 # own requests are in common/include/hexapod/channels.hpp (controller 80, its

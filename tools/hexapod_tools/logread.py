@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli, paths, schema
+from . import cli, constants, paths, schema
 from .cli import progress_bar, progress_enabled
 
 SYNC = 0xEDA1DA01
@@ -406,10 +406,11 @@ def read_log(path, progress=True, bulk=True) -> LogData:
 
 
 def seq_gaps(data: LogData) -> dict:
-    """{channel: [(after_seq, next_seq), ...]} wherever seq does not go up by exactly one."""
+    """{channel: [(after_seq, next_seq), ...]} wherever seq does not go up by exactly one; not for
+    the channels several senders share (constants.SHARED_CHANNELS)."""
     gaps = {}
     for name, ch in data.channels.items():
-        if "seq" not in ch.fields:
+        if "seq" not in ch.fields or name in constants.SHARED_CHANNELS:
             continue
         seq = ch.seq
         jumps = np.nonzero(np.diff(seq) != 1)[0]

@@ -20,6 +20,7 @@ CHANNELS = {
     constants.CPG: ("cpg", "cpg_state_t"),
     constants.GAIT_COMMAND: ("commands", "gait_command_t"),
     constants.GAIT_COMMAND_V2: ("commands_v2", "gait_command_v2_t"),
+    constants.LEG_COMMAND: ("leg_commands", "leg_command_t"),
     constants.CONTROLLER_STATS: ("controller_stats", "loop_stats_t"),
     constants.SIM_STATS: ("sim_stats", "loop_stats_t"),
 }

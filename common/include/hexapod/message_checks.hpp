@@ -7,6 +7,7 @@
 #include <hexapod/gait_command_t.hpp>
 #include <hexapod/gait_command_v2_t.hpp>
 #include <hexapod/joint_targets_t.hpp>
+#include <hexapod/leg_command_t.hpp>
 #include <hexapod/robot_state_t.hpp>
 
 #include <cstdint>
@@ -29,6 +30,8 @@ enum class Verdict {
   RateLimited,
   BadStride,      // |stride_scale| over the controller's bound
   BadSteering,    // not one of the STEER_ constants
+  BadLeg,         // a leg index outside 0-5
+  BadAction,      // not one of leg_command_t's ACTION_ constants
 };
 
 const char* verdictText(Verdict verdict);
@@ -62,6 +65,8 @@ Verdict checkGaitCommand(const gait_command_t& msg, Gait& gait);
 // KEEP_GAIT (`keep_gait` then true), a period and transition as above, a
 // stride scale within +-1.5 and a known steering mode.
 Verdict checkGaitCommand(const gait_command_v2_t& msg, Gait& gait, bool& keep_gait);
+// A leg command (leg_command_t): fills the 0-based leg and what happens to it.
+Verdict checkLegCommand(const leg_command_t& msg, int& leg, LegFailure& failure);
 
 // Decodes a raw LCM payload; false on a fingerprint mismatch, short data or a
 // malformed field. lcm-gen 1.3.1's string decoding throws std::length_error on

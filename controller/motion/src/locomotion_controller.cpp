@@ -157,6 +157,7 @@ bool LocomotionController::setLegFailure(int leg, LegFailure failure) {
   } else {
     if (s_.failed_leg >= 0 && s_.failed_leg != leg) return false;
     if (!trained_[static_cast<int>(Gait::Wave)]) return false;
+    if (s_.failed_leg == leg && s_.leg_failure == failure) return true;  // a repeat (the node hears its own)
     s_.failed_leg = leg;
     if (s_.steering.mode == SteeringMode::Off) commandTurnRate(0.0, s_.steering);
   }

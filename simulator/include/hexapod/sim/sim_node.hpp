@@ -5,6 +5,7 @@
 #pragma once
 
 #include <hexapod/joint_targets_t.hpp>
+#include <hexapod/leg_command_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 #include <hexapod/robot_state_t.hpp>
 #include <lcm/lcm-cpp.hpp>
@@ -26,6 +27,7 @@ void toStateMessage(const SimState& state, robot_state_t& msg);
 
 inline constexpr const char* kTargetsChannel = channels::kJointTargets;
 inline constexpr const char* kStateChannel = channels::kState;
+inline constexpr const char* kLegCommandChannel = channels::kLegCommand;
 inline constexpr const char* kStatsChannel = channels::kSimStats;
 
 enum class Mode { Lockstep, Realtime };
@@ -58,6 +60,7 @@ struct NodeCounters {
   int64_t periods_without_target = 0;  // lock-step: periods advanced on a dropped target
   int64_t sessions = 0;            // controller sessions: 1 + restarts accepted after the watchdog fired
   int64_t held_steps = 0;          // physics steps run on the watchdog's command (holding or ramping to stand)
+  int64_t leg_commands = 0;        // accepted leg_command_t (HEXAPOD_LEG_COMMAND), repeats included
 };
 
 // The end-of-run line on the falls and the watchdog, which tools/hexapod run
@@ -91,6 +94,10 @@ class SimulatorNode {
 
  private:
   void onTargets(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  // A leg limp, locked or restored at once (Simulation::setLegFailure). In
+  // lock-step the controller's schedule sends it before the tick's targets,
+  // so the leg fails from that control period on, as in the rollout.
+  void onLegCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void publishState();
   void publishStats(int64_t period_ns, const TimingSummary& t);
   // At once when the watchdog changes state, otherwise once a second.
@@ -115,6 +122,7 @@ class SimulatorNode {
   const SimModel& model_;
   lcm::LCM& lcm_;
   lcm::Subscription* subscription_ = nullptr;
+  lcm::Subscription* leg_subscription_ = nullptr;
   Simulation sim_;
   Watchdog watchdog_;
   TargetHistory history_;

@@ -32,7 +32,6 @@ struct LinkContacts {
   int body = 0;
   int thigh = 0;  // all six thighs
   int shank = 0;  // all six shanks (their upper halves: the foot is the ground force's)
-  std::array<int, kNumLegs> leg{};  // each leg's thigh and shank
   int total() const { return body + thigh + shank; }
 };
 

@@ -29,8 +29,8 @@ struct StepTiming {
 // Whether the robot fell: the steps in which the body or a leg link touched
 // the ground (ODE contacts, model.link_collision; a foot on the ground is not
 // one), and how low the body got.
-// A failed leg's own links on the ground (a limp leg folds under the body)
-// are not the robot falling, and are not counted here.
+// A failed leg's links count too: a fall is counted conservatively (in the
+// leg-failure tests a limp leg never laid one on the ground).
 struct FallStats {
   int64_t link_steps = 0;   // physics steps with any body, thigh or shank contact
   int64_t body_steps = 0;   // of which the body box touched

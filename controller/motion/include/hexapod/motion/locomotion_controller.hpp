@@ -128,7 +128,8 @@ class LocomotionController {
   // leg blends back to the commanded gait (the steering stays as it is). A
   // gait requested meanwhile is the one returned to. False, and nothing
   // changed, for a leg outside 0-5, a second leg while one is out, or a
-  // library without the wave; restoring a leg that works is a no-op.
+  // library without the wave; restoring a leg that works, or repeating the
+  // failed leg's state, is a no-op (the node hears its own commands).
   bool setLegFailure(int leg, LegFailure failure);
   int failedLeg() const { return s_.failed_leg; }
   // The measured state the next step()'s feedback uses (controller.feedback,
