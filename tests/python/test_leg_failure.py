@@ -7,6 +7,8 @@ import pytest
 
 from hexapod_tools import metrics, rollout
 
+import changed_configs
+
 FAIL_AT_S = 5.0
 RESTORE_AT_S = 12.0
 SPEED_KEPT = 0.5          # issue 15: >= 50 % of the speed before the failure
@@ -102,29 +104,12 @@ def test_the_lag_check_fails_while_the_leg_is_still_out(gait):
 # Beyond the shipped config, one value at a time (docs/leg-failure.md, "Beyond the shipped
 # config"): none falls, which is asserted; the speed, the drift and the restored lags are
 # printed, since some of them miss their bounds there (a finding, reported in the docs).
-CHANGED = {
-    "ground Ky x0.5": {"ground": {"ky_n_per_m": 1955.0}},
-    "Coulomb mu 0.5": {"ground": {"mu": 0.5}},
-    "body 3 kg": {"robot": {"body": {"mass_kg": 3.0}}},
-    "PD kp 100": {"joint_control": {"hip_kp_n_m_per_rad": 100.0, "knee_kp_n_m_per_rad": 100.0}},
-    "period 1.5 s": {"gait": {"period_s": 1.5}},
-    "period 0.7 s": {"gait": {"period_s": 0.7}},
-}
-
-
-def merged(base, edits):
-    out = dict(base)
-    for key, value in edits.items():
-        out[key] = merged(base[key], value) if isinstance(value, dict) else value
-    return out
+CHANGED = dict(changed_configs.CHANGED, **{"period 0.7 s": {"gait": {"period_s": 0.7}}})
 
 
 @pytest.mark.parametrize("change", list(CHANGED))
 def test_five_legs_beyond_the_shipped_config_do_not_fall(tmp_path, change):
-    import yaml
-    from hexapod_tools import paths
-    config = tmp_path / "config.yaml"
-    config.write_text(yaml.safe_dump(merged(yaml.safe_load(paths.default_config().read_text()), CHANGED[change])))
+    config = changed_configs.write_changed(tmp_path, CHANGED[change])
     for gait in ("tripod", "ripple"):
         for mode in ("limp", "lock"):
             data, summary, cfg = rollout.run(config=config, gait=gait, duration_s=20.0,

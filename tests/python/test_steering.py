@@ -10,6 +10,9 @@ import yaml
 
 from hexapod_tools import metrics, paths, rollout
 
+import changed_configs
+from changed_configs import CHANGED
+
 TRACKING = 0.15       # issue 15: a commanded turn rate within 15 %
 HEADING_DEG = 5.0     # a 90 degree turn within 5 degrees
 SQUARE_M = 0.15       # a 1 m square returns within 15 cm
@@ -115,31 +118,9 @@ def test_walking_backwards_reaches_80_percent_of_the_design_speed_without_a_fall
 
 # Tuned for a range, not a point: the same gain tracks the same rate on other grounds, masses,
 # gains and periods, since the differential is fed back from the heading (docs/steering.md).
-CHANGED = {
-    "ground Ky x0.5": {"ground": {"ky_n_per_m": 1955.0}},
-    "Coulomb mu 0.5": {"ground": {"mu": 0.5}},
-    "body 3 kg": {"robot": {"body": {"mass_kg": 3.0}}},
-    "PD kp 100": {"joint_control": {"hip_kp_n_m_per_rad": 100.0, "knee_kp_n_m_per_rad": 100.0}},
-    "period 1.5 s": {"gait": {"period_s": 1.5}},
-}
-
-
-def merged(base, edits):
-    for key, value in edits.items():
-        if isinstance(value, dict):
-            merged(base[key], value)
-        else:
-            assert key in base, key
-            base[key] = value
-    return base
-
-
 @pytest.mark.parametrize("change", sorted(CHANGED))
 def test_the_turn_rate_is_tracked_beyond_the_shipped_config(tmp_path, change):
-    config = merged(yaml.safe_load(paths.default_config().read_text()), CHANGED[change])
-    path = tmp_path / "changed.yaml"
-    path.write_text(yaml.safe_dump(config, sort_keys=False))
-    measured = yaw_rate("tripod", RATES[1], path)
+    measured = yaw_rate("tripod", RATES[1], changed_configs.write_changed(tmp_path, CHANGED[change]))
     print(f"{change}: turn {RATES[1]} rad/s commanded, {measured:+.4f} measured")
     assert tracking_error(measured, RATES[1]) <= TRACKING, (change, measured)
 

@@ -82,13 +82,14 @@ gtest_discover_tests(test_simulator_allocations PROPERTIES LABELS integration)
 # Checkpoints: a Simulation, the controller and a rollout restarted at any
 # control period continue bit for bit (issue 16, item 1); restoring allocates nothing.
 add_executable(test_simulator_checkpoint test_checkpoint.cpp ${PROJECT_SOURCE_DIR}/tests/controller/allocation_counter.cpp)
-target_include_directories(test_simulator_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller)
+target_include_directories(test_simulator_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests/controller ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_simulator_checkpoint PRIVATE hexapod_rollout GTest::gtest_main)
 gtest_discover_tests(test_simulator_checkpoint PROPERTIES LABELS integration)
 
 # A physics step's cost is bounded: the ground integrator's worst step over
 # straight and turning walks takes few roots and CVODE steps, and never falls back.
 add_executable(test_simulator_step_cost test_step_cost.cpp)
+target_include_directories(test_simulator_step_cost PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_simulator_step_cost PRIVATE hexapod_rollout GTest::gtest_main)
 gtest_discover_tests(test_simulator_step_cost PROPERTIES LABELS integration)
 

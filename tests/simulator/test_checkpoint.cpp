@@ -17,21 +17,15 @@
 #include "hexapod/motion/gait_library.hpp"
 #include "hexapod/motion/locomotion_controller.hpp"
 #include "hexapod/sim/rollout.hpp"
+#include "shipped.hpp"
 #include "hexapod/sim/rollout_rows.hpp"
 #include "hexapod/sim/simulation.hpp"
 
 namespace hexapod::sim {
 namespace {
 
-const Config& shippedConfig() {
-  static const Config config = loadConfig(defaultConfigPath());
-  return config;
-}
-
-const motion::GaitLibrary& shippedLibrary() {
-  static const motion::GaitLibrary library = motion::GaitLibrary::train(shippedConfig());
-  return library;
-}
+using test::shippedConfig;
+using test::shippedLibrary;
 
 void appendRow(const SimState& s, std::vector<double>& out) {
   double row[kRolloutRowDoubles];

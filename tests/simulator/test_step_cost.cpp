@@ -12,19 +12,13 @@
 
 #include "hexapod/motion/gait_library.hpp"
 #include "hexapod/sim/rollout.hpp"
+#include "shipped.hpp"
 
 namespace hexapod::sim {
 namespace {
 
-const Config& shippedConfig() {
-  static const Config config = loadConfig(defaultConfigPath());
-  return config;
-}
-
-const motion::GaitLibrary& shippedLibrary() {
-  static const motion::GaitLibrary library = motion::GaitLibrary::train(shippedConfig());
-  return library;
-}
+using test::shippedConfig;
+using test::shippedLibrary;
 
 struct Walk {
   Gait gait;
