@@ -43,6 +43,11 @@ simulator:
   initial_drop_m: 0.0
   ode_stepper: step          # step (dWorldStep) | quickstep (dWorldQuickStep)
 
+terrain:                     # the ground's shape (docs/terrain.md)
+  kind: flat                 # flat | slope (a uniform slope, simulated in its own frame: states are relative to it)
+  slope_pitch_deg: 0.0       # slope: the ground rises along +x (forward is uphill); 0 with flat
+  slope_roll_deg: 0.0        # slope: the ground rises along +y (to the left); 0 with flat
+
 controller:
   rate_hz: 100.0             # section 4.1: 100 samples/s
   stats_period_s: 1.0

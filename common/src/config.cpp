@@ -244,6 +244,18 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     s.done();
   }
   {
+    Section s = top.child("terrain");
+    c.terrain.kind = s.choice("kind", {"flat", "slope"}) == "slope" ? TerrainKind::Slope : TerrainKind::Flat;
+    // Steeper than 45 degrees the robot cannot stand on a Table 2.2 ground
+    // (its tangential spring would carry more than its normal one).
+    c.terrain.slope_pitch_deg = s.number("slope_pitch_deg", -45.0, 45.0);
+    c.terrain.slope_roll_deg = s.number("slope_roll_deg", -45.0, 45.0);
+    if (c.terrain.kind == TerrainKind::Flat && (c.terrain.slope_pitch_deg != 0 || c.terrain.slope_roll_deg != 0)) {
+      s.fail("terrain.slope_pitch_deg and terrain.slope_roll_deg", "0 with kind flat (kind: slope tilts the ground)");
+    }
+    s.done();
+  }
+  {
     Section s = top.child("controller");
     c.controller.rate_hz = s.number("rate_hz", 1.0, 10000.0);
     c.controller.stats_period_s = s.number("stats_period_s", 0.01, 3600.0);

@@ -7,6 +7,20 @@
 
 namespace hexapod::sim {
 
+namespace {
+
+std::array<double, 3> slopeGravity(double g, const TerrainParams& terrain) {
+  if (terrain.kind == TerrainKind::Flat) return {0.0, 0.0, -g};
+  // The slope's frame in the world: R = Ry(-pitch) Rx(roll), so that its x
+  // axis rises by the pitch and its y axis by the roll. Gravity in it is
+  // R^T (0, 0, -g).
+  constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+  const double p = terrain.slope_pitch_deg * kRadPerDeg, r = terrain.slope_roll_deg * kRadPerDeg;
+  return {-g * std::sin(p), -g * std::cos(p) * std::sin(r), -g * std::cos(p) * std::cos(r)};
+}
+
+}  // namespace
+
 SimModel SimModel::fromConfig(const Config& c) {
   SimModel m;
   m.config = c;
@@ -19,6 +33,7 @@ SimModel SimModel::fromConfig(const Config& c) {
                       std::to_string(m.control_period_s) + " s");
   }
   m.gravity_m_per_s2 = c.simulator.gravity_m_per_s2;
+  m.gravity = slopeGravity(c.simulator.gravity_m_per_s2, c.terrain);
   m.ground_model = c.ground.model == "explicit"           ? GroundModel::Explicit
                    : c.ground.model == "ode_soft_contact" ? GroundModel::OdeSoftContact
                                                           : GroundModel::Cvode;

@@ -109,7 +109,7 @@ SimWorld::SimWorld(const SimModel& model, WorldOptions options)
     : model_(model), options_(options), dyn_(std::make_unique<Dynamics>()) {
   initOdeOnce();
   world_ = dWorldCreate();
-  dWorldSetGravity(world_, 0, 0, -model.gravity_m_per_s2);
+  dWorldSetGravity(world_, model.gravity[0], model.gravity[1], model.gravity[2]);
   contacts_ = dJointGroupCreate(0);
   quickstep_ = model.config.simulator.ode_stepper == "quickstep";
   const RobotParams& r = model.config.robot;
@@ -285,7 +285,7 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
   auto vec = [](const dReal* p) { return Vec3(p[0], p[1], p[2]); };
   const bool free_base = !options_.fixed_base;
   const Vec3 pb = vec(dBodyGetPosition(body_));
-  const Vec3 gravity(0, 0, -model_.gravity_m_per_s2);
+  const Vec3 gravity(model_.gravity[0], model_.gravity[1], model_.gravity[2]);
   // M_bb = [[m I, -S(sum m r)], [S(sum m r), sum I_w + m (|r|^2 I - r r^T)]]
   // over all 13 bodies (r from the base's origin), so only these three sums
   // are kept, not a 6x6 per body.

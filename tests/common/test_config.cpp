@@ -99,6 +99,28 @@ TEST(Config, UnknownChoiceIsRefusedListingTheChoices) {
   EXPECT_NE(msg.find("hermite"), std::string::npos) << msg;
 }
 
+// terrain (docs/terrain.md): flat in the shipped file; a slope reads its
+// angles; an angle with flat, a steep slope or a kind not built are refused.
+TEST(Config, TerrainIsFlatInTheShippedFileAndASlopeReadsItsAngles) {
+  EXPECT_EQ(loadConfig(defaultConfigPath()).terrain.kind, TerrainKind::Flat);
+  std::string text = withLine("  kind: flat[^\n]*", "  kind: slope");
+  const std::size_t at = text.find("  slope_pitch_deg: 0.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("  slope_pitch_deg: 0.0").size(), "  slope_pitch_deg: -12.5");
+  const Config c = parseConfig(text, "t.yaml");
+  EXPECT_EQ(c.terrain.kind, TerrainKind::Slope);
+  EXPECT_EQ(c.terrain.slope_pitch_deg, -12.5);
+  EXPECT_EQ(c.terrain.slope_roll_deg, 0.0);
+  std::string msg = refusal(withLine("  slope_pitch_deg: [-0-9.]+", "  slope_pitch_deg: 5.0"));
+  EXPECT_NE(msg.find("terrain.slope_pitch_deg"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("kind flat"), std::string::npos) << msg;
+  msg = refusal(withLine("  slope_roll_deg: [-0-9.]+", "  slope_roll_deg: 60.0"));
+  EXPECT_NE(msg.find("terrain.slope_roll_deg"), std::string::npos) << msg;
+  msg = refusal(withLine("  kind: flat[^\n]*", "  kind: heightfield"));
+  EXPECT_NE(msg.find("terrain.kind"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("slope"), std::string::npos) << msg;
+}
+
 TEST(Config, NotYamlIsRefusedWithTheLine) {
   const std::string msg = refusal("robot: {body: [1, 2\n");
   EXPECT_NE(msg.find("test.yaml"), std::string::npos) << msg;

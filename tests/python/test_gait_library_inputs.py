@@ -113,7 +113,9 @@ def leaves(node, prefix=""):
 
 
 OTHER_CHOICE = {"constant_speed": "ellipse", "von_mises": "bell", "cvode": "explicit", "hermite": "zero_velocity_cubic",
-                "step": "quickstep", "tripod": "ripple", "open_loop": "tegotae"}
+                "step": "quickstep", "tripod": "ripple", "open_loop": "tegotae", "flat": "slope"}
+# Fields valid only with another set with them: a slope's angles need kind slope.
+COMPANIONS = {"terrain.slope_pitch_deg": {"terrain.kind": "slope"}, "terrain.slope_roll_deg": {"terrain.kind": "slope"}}
 
 
 def changed(value):
@@ -158,6 +160,8 @@ def test_every_config_field_that_changes_the_trained_library_is_recorded_in_it(t
             continue
         config = yaml.safe_load(SHIPPED)
         set_field(config, field, changed(value))
+        for companion, companion_value in COMPANIONS.get(field, {}).items():
+            set_field(config, companion, companion_value)
         config_path = tmp_path / "changed.yaml"
         config_path.write_text(yaml.safe_dump(config, sort_keys=False))
         out = tmp_path / "changed.txt"

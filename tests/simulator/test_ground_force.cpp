@@ -7,6 +7,7 @@
 
 #include "hexapod/config.hpp"
 #include "hexapod/sim/ground_force.hpp"
+#include "hexapod/sim/sim_model.hpp"
 
 namespace hexapod::sim {
 namespace {
@@ -22,12 +23,12 @@ GroundParams thesisGround(bool clamp = true) {
 
 // m z'' = -k z - b z' - m g below ground, free fall above, from rest at z0.
 struct DropClosedForm {
-  double m, k, b, z0;
+  double m, k, b, z0, g;
   double t_td, v_td, z_eq, r1, r2, c1, c2;
-  DropClosedForm(double m_, double k_, double b_, double z0_) : m(m_), k(k_), b(b_), z0(z0_) {
-    t_td = std::sqrt(2 * z0 / kG);
-    v_td = -kG * t_td;
-    z_eq = -m * kG / k;
+  DropClosedForm(double m_, double k_, double b_, double z0_, double g_ = kG) : m(m_), k(k_), b(b_), z0(z0_), g(g_) {
+    t_td = std::sqrt(2 * z0 / g);
+    v_td = -g * t_td;
+    z_eq = -m * g / k;
     const double disc = std::sqrt(b * b - 4 * m * k);  // overdamped at Table 2.2's gains
     r1 = (-b + disc) / (2 * m);
     r2 = (-b - disc) / (2 * m);
@@ -36,7 +37,7 @@ struct DropClosedForm {
     c1 = -z_eq - c2;
   }
   double z(double t) const {
-    if (t < t_td) return z0 - 0.5 * kG * t * t;
+    if (t < t_td) return z0 - 0.5 * g * t * t;
     const double s = t - t_td;
     return z_eq + c1 * std::exp(r1 * s) + c2 * std::exp(r2 * s);
   }
@@ -93,6 +94,49 @@ TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAtTheConf
   RecordProperty("physics_dt_s", std::to_string(h));
   RecordProperty("max_error_over_max_penetration", std::to_string(ratio));
   EXPECT_LT(ratio, 0.01);
+}
+
+// On a slope (terrain.kind slope, docs/terrain.md) the simulator works in the
+// slope's frame, where gravity tilts: the same drop along the surface normal
+// follows the closed form with g cos(slope), and the tangential spring comes
+// to rest holding the mass's weight along the slope, m g sin(slope) / kx from
+// the touchdown point.
+TEST(GroundForceDrop, OnASlopeTheClosedFormIsRotatedToTheSurfaceNormal) {
+  Config c = loadConfig(defaultConfigPath());
+  c.terrain.kind = TerrainKind::Slope;
+  c.terrain.slope_pitch_deg = 10.0;
+  c.simulator.gravity_m_per_s2 = kG;
+  const std::array<double, 3> gs = SimModel::fromConfig(c).gravity;
+  const double slope = 10.0 * 3.14159265358979323846 / 180.0;
+  ASSERT_NEAR(gs[0], -kG * std::sin(slope), 1e-12);
+  ASSERT_NEAR(gs[2], -kG * std::cos(slope), 1e-12);
+  const GroundParams g = thesisGround();
+  const double z0 = 0.05, h = c.simulator.physics_dt_s;
+  DropClosedForm exact(kFootMass, g.ky_n_per_m, g.by_n_s_per_m, z0, -gs[2]);
+  GroundForceIntegrator integ(g, 1);
+  GroundProblem prob = pointMass(kFootMass);
+  for (int a = 0; a < 3; ++a) prob.accel_ext[a] = gs[a];
+  prob.feet[0].p[2] = z0;
+  std::array<FootContact, kMaxFeet> contacts{};
+  GroundResult res;
+  double max_err = 0, max_pen = 0;
+  // 4 s: the tangential spring-damper's slow mode, kx / bx = 2 per second, has settled to 0.04 %.
+  const int n = static_cast<int>(std::lround(4.0 / h));
+  for (int step = 1; step <= n; ++step) {
+    integ.integrate(prob, h, contacts, res);
+    prob.feet[0] = res.end_state[0];
+    max_err = std::max(max_err, std::abs(prob.feet[0].p[2] - exact.z(step * h)));
+    max_pen = std::max(max_pen, -exact.z(step * h));
+  }
+  const double along = prob.feet[0].p[0] - contacts[0].anchor[0];
+  const double along_expected = kFootMass * gs[0] / g.kx_n_per_m;  // the spring holds the weight along the slope
+  std::printf("drop on a 10 degree slope at %.4g ms: normal error %.3g of the penetration; rest %.5g m along the "
+              "slope from the touchdown point vs m g sin / kx %.5g m\n", 1e3 * h, max_err / max_pen, along,
+              along_expected);
+  EXPECT_LT(max_err / max_pen, 0.01);
+  EXPECT_NEAR(along, along_expected, 0.01 * std::abs(along_expected));
+  EXPECT_TRUE(contacts[0].anchored);
+  EXPECT_EQ(integ.stats().cvode_failures, 0);
 }
 
 TEST(GroundForceDrop, ImpulseAveragedForceReproducesTheMomentumChange) {

@@ -165,6 +165,51 @@ TEST(RobotStanding, SettlesWithWeightOnTheFeetAndPenetrationLoadOverKy) {
   EXPECT_EQ(r.failures, 0);
 }
 
+// On a slope (terrain.kind slope, docs/terrain.md): the simulator works in the
+// slope's frame, where gravity tilts. Standing, the feet carry the whole
+// weight, the closed form rotated to the surface normal: along the normal
+// m g cos(pitch) cos(roll), along the slope the rest of m g, and each foot
+// sinks its share of the normal load over Ky.
+struct Slope {
+  double pitch_deg, roll_deg;
+};
+
+class RobotStandingOnASlope : public ::testing::TestWithParam<Slope> {};
+
+TEST_P(RobotStandingOnASlope, CarriesTheWeightRotatedToTheSurfaceNormal) {
+  Config cfg = defaultConfig();
+  cfg.terrain.kind = TerrainKind::Slope;
+  cfg.terrain.slope_pitch_deg = GetParam().pitch_deg;
+  cfg.terrain.slope_roll_deg = GetParam().roll_deg;
+  const SimModel model = SimModel::fromConfig(cfg);
+  Simulation sim(model);
+  sim.advance(static_cast<int>(std::lround(5.0 / model.physics_dt_s)));
+  SimState s;
+  sim.snapshot(s);
+  const double p = GetParam().pitch_deg * 3.14159265358979323846 / 180.0;
+  const double r = GetParam().roll_deg * 3.14159265358979323846 / 180.0;
+  const double weight = model.total_mass_kg * cfg.simulator.gravity_m_per_s2;
+  const double expected[3] = {weight * std::sin(p), weight * std::cos(p) * std::sin(r),
+                              weight * std::cos(p) * std::cos(r)};
+  double force[3] = {0, 0, 0}, pen = 0;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (int a = 0; a < 3; ++a) force[a] += s.grf[leg][a];
+    pen -= s.foot_pos[leg][2] / kNumLegs;
+  }
+  const double pen_expected = expected[2] / kNumLegs / cfg.ground.ky_n_per_m;
+  std::printf("standing on a slope of pitch %.1f, roll %.1f deg: feet carry (%.4f, %.4f, %.4f) N vs (%.4f, %.4f, "
+              "%.4f) N; mean penetration %.6g m vs the normal load / 6 / Ky %.6g m\n",
+              GetParam().pitch_deg, GetParam().roll_deg, force[0], force[1], force[2], expected[0], expected[1],
+              expected[2], pen, pen_expected);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(force[a], expected[a], 0.01 * weight) << "axis " << a;
+  EXPECT_NEAR(pen, pen_expected, 0.05 * pen_expected);
+  EXPECT_FALSE(sim.fallStats().fell());
+  EXPECT_EQ(sim.groundStats().cvode_failures, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Slopes, RobotStandingOnASlope,
+                         ::testing::Values(Slope{10.0, 0.0}, Slope{-10.0, 0.0}, Slope{0.0, 10.0}, Slope{10.0, -5.0}));
+
 TEST(RobotStanding, OdeSoftContactWithTheSameKAndBGivesTheSamePenetration) {
   Config cfg = defaultConfig();
   const StandResult cvode = stand(cfg, 3.0);

@@ -101,6 +101,18 @@ struct SimulatorParams {
   std::string ode_stepper = "step";  // "step" (dWorldStep) or "quickstep"
 };
 
+// The ground's shape (issue 15, item 3; docs/terrain.md). A uniform slope is
+// simulated exactly in the slope's own frame: the ground is the plane z = 0
+// there, and gravity is tilted instead (SimModel::gravity). Every state the
+// simulator reports is then in that frame: heights, roll and pitch are
+// relative to the slope.
+enum class TerrainKind { Flat, Slope };
+struct TerrainParams {
+  TerrainKind kind = TerrainKind::Flat;
+  double slope_pitch_deg = 0;  // the ground rises along +x (walking forward is uphill)
+  double slope_roll_deg = 0;   // the ground rises along +y (towards the robot's left)
+};
+
 struct DmpParams {
   double alpha_z = 0;  // Eq 3.3
   double beta_z = 0;   // Eq 3.3
@@ -181,6 +193,7 @@ struct Config {
   GroundParams ground;
   JointControlParams joint_control;
   SimulatorParams simulator;
+  TerrainParams terrain;
   ControllerParams controller;
   GaitParams gait;
   DmpParams dmp;

@@ -18,6 +18,10 @@ struct SimModel {
   double control_period_s = 0;    // s, 1 / controller.rate_hz
   int steps_per_control = 0;      // round(control period / physics step)
   double gravity_m_per_s2 = 0;
+  // Gravity in the frame the simulator works in, m/s^2: (0, 0, -g) on flat
+  // ground; on a slope the slope's own frame (its surface the plane z = 0), in
+  // which gravity tilts by the slope's pitch and roll (terrain.kind slope).
+  std::array<double, 3> gravity{};
   GroundModel ground_model = GroundModel::Cvode;
 
   // Hip positions in the body frame, per leg (0 fore-left .. 5 hind-right).
