@@ -10,6 +10,7 @@ from pathlib import Path
 import lcm
 import numpy as np
 import pytest
+import yaml
 from PIL import Image
 
 import synthetic
@@ -251,6 +252,27 @@ def test_animate_legs_follow_the_kinematics_convention():
     assert pts[0, 2] == pytest.approx(g.hips[0] + [0, 0, -0.30])   # straight down
     pts = g.leg_points(np.array([0.5, 0.0] * 6))
     assert pts[0, 2, 0] > g.hips[0, 0]                               # positive hip swings the foot forward
+
+
+def test_animate_turns_a_slopes_frame_into_the_world(run_dir, tmp_path):
+    """On a slope the states are in the slope's frame (docs/terrain.md): its x axis rises by the
+    pitch, its y axis by the roll, gravity in it is the rotation's transpose of the world's, and
+    a log drawn with such a config still animates."""
+    flat = logread.load_config(config=ROOT / "config" / "hexapod.yaml")
+    assert np.array_equal(animate.slope_to_world(flat), np.eye(3))
+    sloped = dict(flat, terrain={"kind": "slope", "slope_pitch_deg": 10.0, "slope_roll_deg": 5.0})
+    S = animate.slope_to_world(sloped)
+    assert S @ S.T == pytest.approx(np.eye(3))
+    assert (S @ [1, 0, 0])[2] == pytest.approx(np.sin(np.radians(10.0)))      # up the slope along +x
+    assert (S @ [0, 1, 0])[2] == pytest.approx(np.cos(np.radians(10.0)) * np.sin(np.radians(5.0)))
+    g = S.T @ [0, 0, -9.81]   # the simulator's gravity on this slope (sim_model.cpp)
+    assert g == pytest.approx([-9.81 * np.sin(np.radians(10.0)),
+                               -9.81 * np.cos(np.radians(10.0)) * np.sin(np.radians(5.0)),
+                               -9.81 * np.cos(np.radians(10.0)) * np.cos(np.radians(5.0))])
+    d, _ = run_dir
+    config = tmp_path / "sloped.yaml"
+    config.write_text(yaml.safe_dump(sloped))
+    assert animate.animate(d, tmp_path / "slope.gif", fps=10, start=4.0, end=4.2, every=10, config_path=config) == 3
 
 
 def test_animate_rejects_an_unknown_extension_with_a_message(run_dir, tmp_path):

@@ -6,6 +6,10 @@ common/kinematics.hpp (zero points a link straight down, positive swings the
 foot forward), the logged foot positions (filled in contact, hollow in swing),
 and the ground reaction force on each foot as a line from the foot. The title
 gives the simulation time and the gait. GIF uses Pillow; MP4 needs ffmpeg.
+
+On a slope (`terrain.kind: slope`, docs/terrain.md) the states are in the
+slope's frame; the frame is drawn turned into the world's, so the ground
+tilts as it does.
 """
 import math
 from pathlib import Path
@@ -41,6 +45,19 @@ def rotation(quat):
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def slope_to_world(config):
+    """The rotation from the simulator's frame to the world's: the identity on flat ground; on a
+    slope R = Ry(-pitch) Rx(roll), whose x axis rises by the pitch and y axis by the roll (the
+    simulator's convention, simulator/src/sim_model.cpp, slopeGravity)."""
+    terrain = config.get("terrain", {"kind": "flat"})
+    if terrain.get("kind", "flat") == "flat":
+        return np.eye(3)
+    p, r = math.radians(terrain["slope_pitch_deg"]), math.radians(terrain["slope_roll_deg"])
+    ry = np.array([[math.cos(p), 0.0, -math.sin(p)], [0.0, 1.0, 0.0], [math.sin(p), 0.0, math.cos(p)]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(r), -math.sin(r)], [0.0, math.sin(r), math.cos(r)]])
+    return ry @ rx
 
 
 class Geometry:
@@ -135,12 +152,14 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     force_lines = [ax.plot([], [], [], color="tab:red", lw=1.5)[0] for _ in range(6)]
     half = 0.45
     grid = np.linspace(-1.0, 1.0, 11)
-    ground = [ax.plot([], [], [], color="0.85", lw=0.6)[0] for _ in range(2 * grid.size)]
+    ground = [ax.plot([], [], [], color="0.6" if not np.array_equal(slope_to_world(config), np.eye(3)) else "0.85",
+                      lw=0.6)[0] for _ in range(2 * grid.size)]
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_zlim(0.0, 0.4)
-    ax.set_box_aspect((2 * half, 2 * half, 0.4), zoom=1.3)
+    S0 = slope_to_world(config)
+    ax.set_box_aspect((2 * half, 2 * half, 0.4 + (0.0 if np.array_equal(S0, np.eye(3)) else half)), zoom=1.3)
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
     ax.view_init(elev=20, azim=-60)
     title = ax.set_title("")
@@ -152,6 +171,12 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     grf = np.asarray(st.grf)
     contact = np.asarray(st.contact)
     bar = progress_bar(len(frames), "animate", progress_enabled(progress), unit="frames")
+    S = slope_to_world(config)
+    tilted = not np.array_equal(S, np.eye(3))
+
+    def line3d(line, pts):
+        w = np.asarray(pts, dtype=float) @ S.T
+        line.set_data_3d(w[:, 0], w[:, 1], w[:, 2])
 
     def draw(n):
         k = frames[n]
@@ -159,27 +184,28 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
         world = lambda pts: pts @ R.T + p  # noqa: E731
         c = world(corners)
         for line, (a, b) in zip(box_lines, edges):
-            line.set_data_3d([c[a, 0], c[b, 0]], [c[a, 1], c[b, 1]], [c[a, 2], c[b, 2]])
+            line3d(line, [c[a], c[b]])
         legs = geom.leg_points(qs[k])
         for leg, line in enumerate(leg_lines):
-            w = world(legs[leg])
-            line.set_data_3d(w[:, 0], w[:, 1], w[:, 2])
-        on, off = feet[k][contact[k]], feet[k][~contact[k]]
-        feet_on.set_data_3d(on[:, 0], on[:, 1], on[:, 2])
-        feet_off.set_data_3d(off[:, 0], off[:, 1], off[:, 2])
+            line3d(line, world(legs[leg]))
+        line3d(feet_on, feet[k][contact[k]].reshape(-1, 3))
+        line3d(feet_off, feet[k][~contact[k]].reshape(-1, 3))
         for leg, line in enumerate(force_lines):
-            a, b = feet[k, leg], feet[k, leg] + FORCE_SCALE_M_PER_N * grf[k, leg]
-            line.set_data_3d([a[0], b[0]], [a[1], b[1]], [a[2], b[2]])
+            line3d(line, [feet[k, leg], feet[k, leg] + FORCE_SCALE_M_PER_N * grf[k, leg]])
         cx, cy = p[0], p[1]
-        ax.set_xlim(cx - half, cx + half)
-        ax.set_ylim(cy - half, cy + half)
+        centre = S @ np.array([cx, cy, 0.0])  # the ground under the body, in the world
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(centre[2] - (half if tilted else 0.0), centre[2] + 0.4)
         gx = np.round(cx / 0.2) * 0.2 + grid
         gy = np.round(cy / 0.2) * 0.2 + grid
         for i, g in enumerate(gx):
-            ground[i].set_data_3d([g, g], [gy[0], gy[-1]], [0, 0])
+            line3d(ground[i], [[g, gy[0], 0.0], [g, gy[-1], 0.0]])
         for i, g in enumerate(gy):
-            ground[grid.size + i].set_data_3d([gx[0], gx[-1]], [g, g], [0, 0])
-        title.set_text(f"t = {st.t[k]:6.2f} s    gait: {gait_at(st.t[k])}")
+            line3d(ground[grid.size + i], [[gx[0], g, 0.0], [gx[-1], g, 0.0]])
+        slope = (f"    slope {config['terrain']['slope_pitch_deg']:g} / {config['terrain']['slope_roll_deg']:g} deg"
+                 if tilted else "")
+        title.set_text(f"t = {st.t[k]:6.2f} s    gait: {gait_at(st.t[k])}{slope}")
         bar.update(n + 1 - bar.n)
         return []
 
