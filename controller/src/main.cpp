@@ -70,7 +70,7 @@ Arguments parseArguments(int argc, char** argv) {
   app.add_option("--period", a.period_s, "initial gait period in seconds (default: the config's)")
       ->type_name("S")
       ->check(hexapod::nonNegativeSeconds());
-  app.add_option("--schedule", a.schedule, "gait changes and steering in controller time, e.g. \"0:tripod,10:ripple,20:wave\" or \"0:tripod,2:turn=0.05,12:heading=90\" (docs/steering.md)")
+  app.add_option("--schedule", a.schedule, "gait changes, steering and leg failures in controller time, e.g. \"0:tripod,10:ripple,20:wave\", \"0:tripod,2:turn=0.05,12:heading=90\" (docs/steering.md) or \"0:tripod,5:limp=2,12:restore=2\" (docs/leg-failure.md)")
       ->type_name("LIST");
   app.add_option("--duration", a.duration_s, "realtime: stop after S seconds (default: run until SIGINT/SIGTERM)")
       ->type_name("S")

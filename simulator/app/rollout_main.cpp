@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   double duration_s = 20;
   app.add_option("--config", config_path, "config file (default: config/hexapod.yaml)");
   app.add_option("--gait", gait_name, "tripod, ripple, wave or stand (default: the config's gait.initial_gait)");
-  app.add_option("--schedule", schedule, "gait changes and steering in controller time, e.g. \"0:tripod,8:ripple\" or \"0:tripod,2:turn=0.05\" (docs/steering.md)");
+  app.add_option("--schedule", schedule, "gait changes, steering and leg failures in controller time, e.g. \"0:tripod,8:ripple\", \"0:tripod,2:turn=0.05\" (docs/steering.md) or \"0:tripod,5:limp=2\" (docs/leg-failure.md)");
   app.add_option("--duration", duration_s, "simulated seconds (default 20)")->check(nonNegativeSeconds());
   app.add_option("--states", states_path, "write each control period's state here (92 raw doubles per state)");
   if (const auto code = parseOrExitCode(app, argc, argv)) return *code;

@@ -244,8 +244,9 @@ CHANNELS_BY_PROCESS = {
 def add_arguments(parser):
     parser.add_argument("--gait", choices=["tripod", "ripple", "wave", "stand"],
                         help="walk one gait (default: a tour of all three with transitions)")
-    parser.add_argument("--schedule", help='gait changes and steering in simulated time, e.g. '
-                        '"0:tripod,10:ripple,20:wave" or "0:tripod,2:turn=0.05,30:heading=0" (docs/steering.md)')
+    parser.add_argument("--schedule", help='gait changes, steering and leg failures in simulated time, e.g. '
+                        '"0:tripod,10:ripple,20:wave", "0:tripod,2:turn=0.05,30:heading=0" (docs/steering.md) or '
+                        '"0:tripod,5:limp=2,12:restore=2" (docs/leg-failure.md)')
     parser.add_argument("--turn-rate", type=float, metavar="RAD_S",
                         help="hold this turn rate from the start (positive turns left; docs/steering.md), "
                              "as a schedule's 0:turn=RAD_S")
