@@ -129,7 +129,11 @@ def _why_unjudgeable(start) -> str:
     return ""
 
 
-STALL_TICK_S = 0.005
+# One 1 kHz period: a stall shorter than the tick that falls between two wakes is
+# not seen, so a 5 ms tick undercounted the lost slots (one CI run: the observers
+# lost 26 slots of 11200 while both processes, at FIFO 80 and 10, were held off
+# their CPUs for up to 9 ms at a time and each missed about 100 deadlines).
+STALL_TICK_S = 0.001
 STALL_MAX_S = 0.020  # under the simulator's 25 ms target timeout: a stall this long can hold it
 LATE_S = 0.001       # one 1 kHz control period
 MACHINE_MISSED_MAX_FRACTION = 0.0025
