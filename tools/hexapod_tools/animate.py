@@ -142,6 +142,9 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
         k = int(np.searchsorted(gait_times, t + 1e-9, side="right")) - 1
         return metrics.gait_name(gait_values[max(k, 0)])
 
+    S = slope_to_world(config)
+    tilted = not np.array_equal(S, np.eye(3))
+
     fig = plt.figure(figsize=(6.4, 4.8))
     ax = fig.add_subplot(projection="3d")
     corners, edges = geom.box_edges()
@@ -152,14 +155,12 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     force_lines = [ax.plot([], [], [], color="tab:red", lw=1.5)[0] for _ in range(6)]
     half = 0.45
     grid = np.linspace(-1.0, 1.0, 11)
-    ground = [ax.plot([], [], [], color="0.6" if not np.array_equal(slope_to_world(config), np.eye(3)) else "0.85",
-                      lw=0.6)[0] for _ in range(2 * grid.size)]
+    ground = [ax.plot([], [], [], color="0.6" if tilted else "0.85", lw=0.6)[0] for _ in range(2 * grid.size)]
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_zlim(0.0, 0.4)
-    S0 = slope_to_world(config)
-    ax.set_box_aspect((2 * half, 2 * half, 0.4 + (0.0 if np.array_equal(S0, np.eye(3)) else half)), zoom=1.3)
+    ax.set_box_aspect((2 * half, 2 * half, 0.4 + (half if tilted else 0.0)), zoom=1.3)
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
     ax.view_init(elev=20, azim=-60)
     title = ax.set_title("")
@@ -171,8 +172,6 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     grf = np.asarray(st.grf)
     contact = np.asarray(st.contact)
     bar = progress_bar(len(frames), "animate", progress_enabled(progress), unit="frames")
-    S = slope_to_world(config)
-    tilted = not np.array_equal(S, np.eye(3))
 
     def line3d(line, pts):
         w = np.asarray(pts, dtype=float) @ S.T
