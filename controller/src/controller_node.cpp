@@ -146,14 +146,13 @@ void ControllerNode::onLegCommand(const void* data, uint32_t size) {
   int leg = 0;
   LegFailure failure = LegFailure::None;
   Verdict verdict = checkLegCommand(leg_in_, leg, failure);
-  const bool repeat = verdict == Verdict::Ok && (failure == LegFailure::None
-                                                     ? controller_.failedLeg() != leg
-                                                     : controller_.failedLeg() == leg &&
-                                                           controller_.state().leg_failure == failure);
+  // A repeat (the node hears its own commands) changes nothing, and is not logged.
+  const int failed_before = controller_.failedLeg();
+  const LegFailure failure_before = controller_.state().leg_failure;
   if (verdict == Verdict::Ok && !controller_.setLegFailure(leg, failure)) verdict = Verdict::BadLeg;
   if (verdict != Verdict::Ok) return reject(channels::kLegCommand, verdict);
   ++received_;
-  if (!repeat) {
+  if (controller_.failedLeg() != failed_before || controller_.state().leg_failure != failure_before) {
     std::fprintf(stderr, "controller: t=%.3f s: leg command (seq %lld): leg %d %s: %s\n", controller_.time(),
                  static_cast<long long>(leg_in_.seq), leg + 1, legFailureName(failure),
                  failure == LegFailure::None ? "the commanded gait" : "the five-leg gait");

@@ -78,7 +78,6 @@ class ControllerNode {
   int64_t sentTargets() const { return sent_targets_; }
   int64_t sentCpg() const { return sent_cpg_; }
   int64_t sentStats() const { return sent_stats_; }
-  int64_t sentLegCommands() const { return sent_leg_commands_; }
 
  private:
   void runTick(double t);
