@@ -43,7 +43,7 @@ Vec3 vec(const dReal* p) { return Vec3(p[0], p[1], p[2]); }
 Reference dense(const SimWorld& w, const SimModel& model, bool fixed_base, const std::array<double, kNumJoints>& tau,
                 const std::array<double, kNumJoints>& damping_h, const std::array<double, 3 * kMaxFeet>& F) {
   const Vec3 pb = vec(dBodyGetPosition(w.baseBody()));
-  const Vec3 g(0, 0, -model.gravity_m_per_s2);
+  const Vec3 g(model.gravity[0], model.gravity[1], model.gravity[2]);  // the model's, tilted on a slope
   MatN M = MatN::Zero();
   VecN Q = VecN::Zero();
   auto axisAnchor = [&](int j, Vec3& a, Vec3& o) {
