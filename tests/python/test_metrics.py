@@ -365,3 +365,39 @@ def test_touchdown_times_are_where_each_leg_enters_stance(tmp_path):
             expected = expected[(expected > lo) & (expected < hi)]
             assert len(tds[leg]) == len(expected), (leg, tds[leg], expected)
             assert np.max(np.abs(tds[leg] - expected)) <= p.dt_s / 2 + 1e-9, (leg, tds[leg], expected)
+
+
+@pytest.mark.parametrize("offset_s", [0.001, 0.003, 0.0065, 0.009])
+def test_step_touchdowns_are_placed_within_the_sample(tmp_path, offset_s):
+    # The synthetic foot descends to the ground at the touchdown (synthetic.py: z = 0.04 sin(pi f)
+    # in swing), which falls offset_s before a sample. Read within the sample, each step touchdown
+    # is within 0.3 ms of the truth; the edges' midpoints alone are up to dt / 2 = 5 ms off, and
+    # the same comparison must fail on them (a case built to fail).
+    p = synthetic.Params(schedule=[(0.0, "ripple")], duration_s=6.0, time_offset_s=offset_s)
+    data, _, _ = measure(tmp_path, p)
+    period = p.period_s["ripple"]
+    t, contact = metrics.contact_window(data)
+    refined = metrics.step_touchdown_times(data, period)
+    midpoints = [leg["steps"][~np.isnan(leg["steps"])] for leg in metrics.contact_metrics(data, t, contact, period)]
+    worst = {"refined": 0.0, "midpoint": 0.0}
+    for leg, lag in enumerate(synthetic.LAGS_DEG["ripple"]):
+        for name, tds in (("refined", refined[leg]), ("midpoint", midpoints[leg])):
+            truth = (np.round((tds + offset_s) / period - lag / 360.0) + lag / 360.0) * period - offset_s
+            worst[name] = max(worst[name], float(np.max(np.abs(tds - truth))))
+    assert worst["refined"] <= 3e-4, worst
+    # The truth is offset_s before a sample, the midpoint dt / 2 before it.
+    assert worst["midpoint"] == pytest.approx(abs(p.dt_s / 2 - offset_s), abs=1e-6), worst
+
+
+def test_refine_touchdowns_keeps_the_midpoint_without_two_airborne_samples_or_a_descent():
+    t = np.arange(6) * 0.01
+    contact = np.array([False, False, True, True, True, True])
+    z = np.array([0.004, 0.002, -0.001, -0.001, -0.001, -0.001])
+    # Descending at 0.2 m/s from 2 mm at t = 0.01: on the ground at 0.02, the first sample in contact.
+    assert metrics.refine_touchdowns([0.015], t, contact, z)[0] == pytest.approx(0.02)
+    # Carried on, it would reach the ground after the first sample in contact: clamped to it.
+    assert metrics.refine_touchdowns([0.015], t, contact, np.array([0.004, 0.0035, 0, 0, 0, 0]))[0] == 0.02
+    # A foot not descending, and a touchdown after the first sample: the midpoint stays.
+    assert metrics.refine_touchdowns([0.015], t, contact, np.array([0.001, 0.002, 0, 0, 0, 0]))[0] == 0.015
+    early = np.array([False, True, True, True, True, True])
+    assert metrics.refine_touchdowns([0.005], t, early, z)[0] == 0.005

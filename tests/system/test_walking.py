@@ -31,27 +31,13 @@ MAX_TICK_STEP_DEG = 1.25 * 5.4
 TOUCHDOWN_LAG_TOL_DEG = 10.0
 
 
-def _steps(touchdowns, period):
-    """Per leg, the touchdowns that begin a step. A touchdown less than a quarter
-    cycle after the leg's previous one is the foot bouncing on landing, not a
-    new step (the lock-step tripod after wave lifts leg 1 for 20 ms, 0.1 s after
-    it lands); counted as a step it would end leg 1's cycle early and skew
-    every lag measured in it."""
-    out = []
-    for td in touchdowns:
-        kept = []
-        for x in td:
-            if not kept or x - kept[-1] >= 0.25 * period:
-                kept.append(x)
-        out.append(np.array(kept))
-    return out
-
-
 def _touchdown_lag_errors(data, gait, period, t0=None, t1=None):
     """(leg-1 cycle start times, largest lag error of each cycle, deg): each leg's lag
-    from its touchdown in leg 1's cycle (metrics.touchdown_lags) against Table 4.1's.
+    from its step touchdown in leg 1's cycle (metrics.touchdown_lags) against Table 4.1's.
+    The step touchdowns are the gait metrics' (metrics.step_touchdown_times: each cycle's
+    longest contact, a bounce at landing bridged, the time read within the sample).
     A cycle in which some leg does not touch down counts as 180 deg off."""
-    starts, lags = metrics.touchdown_lags(_steps(metrics.touchdown_times(data, t0, t1), period))
+    starts, lags = metrics.touchdown_lags(metrics.step_touchdown_times(data, period, t0, t1))
     expected = np.array(metrics.expected_lags_deg(gait))
     err = np.abs(metrics.circ_diff_deg(lags, expected))
     return starts, np.where(np.isnan(err), 180.0, err).max(axis=1)

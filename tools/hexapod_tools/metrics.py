@@ -222,15 +222,46 @@ def contact_time(contact, t, a, b):
     return float(np.sum(overlap[c]))
 
 
-def step_touchdowns(contact, t, bounds, chatter_s=CHATTER_S, edges=False):
+def refine_touchdowns(starts, t, contact, heights):
+    """Touchdown times within the sample: each start (an edge's midpoint between the last
+    sample out of contact, k, and the first in it) moved to where the foot's height, carried on
+    at its speed over samples k - 1 and k, reaches the ground, clamped to [t_k, t_k+1]. The
+    midpoint alone is within dt / 2 (3.6 deg of a 1 s cycle at 100 Hz, a third of the lag bound);
+    a foot landing at its speed over the last sample is placed exactly. Only airborne samples
+    are used: ODE's foot height at a landing step is the splitting's, not the ground's
+    (docs/simulator.md). A start without two airborne samples before it, or a foot not
+    descending, keeps its midpoint. heights: the foot's height above the ground plane (the
+    states' frame; on a slope its normal)."""
+    t = np.asarray(t, dtype=float)
+    z = np.asarray(heights, dtype=float)
+    c = np.asarray(contact, dtype=bool)
+    out = np.array(starts, dtype=float)
+    for n, s in enumerate(out):
+        k = int(np.searchsorted(t, s)) - 1          # the last sample before the edge
+        if k < 1 or k + 1 >= t.size or c[k] or c[k - 1] or not c[k + 1]:
+            continue
+        dt = t[k] - t[k - 1]
+        if dt <= 0.0:
+            continue
+        speed = (z[k - 1] - z[k]) / dt
+        if not (z[k] >= 0.0 and speed > 0.0):
+            continue
+        out[n] = min(t[k] + z[k] / speed, t[k + 1])
+    return out
+
+
+def step_touchdowns(contact, t, bounds, chatter_s=CHATTER_S, edges=False, heights=None):
     """Per cycle [bounds[k], bounds[k+1]), the touchdown that starts the cycle's longest contact
     (NaN for a cycle in which no contact starts). For this choice only, a gap in contact shorter
     than chatter_s is bridged, so a stance broken by a dropout is one contact that starts at its
     first touchdown; the gap still counts as chatter and the touchdown after it still counts.
     edges=True adds the partial cycles before bounds[0] and after bounds[-1] (first and last),
-    where only a contact at least chatter_s long, or one that the window's end cuts, counts."""
+    where only a contact at least chatter_s long, or one that the window's end cuts, counts.
+    heights (the foot's, per sample): the touchdowns are placed within the sample
+    (refine_touchdowns); without, at the edges' midpoints."""
     t = np.asarray(t, dtype=float)
-    c = np.asarray(contact, dtype=bool).copy()
+    raw = np.asarray(contact, dtype=bool)
+    c = raw.copy()
     starts, ends, interior = contact_runs(~c, t)          # runs of no contact
     for a, b, inside in zip(starts, ends, interior):
         if inside and b - a < chatter_s - 1e-9:
@@ -238,6 +269,8 @@ def step_touchdowns(contact, t, bounds, chatter_s=CHATTER_S, edges=False):
     starts, ends, _ = contact_runs(c, t)
     real = starts > t[0] + 1e-12                           # a run the window cuts has no touchdown
     starts, ends = starts[real], ends[real]
+    if heights is not None:
+        starts = refine_touchdowns(starts, t, raw, heights)
     cells = [(bounds[k], bounds[k + 1], 0.0) for k in range(len(bounds) - 1)]
     if edges:
         if len(bounds) == 0:
@@ -254,10 +287,11 @@ def step_touchdowns(contact, t, bounds, chatter_s=CHATTER_S, edges=False):
     return out
 
 
-def contact_metrics(data, t, contact, period_s, chatter_s=CHATTER_S):
+def contact_metrics(data, t, contact, period_s, chatter_s=CHATTER_S, heights=None):
     """Per leg, over its complete cycles (leg_cycles): every touchdown (each rising edge of the
     raw contact flags, none debounced), the duty factor as total contact time over total time,
-    the touchdown that begins each step (step_touchdowns), and the chatter in the whole window."""
+    the touchdown that begins each step (step_touchdowns, within the sample where the feet's
+    heights (n, 6) are given), and the chatter in the whole window."""
     bounds = leg_cycles(data, t, contact, period_s)
     legs = []
     for leg in range(6):
@@ -276,7 +310,8 @@ def contact_metrics(data, t, contact, period_s, chatter_s=CHATTER_S):
             entry["duty"] = float(np.mean(c)) if c.size else None
             entry["method"] = "samples" if c.size else "none"
         # Every step's touchdown in the window, the partial cycles at its ends included (for lags).
-        entry["steps"] = step_touchdowns(c, t, b, chatter_s, edges=True)
+        entry["steps"] = step_touchdowns(c, t, b, chatter_s, edges=True,
+                                         heights=None if heights is None else heights[:, leg])
         legs.append(entry)
     return legs
 
@@ -338,8 +373,20 @@ def step_touchdown_times(data, period_s, t0=None, t1=None, chatter_s=CHATTER_S):
     t, contact = contact_window(data, t0, t1)
     if t.size < 2:
         return [np.zeros(0) for _ in range(6)]
-    legs = contact_metrics(data, t, contact, period_s, chatter_s)
+    legs = contact_metrics(data, t, contact, period_s, chatter_s, foot_heights(data, t0, t1))
     return [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
+
+
+def foot_heights(data, t0=None, t1=None):
+    """(n, 6) the feet's heights in the states with t0 <= t <= t1, as contact_window takes them:
+    foot_pos z, the height above the ground plane in the states' frame (a slope's too)."""
+    st = data.state
+    t_all = np.asarray(st.t, dtype=float)
+    if t_all.size == 0:
+        return np.zeros((0, 6))
+    lo = t_all[0] if t0 is None else t0
+    hi = t_all[-1] if t1 is None else t1
+    return np.asarray(st.foot_pos, dtype=float)[_in_window(t_all, lo, hi, True)][:, :, 2]
 
 
 def cpg_lags_deg(phase):
@@ -464,7 +511,8 @@ def window_metrics(data, cfg, t0, t1, gait=None, chatter_s=CHATTER_S, closed_end
     # Contacts: every touchdown, duty factor, chatter, and the touchdown that begins each step.
     raw = np.asarray(st.contact, dtype=bool)[mask]
     cpg_period = _cpg_period(data, t0, t1, closed_end)
-    legs = contact_metrics(data, t, raw, cpg_period or cfg["period_s"], chatter_s)
+    heights = np.asarray(st.foot_pos, dtype=float)[mask][:, :, 2]
+    legs = contact_metrics(data, t, raw, cpg_period or cfg["period_s"], chatter_s, heights)
     duty = [_f(leg["duty"]) for leg in legs]
     tds = [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
     expected_duty = cfg["duty_factor"].get(gait) if gait else None
