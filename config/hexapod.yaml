@@ -35,6 +35,7 @@ joint_control:               # section 4.1
 
 simulator:
   physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
+  contact_event_step_s: 0.00125  # a step with a touchdown or lift-off is taken again in substeps this long or shorter (docs/simulator.md "Contact events")
   state_publish_every: 1     # control periods per HEXAPOD_STATE
   target_timeout_s: 0.025    # 2.5 control periods: then hold the last target (the bound is 3); one target late by a period is no hold
   hold_before_ramp_s: 0.2

@@ -234,6 +234,7 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
   {
     Section s = top.child("simulator");
     c.simulator.physics_dt_s = s.number("physics_dt_s", 0.0, 0.1, true);
+    c.simulator.contact_event_step_s = s.number("contact_event_step_s", 0.0, 0.1, true);
     c.simulator.state_publish_every = s.integer("state_publish_every", 1, 1000);
     c.simulator.target_timeout_s = s.number("target_timeout_s", 0.0, 60.0, true);
     c.simulator.hold_before_ramp_s = s.number("hold_before_ramp_s", 0.0, 60.0);

@@ -128,6 +128,7 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   const sim::GroundStats& g = result.ground;
   py::dict ground;
   ground["touchdowns"] = g.touchdowns;
+  ground["retaken_steps"] = result.retaken_steps;
   ground["liftoffs"] = g.liftoffs;
   ground["cvode_failures"] = g.cvode_failures;
   ground["internal_steps"] = g.internal_steps;

@@ -187,6 +187,7 @@ struct GroundForceIntegrator::Work {
   std::array<double, 3 * kMaxFeet> accel{};
   std::array<FootContact, kMaxFeet>* contacts = nullptr;
   std::array<double, 3 * kMaxFeet> f{};        // scratch
+  std::array<bool, kMaxFeet> lifted_off{};     // per active foot: a lift-off root in this step
 };
 
 struct GroundForceIntegrator::Solver {
@@ -445,7 +446,10 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
   catchCrossingsOfTheRigidBodyStep(problem, n, contacts);
   selectActiveFeet(problem, h, n, contacts);
   setBallisticResult(problem, h, n, result);
-  if (work_->k == 0) return;
+  if (work_->k == 0) {
+    setHeightOffsets(problem, h, n, false, contacts, result);
+    return;
+  }
   ++stats_.cvode_calls;
   loadActiveFeet(problem, contacts);
   Solver& sv = *solvers_[work_->k];
@@ -461,6 +465,21 @@ void GroundForceIntegrator::integrate(const GroundProblem& problem, double h,
     }
   }
   reanchorSlipsAndSetEndForces(contacts, result);
+  setHeightOffsets(problem, h, n, ok, contacts, result);
+}
+
+void GroundForceIntegrator::setHeightOffsets(const GroundProblem& problem, double h, int n, bool integrated,
+                                             const std::array<FootContact, kMaxFeet>& contacts,
+                                             GroundResult& result) const {
+  result.height_offset_m.fill(0.0);
+  if (!integrated) return;
+  const Work& w = *work_;
+  for (int i = 0; i < w.k; ++i) {
+    const int f = w.foot[i];
+    if (!contacts[f].anchored && !w.lifted_off[i]) continue;
+    const FootPointState& e = result.end_state[f];
+    result.height_offset_m[f] = e.p[2] - (problem.feet[f].p[2] + h * e.v[2]);
+  }
 }
 
 void GroundForceIntegrator::catchCrossingsOfTheRigidBodyStep(const GroundProblem& problem, int n,
@@ -468,20 +487,23 @@ void GroundForceIntegrator::catchCrossingsOfTheRigidBodyStep(const GroundProblem
   for (int i = 0; i < n; ++i) {
     const FootPointState& s = problem.feet[i];
     FootContact& c = contacts[i];
-    if (!c.anchored && s.p[2] < 0) {
+    const double z = s.p[2] + c.height_offset_m;  // the ground model's height
+    if (!c.anchored && z < 0) {
       // Went below ground during the rigid-body step without the sub-model
       // predicting it: anchor where it is found.
       c.anchored = true;
       c.anchor[0] = s.p[0];
       c.anchor[1] = s.p[1];
+      c.height_offset_m = 0;
       ++stats_.late_touchdowns;
-    } else if (c.anchored && s.p[2] > liftoffHeight(params_)) {
+    } else if (c.anchored && z > liftoffHeight(params_)) {
       // The mirror case: the rigid-body step lifted an anchored foot above
       // ground (its first-order position update differs from the sub-model's
       // by up to h dv / 2), so no upward crossing is left for the root
       // finder. Without this the foot stayed anchored in the air, its
       // tangential spring holding the robot back.
       c.anchored = false;
+      c.height_offset_m = 0;
       ++stats_.late_liftoffs;
     }
   }
@@ -532,6 +554,8 @@ void GroundForceIntegrator::loadActiveFeet(const GroundProblem& problem, std::ar
       Y[3 * i + a] = s.p[a];
       Y[n3 + 3 * i + a] = s.v[a];
     }
+    Y[3 * i + 2] += contacts[w.foot[i]].height_offset_m;
+    w.lifted_off[i] = false;
   }
 }
 
@@ -600,6 +624,7 @@ bool GroundForceIntegrator::toggleContactsAtRoots(Solver& sv, std::array<FootCon
       ++stats_.touchdowns;
     } else if (c.anchored && sv.roots[i] > 0) {
       c.anchored = false;
+      work_->lifted_off[i] = true;
       ++stats_.liftoffs;
     }
   }

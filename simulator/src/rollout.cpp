@@ -127,6 +127,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   if (result.completed && options.keep_ticks && stateIsFinite(state)) controllerTick();
   result.falls = sim.fallStats();
   result.physics_steps = sim.steps();
+  result.retaken_steps = sim.timing().retaken_steps;
   result.ground = sim.groundStats();
   return result;
 }

@@ -1,5 +1,6 @@
 #include "hexapod/sim/sim_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -32,6 +33,8 @@ SimModel SimModel::fromConfig(const Config& c) {
     throw ConfigError(c.source + ": field 'simulator.physics_dt_s': expected a whole fraction of the control period 1/controller.rate_hz = " +
                       std::to_string(m.control_period_s) + " s");
   }
+  m.contact_event_substeps =
+      std::max(1, static_cast<int>(std::ceil(m.physics_dt_s / c.simulator.contact_event_step_s - 1e-9)));
   m.gravity_m_per_s2 = c.simulator.gravity_m_per_s2;
   m.gravity = slopeGravity(c.simulator.gravity_m_per_s2, c.terrain);
   m.ground_model = c.ground.model == "explicit"           ? GroundModel::Explicit
@@ -56,9 +59,6 @@ SimModel SimModel::fromConfig(const Config& c) {
   m.total_mass_kg = r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg);
   m.body_start_z_m = r.stand_height_m - r.hip_z_m + c.simulator.initial_drop_m;
   m.link_collision = c.ground.link_collision;
-  const double hk = m.physics_dt_s * c.ground.ky_n_per_m, cb = hk + c.ground.by_n_s_per_m;
-  m.link_contact_erp = hk / cb;
-  m.link_contact_cfm_m_per_n_s = 1.0 / cb;
   m.link_contact_mu = c.ground.mu > 0 ? c.ground.mu : 1.0;
   // A stance foot sinks by its load over ky (tripod: a third of the weight,
   // 6.7 mm at Table 2.2's ky; 20 mm for a foot that carries the whole robot)

@@ -318,23 +318,24 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
   printFallLine();
 }
 
-std::string groundLine(const GroundStats& g) {
-  char line[400];
+std::string groundLine(const GroundStats& g, int64_t retaken_steps) {
+  char line[480];
   std::snprintf(line, sizeof line,
                 "hexapod-simulator: stiff ground: %lld touchdowns, %lld lift-offs; worst physics step %lld CVODE "
                 "steps and %lld roots; %lld CVODE failures (%lld at the per-step limit), each stepped by the "
-                "explicit force",
+                "explicit force; %lld steps retaken in substeps at a touchdown or lift-off",
                 static_cast<long long>(g.touchdowns + g.late_touchdowns),
                 static_cast<long long>(g.liftoffs + g.late_liftoffs),
                 static_cast<long long>(g.max_solver_calls_in_a_step), static_cast<long long>(g.max_roots_in_a_step),
-                static_cast<long long>(g.cvode_failures), static_cast<long long>(g.call_limit_fallbacks));
+                static_cast<long long>(g.cvode_failures), static_cast<long long>(g.call_limit_fallbacks),
+                static_cast<long long>(retaken_steps));
   return line;
 }
 
 void SimulatorNode::printFallLine() const {
   std::printf("%s\n", fallLine(sim_.fallStats(), sim_.steps(), counters_.held_steps).c_str());
   // What bounds a step's cost: a real-time run whose step overran can be read from it.
-  if (model_.ground_model == GroundModel::Cvode) std::printf("%s\n", groundLine(sim_.groundStats()).c_str());
+  if (model_.ground_model == GroundModel::Cvode) std::printf("%s\n", groundLine(sim_.groundStats(), sim_.timing().retaken_steps).c_str());
   std::fflush(stdout);
 }
 

@@ -494,7 +494,7 @@ void SimWorld::softContactForce(int leg, double f[3]) const {
   for (int a = 0; a < 3; ++a) f[a] = soft_contact_[leg] ? feedback_[leg].f1[a] : 0.0;
 }
 
-LinkContacts SimWorld::addLinkContacts() {
+LinkContacts SimWorld::addLinkContacts(double h) {
   LinkContacts n;
   if (!plane_) return n;
   dContact c{};
@@ -506,8 +506,10 @@ LinkContacts SimWorld::addLinkContacts() {
   // 2 m up at 7 m/s; with mu 1 it crawls on its knees.
   c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
   c.surface.mu = model_.link_contact_mu;
-  c.surface.soft_erp = model_.link_contact_erp;
-  c.surface.soft_cfm = model_.link_contact_cfm_m_per_n_s;
+  const GroundParams& g = model_.config.ground;
+  const double hk = h * g.ky_n_per_m;
+  c.surface.soft_erp = hk / (hk + g.by_n_s_per_m);
+  c.surface.soft_cfm = 1.0 / (hk + g.by_n_s_per_m);
   for (int k = 0; k < static_cast<int>(link_geoms_.size()); ++k) {
     // dCollide's own first test, without its dispatch and the geom's pose
     // update: while walking no box is down (1 nm of slack, so that rounding

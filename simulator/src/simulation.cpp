@@ -57,6 +57,14 @@ void Simulation::loadMobility() {
 }
 
 void Simulation::groundStep(double h) {
+  const int64_t t0 = monotonicNs();
+  groundForce(h);
+  timing_.ground_ns += monotonicNs() - t0;
+  timing_.mobility_ns += mobility_ns_;
+  mobility_ns_ = 0;
+}
+
+void Simulation::groundForce(double h) {
   const GroundParams& g = model_.config.ground;
   switch (model_.ground_model) {
     case GroundModel::OdeSoftContact:
@@ -75,6 +83,9 @@ void Simulation::groundStep(double h) {
       // same foot velocities.
       loadMobility();
       ground_->integrate(problem_, h, contacts_, result_);
+      // ODE's step moves each foot by h v_end: the next step starts a foot
+      // in contact where the ground model ended it (GroundResult::height_offset_m).
+      for (int leg = 0; leg < kNumLegs; ++leg) contacts_[leg].height_offset_m = result_.height_offset_m[leg];
       break;
     }
   }
@@ -82,10 +93,62 @@ void Simulation::groundStep(double h) {
 
 void Simulation::step() {
   const double h = model_.physics_dt_s;
+  const double t = time();
+  const int n = model_.contact_event_substeps;
+  LinkContacts links;
+  if (n > 1 && model_.ground_model == GroundModel::Cvode) {
+    // The trial at h. Before ODE's step only the ground's side changes (the
+    // contacts, the result, the integrator's state and counters; the torques
+    // are recomputed), so a retake restores those and starts again from the
+    // same state: a run is as deterministic as without the trial.
+    retake_.contacts = contacts_;
+    retake_.result = result_;
+    ground_->saveState(retake_.ground);
+    const GroundStats& stats = ground_->stats();
+    const int64_t events = stats.touchdowns + stats.liftoffs;
+    jointTorques(t, h);
+    groundStep(h);
+    if (stats.touchdowns + stats.liftoffs == events) {
+      finishStep(h, links);
+    } else {
+      contacts_ = retake_.contacts;
+      result_ = retake_.result;
+      ground_->restore(retake_.ground);
+      ++timing_.retaken_steps;
+      const double hs = h / n;
+      std::array<double, 3 * kMaxFeet> impulse{};
+      for (int i = 0; i < n; ++i) {
+        jointTorques(t + i * hs, hs);
+        groundStep(hs);
+        LinkContacts sub;
+        finishStep(hs, sub);
+        for (int k = 0; k < 3 * kMaxFeet; ++k) impulse[k] += hs * result_.mean_force[k];
+        links.body = std::max(links.body, sub.body);
+        links.thigh = std::max(links.thigh, sub.thigh);
+        links.shank = std::max(links.shank, sub.shank);
+      }
+      // The step's ground force is its substeps' impulse over the step.
+      for (int k = 0; k < 3 * kMaxFeet; ++k) grf_[k] = impulse[k] / h;
+    }
+  } else {
+    jointTorques(t, h);
+    groundStep(h);
+    finishStep(h, links);
+  }
+  ++steps_;
+  ++timing_.steps;
+  link_contacts_ = links;
+  if (links.total() > 0) {
+    if (falls_.link_steps++ == 0) falls_.first_t_s = t;
+    if (links.body > 0 && falls_.body_steps++ == 0) falls_.body_first_t_s = t;
+    falls_.contact_points += links.total();
+  }
+}
+
+void Simulation::jointTorques(double t, double h) {
   const int64_t t0 = monotonicNs();
   std::array<double, kNumJoints> q, qd, qc, qdc;
   world_->jointState(q, qd);
-  const double t = time();
   const double limit = model_.torque_limit_n_m;
   const bool implicit_spring = model_.implicit_pd_spring && model_.ground_model != GroundModel::OdeSoftContact;
   // The command at the step's end for the implicit spring (backward Euler:
@@ -152,8 +215,12 @@ void Simulation::step() {
       }
     }
   }
+  timing_.control_ns += monotonicNs() - t0;
+}
+
+void Simulation::finishStep(double h, LinkContacts& links) {
+  const double limit = model_.torque_limit_n_m;
   const int64_t t1 = monotonicNs();
-  groundStep(h);
   if (model_.ground_model != GroundModel::OdeSoftContact) {
     // The PD's torque at the step's end, from the joint accelerations under
     // the ground force just found: tau = tau0 - pd_mass qdd.
@@ -169,17 +236,12 @@ void Simulation::step() {
   }
   world_->addJointTorques(tau_);
   const int64_t t2 = monotonicNs();
+  timing_.ground_ns += t2 - t1;
   // The body and the links on the ground are ODE contacts inside its step
   // (the feet are not: their force is above, Table 2.2).
-  link_contacts_ = world_->addLinkContacts();
-  if (link_contacts_.total() > 0) {
-    if (falls_.link_steps++ == 0) falls_.first_t_s = t;
-    if (link_contacts_.body > 0 && falls_.body_steps++ == 0) falls_.body_first_t_s = t;
-    falls_.contact_points += link_contacts_.total();
-  }
+  links = world_->addLinkContacts(h);
   world_->step(h);
   const int64_t t3 = monotonicNs();
-  ++steps_;
   falls_.body_lowest_z_m = std::min(falls_.body_lowest_z_m, world_->bodyLowestZ());
 
   if (model_.ground_model == GroundModel::OdeSoftContact) {
@@ -198,11 +260,6 @@ void Simulation::step() {
       loaded_[leg] = contacts_[leg].anchored;
     }
   }
-  ++timing_.steps;
-  timing_.control_ns += t1 - t0;
-  timing_.ground_ns += t2 - t1;
-  timing_.mobility_ns += mobility_ns_;
-  mobility_ns_ = 0;
   timing_.ode_ns += t3 - t2;
 }
 

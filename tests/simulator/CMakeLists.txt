@@ -93,6 +93,13 @@ target_include_directories(test_simulator_step_cost PRIVATE ${PROJECT_SOURCE_DIR
 target_link_libraries(test_simulator_step_cost PRIVATE hexapod_rollout GTest::gtest_main)
 gtest_discover_tests(test_simulator_step_cost PROPERTIES LABELS integration)
 
+# Every touchdown is a step: a physics step with a touchdown or lift-off is
+# retaken in substeps, so no foot lands twice in a cycle (docs/simulator.md "Contact events").
+add_executable(test_simulator_contact_events test_contact_events.cpp)
+target_include_directories(test_simulator_contact_events PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_simulator_contact_events PRIVATE hexapod_rollout GTest::gtest_main)
+gtest_discover_tests(test_simulator_contact_events PROPERTIES LABELS integration)
+
 # Leg failure in the simulator (issue 15, item 4): limp, locked, restored, no fall, checkpointed.
 add_executable(test_simulator_leg_failure test_leg_failure.cpp)
 target_link_libraries(test_simulator_leg_failure PRIVATE hexapod_sim_core GTest::gtest_main)

@@ -81,6 +81,54 @@ double dropError(double h) {
   return max_err / max_pen;
 }
 
+// The simulator's split: the ground model gives the end velocity, and the
+// rigid-body step moves the foot by h v_end (ODE's first-order update). The
+// foot-sized mass dropped from 5 cm lands at 1 m/s; over 1 s in steps of h,
+// the touchdowns the ground model counts, with or without the splitting's
+// offset carried from step to step (GroundResult::height_offset_m), and the
+// height it comes to rest at.
+struct SplitDrop {
+  int64_t touchdowns = 0;
+  double rest_height = 0;
+};
+
+SplitDrop dropAsTheSimulatorSplitsIt(double h, bool carry_offset) {
+  const GroundParams g = thesisGround();
+  GroundForceIntegrator integ(g, 1);
+  GroundProblem prob = pointMass(kFootMass);
+  prob.feet[0].p[2] = 0.05;
+  std::array<FootContact, kMaxFeet> contacts{};
+  GroundResult res;
+  const int n = static_cast<int>(std::lround(1.0 / h));
+  for (int step = 0; step < n; ++step) {
+    integ.integrate(prob, h, contacts, res);
+    for (int a = 0; a < 3; ++a) {
+      prob.feet[0].v[a] = res.end_state[0].v[a];
+      prob.feet[0].p[a] += h * prob.feet[0].v[a];
+    }
+    if (carry_offset) contacts[0].height_offset_m = res.height_offset_m[0];
+  }
+  return {integ.stats().touchdowns + integ.stats().late_touchdowns, prob.feet[0].p[2] + contacts[0].height_offset_m};
+}
+
+TEST(GroundForceSplitting, ALandingFootMovedByTheRigidBodysUpdateTouchesDownOnceWithTheOffsetCarried) {
+  const GroundParams g = thesisGround();
+  const DropClosedForm exact(kFootMass, g.ky_n_per_m, g.by_n_s_per_m, 0.05);
+  const double rest = exact.z(1.0);  // still creeping down: the slow mode by / ky is 0.7 s
+  for (double h : {0.005, 0.0025}) {
+    const SplitDrop carried = dropAsTheSimulatorSplitsIt(h, true);
+    const SplitDrop dropped = dropAsTheSimulatorSplitsIt(h, false);
+    std::printf("split drop at %.4g ms: %lld touchdowns with the offset carried (rest %.4g m), %lld without (rest "
+                "%.4g m); closed form %.4g m\n", 1e3 * h, static_cast<long long>(carried.touchdowns), carried.rest_height,
+                static_cast<long long>(dropped.touchdowns), dropped.rest_height, rest);
+    EXPECT_EQ(carried.touchdowns, 1) << h;
+    EXPECT_NEAR(carried.rest_height, rest, 0.02 * std::abs(rest)) << h;
+    // Built to fail: without the offset the foot is left above the ground it
+    // landed in, released, and lands again.
+    EXPECT_GT(dropped.touchdowns, 1) << h;
+  }
+}
+
 TEST(GroundForceDrop, MatchesClosedFormDampedSpringWithin1PercentOver1sAt1ms) {
   const double ratio = dropError(1e-3);
   // Error relative to the largest penetration (mm), far stricter than the drop height.

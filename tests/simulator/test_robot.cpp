@@ -354,6 +354,10 @@ TEST(JointControl, ImplicitSpringIsStableWhereTheExplicitOneIsNot) {
   Config cfg = defaultConfig();
   cfg.joint_control.hip_kp_n_m_per_rad = cfg.joint_control.knee_kp_n_m_per_rad = 3000.0;
   cfg.joint_control.torque_limit_n_m = 1e6;
+  // At the step h throughout: substeps at a foot's touchdown or lift-off
+  // (simulator.contact_event_step_s) would take the explicit spring below its
+  // limit there.
+  cfg.simulator.contact_event_step_s = cfg.simulator.physics_dt_s;
   SimModel model = SimModel::fromConfig(cfg);
   const StepResponse expl = hipStepResponse(model, 1.0);
   model.implicit_pd_spring = true;

@@ -46,7 +46,11 @@ TEST_P(StepCost, TheWorstStepTakesFewRootsAndNoFallback) {
   const RolloutResult result = rollout(shippedConfig(), shippedLibrary(), options);
   ASSERT_TRUE(result.completed) << result.stopped;
   const GroundStats& g = result.ground;
-  EXPECT_GT(g.touchdowns + g.late_touchdowns, 100) << "the robot walked";
+  // The robot walked: each leg touched down at least once a cycle after the
+  // first two (the start and the blend from the config's gait).
+  EXPECT_GE(g.touchdowns + g.late_touchdowns,
+            kNumLegs * static_cast<int64_t>(options.duration_s / shippedConfig().gait.period_s - 2))
+      << "the robot walked";
   EXPECT_LE(g.max_roots_in_a_step, kMaxRootsPerStep);
   EXPECT_LE(g.max_solver_calls_in_a_step, kMaxSolverCallsPerStep);
   EXPECT_EQ(g.call_limit_fallbacks, 0);

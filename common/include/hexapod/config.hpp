@@ -92,6 +92,9 @@ struct JointControlParams {
 
 struct SimulatorParams {
   double physics_dt_s = 0;           // physics step
+  // A physics step in which a foot touches down or lifts off is taken again
+  // in equal substeps no longer than this (Simulation::step).
+  double contact_event_step_s = 0;
   int state_publish_every = 1;       // publish HEXAPOD_STATE every N control periods
   double target_timeout_s = 0;       // targets older than this: hold the last one
   double hold_before_ramp_s = 0;     // then hold this long before ramping to stand

@@ -37,6 +37,12 @@ constexpr int kMaxFeet = kNumLegs;
 struct FootContact {
   bool anchored = false;   // between touchdown and lift-off
   double anchor[2] = {0, 0};  // m, touchdown point (x, y), world
+  // The foot's height in the ground model minus the one the caller hands in:
+  // a step starts the foot at problem.feet' height plus this. The simulator
+  // sets it from GroundResult::height_offset_m after each step; 0 (a caller
+  // that hands back the ground model's own end state) leaves the heights as
+  // given. Cleared when a crossing is caught at a step's start. m.
+  double height_offset_m = 0;
 };
 
 struct FootPointState {
@@ -98,6 +104,16 @@ struct GroundResult {
   std::array<double, 3 * kMaxFeet> mean_force{};  // N, impulse-averaged over the step
   std::array<double, 3 * kMaxFeet> end_force{};   // N, at the end of the step
   std::array<FootPointState, kMaxFeet> end_state{};  // the sub-model's foot states at the step's end
+  // The splitting's position error per foot, for a caller whose rigid-body
+  // step moves each foot by h v_end (ODE's first-order update, with the end
+  // velocity the two share): the end height minus (start height + h vz_end),
+  // where the ground model integrates the velocity itself. At a landing ODE
+  // would leave the foot up to h dv / 2 above the ground the model had it in,
+  // and at a lift-off below. Set for an anchored foot and for one that lifted
+  // off in the step, else 0; summed over a stance (it carries over in
+  // FootContact::height_offset_m) it stays within h / 2 of the foot's change
+  // of velocity. m.
+  std::array<double, kMaxFeet> height_offset_m{};
 };
 
 // CVODE's vector arithmetic: the project's kernels (nvector_kernels.hpp, the
@@ -152,6 +168,10 @@ class GroundForceIntegrator {
   bool storeImpulseAndEndState(Solver& sv, double h, GroundResult& result);
   // Coulomb re-anchoring of slipping feet, and each active foot's end force.
   void reanchorSlipsAndSetEndForces(std::array<FootContact, kMaxFeet>& contacts, GroundResult& result);
+  // result.height_offset_m (0 where the ground model did not integrate the
+  // foot, or failed).
+  void setHeightOffsets(const GroundProblem& problem, double h, int n, bool integrated,
+                        const std::array<FootContact, kMaxFeet>& contacts, GroundResult& result) const;
 
   GroundParams params_;
   int num_feet_;

@@ -76,6 +76,7 @@ struct RolloutResult {
   std::string stopped;        // why not, when not
   FallStats falls;
   int64_t physics_steps = 0;
+  int64_t retaken_steps = 0;  // physics steps retaken in substeps for a touchdown or lift-off (StepTiming)
   GroundStats ground;  // the stiff ground integrator's counters (this process's part of the run)
   bool checkpointed = false;  // stopped at options.checkpoint_at: `checkpoint` holds the run
   RolloutCheckpoint checkpoint;

@@ -17,6 +17,9 @@ struct SimModel {
   double physics_dt_s = 0;        // s
   double control_period_s = 0;    // s, 1 / controller.rate_hz
   int steps_per_control = 0;      // round(control period / physics step)
+  // Substeps of a step with a touchdown or lift-off: ceil(physics step /
+  // simulator.contact_event_step_s), 1 where that is no shorter than the step.
+  int contact_event_substeps = 1;
   double gravity_m_per_s2 = 0;
   // Gravity in the frame the simulator works in, m/s^2: (0, 0, -g) on flat
   // ground; on a slope the slope's own frame (its surface the plane z = 0), in
@@ -45,9 +48,8 @@ struct SimModel {
   // The body and the leg links against the ground plane (ground.link_collision;
   // docs/simulator.md "Falls"). Each contact point is a spring-damper of the
   // ground's ky, by (Table 2.2), as ODE's soft contact: ERP = h ky / (h ky + by),
-  // CFM = 1 / (h ky + by).
+  // CFM = 1 / (h ky + by) for the step h it is made for (SimWorld::addLinkContacts).
   bool link_collision = true;
-  double link_contact_erp = 0, link_contact_cfm_m_per_n_s = 0;
   double link_contact_mu = 1;     // Coulomb: ground.mu, or 1 where that is 0 (unbounded for the feet)
   // The shank's collision box stops this far short of the foot, so that a foot
   // in the ground is carried by the ground force of section 2.2 alone and never

@@ -70,9 +70,10 @@ struct NodeCounters {
 // with "none" for a time that never came.
 std::string fallLine(const FallStats& falls, int64_t steps, int64_t held_steps);
 // The stiff ground integrator's end-of-run line: touchdowns, lift-offs, the
-// worst physics step's CVODE steps and roots (what bounds a step's cost), and
-// its failures (each such step used the explicit force).
-std::string groundLine(const GroundStats& ground);
+// worst physics step's CVODE steps and roots (what bounds a step's cost), its
+// failures (each such step used the explicit force), and the steps retaken in
+// substeps for a touchdown or lift-off in them.
+std::string groundLine(const GroundStats& ground, int64_t retaken_steps);
 
 class SimulatorNode {
  public:

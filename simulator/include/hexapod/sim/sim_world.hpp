@@ -87,12 +87,13 @@ class SimWorld {
 
   // The body, the thighs and the shanks against the ground plane z = 0
   // (model.link_collision): dCollide of each link's box with the plane, in a
-  // fixed order, into soft contact joints for the next step(), with the
-  // ground's ky and by per contact point (SimModel::link_contact_erp, _cfm) and
-  // Coulomb friction (SimModel::link_contact_mu). The shank's box stops
+  // fixed order, into soft contact joints for the next step(h), with the
+  // ground's ky and by per contact point (ERP and CFM for the step h,
+  // SimModel::link_collision) and Coulomb friction
+  // (SimModel::link_contact_mu). The shank's box stops
   // SimModel::shank_contact_margin_m short of the foot. Does nothing when the
   // model has no link collision.
-  LinkContacts addLinkContacts();
+  LinkContacts addLinkContacts(double h);
   // The lowest point of the body box, world z, m.
   double bodyLowestZ() const;
   // The lowest point of a link's collision box, world z, m: 0 the body, 1 + leg

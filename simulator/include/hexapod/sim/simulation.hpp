@@ -24,6 +24,9 @@ struct StepTiming {
   int64_t ground_ns = 0;    // mobility + CVODE ground force
   int64_t mobility_ns = 0;  // of which: the feet's mobility and free acceleration (mass matrix, LLT)
   int64_t control_ns = 0;   // interpolation + PD
+  // Steps taken again in substeps for a touchdown or lift-off in them
+  // (SimModel::contact_event_substeps; their trial's time is in the sums above).
+  int64_t retaken_steps = 0;
 };
 
 // Whether the robot fell: the steps in which the body or a leg link touched
@@ -95,7 +98,10 @@ class Simulation {
   void setLegFailure(int leg, LegFailure failure);
   LegFailure legFailure(int leg) const { return leg_failure_[leg]; }
 
-  void step();                 // one physics step
+  // One physics step. One in which a foot touches down or lifts off is taken
+  // again from its start in SimModel::contact_event_substeps substeps
+  // (docs/simulator.md "Contact events").
+  void step();
   void advance(int steps);     // several
 
   void commanded(std::array<double, kNumJoints>& q, std::array<double, kNumJoints>& qd) const;
@@ -125,7 +131,12 @@ class Simulation {
  private:
   void segmentsTo(Interpolation kind, double duration, const std::array<double, kNumJoints>& q,
                   const std::array<double, kNumJoints>& qd);
-  void groundStep(double h);
+  // A step (or substep) h from t: the PD torques (tau_, pd_mass_), the ground
+  // force (result_, contacts_), then the forces on the bodies and ODE's step.
+  void jointTorques(double t, double h);
+  void groundStep(double h);   // groundForce, timed
+  void groundForce(double h);
+  void finishStep(double h, LinkContacts& links);
   // problem_'s feet and their mobility under tau_ and pd_mass_ (SimWorld::footMobility).
   void loadMobility();
 
@@ -150,6 +161,12 @@ class Simulation {
   std::array<LegFailure, kNumLegs> leg_failure_{};
   std::array<double, kNumJoints> locked_q_{};  // a locked leg's joints' angles when it locked
   int64_t mobility_ns_ = 0;  // this step's, set by groundStep
+  // What a step's trial changes before ODE's step, kept to retake it in substeps.
+  struct Retake {
+    std::array<FootContact, kMaxFeet> contacts{};
+    GroundResult result;
+    GroundIntegratorState ground;
+  } retake_;
 };
 
 }  // namespace hexapod::sim
