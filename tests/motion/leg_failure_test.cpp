@@ -112,6 +112,37 @@ TEST(LegFailure, TheControllerBlendsToTheFiveLegGaitAndBack) {
   EXPECT_EQ(c.state().current.forcing_weight[static_cast<int>(Gait::Tripod)], 1.0);
 }
 
+// The heading hold is the five legs': restoring the leg returns to the
+// commanded state, no steering (with it on, the restored tripod's middle leg
+// touched down 11.5 deg late against 7.6 deg for a tripod never failed,
+// tests/python/test_leg_failure.py). A steering the user commanded stays.
+TEST(LegFailure, RestoringTheLegStopsTheHeadingHoldTheFailureStarted) {
+  LocomotionController c(defaultConfig(), defaultLibrary());
+  stepFor(c, 1.0);
+  ASSERT_TRUE(c.setLegFailure(1, LegFailure::Limp));
+  ASSERT_EQ(c.steering().mode, SteeringMode::TurnRate);
+  stepFor(c, 1.0);
+  ASSERT_TRUE(c.setLegFailure(1, LegFailure::None));
+  EXPECT_EQ(c.steering().mode, SteeringMode::Off);
+  EXPECT_EQ(c.state().steering_held_for_failure, false);
+
+  // Commanded while the leg is out: the user's, kept after the restore.
+  ASSERT_TRUE(c.setLegFailure(4, LegFailure::Locked));
+  ASSERT_TRUE(c.setTurnRate(0.05));
+  stepFor(c, 1.0);
+  ASSERT_TRUE(c.setLegFailure(4, LegFailure::None));
+  EXPECT_EQ(c.steering().mode, SteeringMode::TurnRate);
+  EXPECT_EQ(c.steering().turn_rate_rad_s, 0.05);
+
+  // Commanded before the failure: the failure starts no hold, the restore stops nothing.
+  c.stopSteering();
+  ASSERT_TRUE(c.setHeading(0.3));
+  ASSERT_TRUE(c.setLegFailure(2, LegFailure::Limp));
+  EXPECT_EQ(c.steering().mode, SteeringMode::Heading);
+  ASSERT_TRUE(c.setLegFailure(2, LegFailure::None));
+  EXPECT_EQ(c.steering().mode, SteeringMode::Heading);
+}
+
 TEST(LegFailure, AGaitRequestedOnFiveLegsIsTheOneReturnedTo) {
   LocomotionController c(defaultConfig(), defaultLibrary());
   ASSERT_TRUE(c.setLegFailure(4, LegFailure::Locked));

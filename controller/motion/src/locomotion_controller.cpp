@@ -154,12 +154,14 @@ bool LocomotionController::setLegFailure(int leg, LegFailure failure) {
   if (failure == LegFailure::None) {
     if (s_.failed_leg != leg) return true;
     s_.failed_leg = -1;
+    // Back to the commanded state: the heading hold was the five legs' (docs/leg-failure.md).
+    if (s_.steering_held_for_failure) stopSteering();
   } else {
     if (s_.failed_leg >= 0 && s_.failed_leg != leg) return false;
     if (!trained_[static_cast<int>(Gait::Wave)]) return false;
     if (s_.failed_leg == leg && s_.leg_failure == failure) return true;  // a repeat (the node hears its own)
     s_.failed_leg = leg;
-    if (s_.steering.mode == SteeringMode::Off) commandTurnRate(0.0, s_.steering);
+    if (s_.steering.mode == SteeringMode::Off) s_.steering_held_for_failure = commandTurnRate(0.0, s_.steering);
   }
   s_.leg_failure = failure;
   GaitBlend target = s_.to;

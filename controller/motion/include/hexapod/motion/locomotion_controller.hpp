@@ -63,6 +63,9 @@ struct LocomotionState {
   SteeringState steering;  // steering.hpp: Off unless a turn rate or heading is commanded
   int failed_leg = -1;     // 0-based, walking the five-leg gait; -1: all six work
   LegFailure leg_failure = LegFailure::None;
+  // The heading hold that a leg failure started, and nothing has commanded
+  // the steering since: restoring the leg stops it.
+  bool steering_held_for_failure = false;
 };
 
 class LocomotionController {
@@ -116,16 +119,20 @@ class LocomotionController {
   // max_turn_rate_rad_s), or stop steering (equal strides again). Both read
   // the heading from the sensed body_quat. False, and nothing changed, for a
   // non-finite value.
-  bool setTurnRate(double rate_rad_s) { return commandTurnRate(rate_rad_s, s_.steering); }
-  bool setHeading(double heading_rad) { return commandHeading(heading_rad, s_.steering); }
-  void stopSteering() { motion::stopSteering(s_.steering); }
+  bool setTurnRate(double rate_rad_s) { return steeringCommanded(commandTurnRate(rate_rad_s, s_.steering)); }
+  bool setHeading(double heading_rad) { return steeringCommanded(commandHeading(heading_rad, s_.steering)); }
+  void stopSteering() {
+    motion::stopSteering(s_.steering);
+    s_.steering_held_for_failure = false;
+  }
   const SteeringState& steering() const { return s_.steering; }
   // A leg out of service (issue 15, item 4; docs/leg-failure.md): `failure`
   // Limp or Locked blends, over gait.transition_s, to the five-leg gait of
   // fiveLegPhaseOffsets (the wave's forcing and duty factor, the current
   // period and amplitude) and, if nothing steers, holds the heading it has
   // then (a turn rate of 0), since five legs push unevenly; None on the failed
-  // leg blends back to the commanded gait (the steering stays as it is). A
+  // leg blends back to the commanded gait and stops that heading hold, unless
+  // the steering was commanded meanwhile (then it stays as it is). A
   // gait requested meanwhile is the one returned to. False, and nothing
   // changed, for a leg outside 0-5, a second leg while one is out, or a
   // library without the wave; restoring a leg that works, or repeating the
@@ -149,6 +156,11 @@ class LocomotionController {
 
  private:
   GaitBlend blendAt(double weight) const;
+  // A steering command accepted: it is the user's now, not the failure's.
+  bool steeringCommanded(bool accepted) {
+    if (accepted) s_.steering_held_for_failure = false;
+    return accepted;
+  }
   // `target` with the offsets, forcing and duty factor of the walking gait
   // `gait`, or of the five-leg gait while a leg is out.
   void setWalkingShape(Gait gait, GaitBlend& target) const;
