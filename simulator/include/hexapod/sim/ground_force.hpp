@@ -69,10 +69,13 @@ struct GroundStats {
   int64_t rhs_evals = 0;      // right-hand side evaluations, summed
   int64_t lu_setups = 0;      // LU factorisations of the Newton matrix (its 3n x 3n Schur complement)
   int64_t reinits = 0;        // CVodeReInit calls (a step's start, a touchdown or lift-off)
-  // The worst physics step: what bounds one step's cost (the real-time
-  // simulator must finish each step within its period).
-  int64_t max_solver_calls_in_a_step = 0;  // CVode calls (one internal step each) in one physics step
-  int64_t max_roots_in_a_step = 0;         // root returns (touchdowns and lift-offs) in one physics step
+  // The worst call of integrate(): what bounds one step's cost (the real-time
+  // simulator must finish each step within its period). A call is a physics
+  // step, or its trial or one of its substeps where Simulation::step retakes
+  // it at a touchdown or lift-off (then the step costs its trial and its
+  // substeps together).
+  int64_t max_solver_calls_in_a_step = 0;  // CVode calls (one internal step each) in one call
+  int64_t max_roots_in_a_step = 0;         // root returns (touchdowns and lift-offs) in one call
   int64_t call_limit_fallbacks = 0;        // steps that reached kMaxCvodeCallsPerStep (counted in cvode_failures too)
 };
 
