@@ -79,7 +79,7 @@ gait:                        # section 4.2, Table 4.1
     touchdown_ramp_cycle_fraction: 0.15 # descent from B to the surface
     landing_speed_m_per_s: 0.1          # through the surface at touchdown (at period_s)
     full_lift_swing_fraction: 0.25      # a shorter swing lifts B (1 - beta) / this (wave: 2/3 B)
-    early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 1.7-2.0 mm)
+    early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 0.5-2.0 mm, docs/tuning.md)
     early_stance_dip_cycle_fraction: 0.2
   initial_gait: tripod
 

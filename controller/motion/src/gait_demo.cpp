@@ -51,8 +51,9 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   // The early-stance dip: in the wave a hind leg lands as the opposite front
   // leg lifts off; the body rocks about the other diagonal and lifts the hind
   // hip ~3 mm, so the just-landed hind foot bounced off and landed again
-  // ~26 deg late. 1.7-2.0 mm over 0.2 cycle keeps it down (1.5 does not, 2.2
-  // makes the front feet bounce; docs/tuning.md).
+  // ~26 deg late. 0.5-2.0 mm over 0.2 cycle keeps it down at the shipped
+  // config (0.3 does not, 2.25 makes the front feet bounce; docs/tuning.md;
+  // 1.7-2.0 mm before the simulator's contact-event fix).
   p.landing_dip_m = shape.early_stance_dip_m[g];
   p.landing_dip_rad = kTwoPi * shape.early_stance_dip_cycle_fraction;
   if (p.profile == StanceProfile::ConstantSpeed && p.swing_height_b_m > 0.0) {
