@@ -25,11 +25,20 @@ CubicSegment makeSegment(Interpolation kind, double t0, double T, double q0, dou
 
 void evaluate(const CubicSegment& seg, double t, double& q, double& qd) {
   double s = std::max(0.0, t - seg.t0);
-  // Up to the end (within rounding of the time base) the cubic; after it, a hold.
+  // Up to the end (within rounding of the time base) the cubic; for one more
+  // duration its end velocity carried on; then a hold there.
   if (s > seg.duration + 1e-9) {
-    s = seg.duration;
-    q = seg.c[0] + s * (seg.c[1] + s * (seg.c[2] + s * seg.c[3]));
-    qd = 0;
+    const double T = seg.duration;
+    const double q_end = seg.c[0] + T * (seg.c[1] + T * (seg.c[2] + T * seg.c[3]));
+    const double qd_end = seg.c[1] + T * (2 * seg.c[2] + 3 * T * seg.c[3]);
+    const double late = s - T;
+    if (late <= T) {
+      q = q_end + late * qd_end;
+      qd = qd_end;
+    } else {
+      q = q_end + T * qd_end;
+      qd = 0;
+    }
     return;
   }
   s = std::min(s, seg.duration);

@@ -86,12 +86,31 @@ TEST(Interpolation, HermiteReproducesACubicExactly) {
   }
 }
 
-TEST(Interpolation, AfterTheEndTheCommandHolds) {
+// A late target: for one more period the joint goes on at the segment's end
+// velocity (no stop), then it holds where that took it.
+TEST(Interpolation, AfterTheEndTheCommandGoesOnAtItsEndVelocityForOnePeriodThenHolds) {
   const CubicSegment s = makeSegment(Interpolation::Hermite, 0.0, T, 0.0, 0.0, 0.5, 3.0);
   double q, qd;
+  evaluate(s, 1.5 * T, q, qd);
+  EXPECT_NEAR(q, 0.5 + 3.0 * 0.5 * T, 1e-12);
+  EXPECT_NEAR(qd, 3.0, 1e-12);
   evaluate(s, 2 * T, q, qd);
-  EXPECT_NEAR(q, 0.5, 1e-12);
+  EXPECT_NEAR(q, 0.5 + 3.0 * T, 1e-12);
+  EXPECT_NEAR(qd, 3.0, 1e-12);
+  evaluate(s, 3 * T, q, qd);
+  EXPECT_NEAR(q, 0.5 + 3.0 * T, 1e-12);
   EXPECT_EQ(qd, 0.0);
+  // Continuous at the end: the cubic's last value and velocity.
+  double q_end, qd_end;
+  evaluate(s, T, q_end, qd_end);
+  evaluate(s, T + 1e-6, q, qd);
+  EXPECT_NEAR(q, q_end, 1e-5);
+  EXPECT_NEAR(qd, qd_end, 1e-9);
+  // A zero-velocity cubic ends at rest (to rounding), so it stays where it ended.
+  const CubicSegment z = makeSegment(Interpolation::ZeroVelocityCubic, 0.0, T, 0.0, 0.0, 0.5, 3.0);
+  evaluate(z, 1.5 * T, q, qd);
+  EXPECT_NEAR(q, 0.5, 1e-12);
+  EXPECT_NEAR(qd, 0.0, 1e-9);
 }
 
 TEST(PdLaw, TorqueIsClampedAtTheLimit) {

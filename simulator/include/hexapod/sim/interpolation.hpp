@@ -7,7 +7,10 @@
 //                      resets the velocity to zero (continuous position only, C0);
 //   Hermite            starts from the commanded velocity and ends at the
 //                      target's qd (continuous position and velocity, C1).
-// After its end a segment holds its end position with zero velocity.
+// After its end a segment goes on at its end velocity for one more duration
+// (a target late by up to a period, as in real time when it arrives just
+// after the physics step it usually makes, continues the motion instead of
+// stopping the joint), then holds that position with zero velocity.
 #pragma once
 
 #include "hexapod/config.hpp"
@@ -23,7 +26,7 @@ struct CubicSegment {
 CubicSegment makeSegment(Interpolation kind, double t0, double duration, double q0, double v0,
                          double q1, double v1);
 
-// Position and velocity at t (t before t0 evaluates at t0; after the end, holds).
+// Position and velocity at t (t before t0 evaluates at t0; after the end, as above).
 void evaluate(const CubicSegment& seg, double t, double& q, double& qd);
 
 // A constant hold at q.
