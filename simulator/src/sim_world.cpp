@@ -47,6 +47,13 @@ struct SimWorld::Dynamics {
 
 namespace {
 
+// A contact point as the spring-damper ky, by over a step h (ODE's soft
+// contact): ERP = h ky / (h ky + by), CFM = 1 / (h ky + by).
+void setSpringDamper(dSurfaceParameters& surface, double ky, double by, double h) {
+  surface.soft_erp = h * ky / (h * ky + by);
+  surface.soft_cfm = 1.0 / (h * ky + by);
+}
+
 // S = L L^T in place (lower triangle), S symmetric positive definite.
 void choleskyInPlace(double A[6][6]) {
   for (int j = 0; j < 6; ++j) {
@@ -261,8 +268,7 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
     dContact c{};
     c.surface.mode = dContactSoftERP | dContactSoftCFM;
     c.surface.mu = dInfinity;
-    c.surface.soft_erp = h * ky / (h * ky + by);
-    c.surface.soft_cfm = 1.0 / (h * ky + by);
+    setSpringDamper(c.surface, ky, by, h);
     c.geom.pos[0] = s.p[0];
     c.geom.pos[1] = s.p[1];
     c.geom.pos[2] = s.p[2];
@@ -506,10 +512,7 @@ LinkContacts SimWorld::addLinkContacts(double h) {
   // 2 m up at 7 m/s; with mu 1 it crawls on its knees.
   c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
   c.surface.mu = model_.link_contact_mu;
-  const GroundParams& g = model_.config.ground;
-  const double hk = h * g.ky_n_per_m;
-  c.surface.soft_erp = hk / (hk + g.by_n_s_per_m);
-  c.surface.soft_cfm = 1.0 / (hk + g.by_n_s_per_m);
+  setSpringDamper(c.surface, model_.config.ground.ky_n_per_m, model_.config.ground.by_n_s_per_m, h);
   for (int k = 0; k < static_cast<int>(link_geoms_.size()); ++k) {
     // dCollide's own first test, without its dispatch and the geom's pose
     // update: while walking no box is down (1 nm of slack, so that rounding
