@@ -96,44 +96,42 @@ void Simulation::step() {
   const double t = time();
   const int n = model_.contact_event_substeps;
   LinkContacts links;
-  if (n > 1 && model_.ground_model == GroundModel::Cvode) {
-    // The trial at h. Before ODE's step only the ground's side changes (the
-    // contacts, the result, the integrator's state and counters; the torques
-    // are recomputed), so a retake restores those and starts again from the
-    // same state: a run is as deterministic as without the trial.
+  // A step with a touchdown or lift-off may be retaken. Before ODE's step only
+  // the ground's side changes (the contacts, the result, the integrator's
+  // state and counters; the torques are recomputed), so a retake restores
+  // those and starts again from the same state: a run is as deterministic as
+  // without the trial.
+  const bool may_retake = n > 1 && model_.ground_model == GroundModel::Cvode;
+  const GroundStats& stats = ground_->stats();
+  const int64_t events = stats.touchdowns + stats.liftoffs;
+  if (may_retake) {
     retake_.contacts = contacts_;
     retake_.result = result_;
     ground_->saveState(retake_.ground);
-    const GroundStats& stats = ground_->stats();
-    const int64_t events = stats.touchdowns + stats.liftoffs;
-    jointTorques(t, h);
-    groundStep(h);
-    if (stats.touchdowns + stats.liftoffs == events) {
-      finishStep(h, links);
-    } else {
-      contacts_ = retake_.contacts;
-      result_ = retake_.result;
-      ground_->restore(retake_.ground);
-      ++timing_.retaken_steps;
-      const double hs = h / n;
-      std::array<double, 3 * kMaxFeet> impulse{};
-      for (int i = 0; i < n; ++i) {
-        jointTorques(t + i * hs, hs);
-        groundStep(hs);
-        LinkContacts sub;
-        finishStep(hs, sub);
-        for (int k = 0; k < 3 * kMaxFeet; ++k) impulse[k] += hs * result_.mean_force[k];
-        links.body = std::max(links.body, sub.body);
-        links.thigh = std::max(links.thigh, sub.thigh);
-        links.shank = std::max(links.shank, sub.shank);
-      }
-      // The step's ground force is its substeps' impulse over the step.
-      for (int k = 0; k < 3 * kMaxFeet; ++k) grf_[k] = impulse[k] / h;
-    }
-  } else {
-    jointTorques(t, h);
-    groundStep(h);
+  }
+  jointTorques(t, h);
+  groundStep(h);
+  if (!may_retake || stats.touchdowns + stats.liftoffs == events) {
     finishStep(h, links);
+  } else {
+    contacts_ = retake_.contacts;
+    result_ = retake_.result;
+    ground_->restore(retake_.ground);
+    ++timing_.retaken_steps;
+    const double hs = h / n;
+    std::array<double, 3 * kMaxFeet> impulse{};
+    for (int i = 0; i < n; ++i) {
+      jointTorques(t + i * hs, hs);
+      groundStep(hs);
+      LinkContacts sub;
+      finishStep(hs, sub);
+      for (int k = 0; k < 3 * kMaxFeet; ++k) impulse[k] += hs * result_.mean_force[k];
+      links.body = std::max(links.body, sub.body);
+      links.thigh = std::max(links.thigh, sub.thigh);
+      links.shank = std::max(links.shank, sub.shank);
+    }
+    // The step's ground force is its substeps' impulse over the step.
+    for (int k = 0; k < 3 * kMaxFeet; ++k) grf_[k] = impulse[k] / h;
   }
   ++steps_;
   ++timing_.steps;
