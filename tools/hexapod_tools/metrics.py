@@ -339,54 +339,46 @@ def touchdown_times(data, t0=None, t1=None, debounce_s=DEBOUNCE_S):
     with t0 <= t <= t1 (default: the whole log), debounced (runs shorter than debounce_s flipped,
     debounce()). The gait metrics no longer debounce (they count every touchdown and take each
     step's from step_touchdowns); this stays for callers that want the debounced edges."""
-    st = data.state
-    t_all = np.asarray(st.t, dtype=float)
-    if t_all.size < 2:
-        return [np.zeros(0) for _ in range(6)]
-    lo = t_all[0] if t0 is None else t0
-    hi = t_all[-1] if t1 is None else t1
-    mask = _in_window(t_all, lo, hi, True)
+    t_all, mask = _state_window(data, t0, t1)
     t = t_all[mask]
     if t.size < 2:
         return [np.zeros(0) for _ in range(6)]
     dt = float(np.median(np.diff(t)))
-    raw = np.asarray(st.contact, dtype=bool)[mask]
+    raw = np.asarray(data.state.contact, dtype=bool)[mask]
     return [contact_edges(debounce(raw[:, leg], dt, debounce_s), t)[0] for leg in range(6)]
+
+
+def _state_window(data, t0=None, t1=None):
+    """(every state's t, the mask of those with t0 <= t <= t1; default: the whole log)."""
+    t_all = np.asarray(data.state.t, dtype=float)
+    if t_all.size == 0:
+        return t_all, np.zeros(0, bool)
+    lo = t_all[0] if t0 is None else t0
+    hi = t_all[-1] if t1 is None else t1
+    return t_all, _in_window(t_all, lo, hi, True)
 
 
 def contact_window(data, t0=None, t1=None):
     """(t, contact (n, 6) bool) of the states with t0 <= t <= t1 (default: the whole log)."""
-    st = data.state
-    t_all = np.asarray(st.t, dtype=float)
+    t_all, mask = _state_window(data, t0, t1)
     if t_all.size == 0:
         return t_all, np.zeros((0, 6), bool)
-    lo = t_all[0] if t0 is None else t0
-    hi = t_all[-1] if t1 is None else t1
-    mask = _in_window(t_all, lo, hi, True)
-    return t_all[mask], np.asarray(st.contact, dtype=bool)[mask]
+    return t_all[mask], np.asarray(data.state.contact, dtype=bool)[mask]
 
 
 def step_touchdown_times(data, period_s, t0=None, t1=None, chatter_s=CHATTER_S):
     """Per leg (0..5), the touchdown that begins each step in the window, as the gait metrics
     take them for the lags (contact_metrics, step_touchdowns). period_s: the cycle period used
     only when the log has no CPG messages."""
-    t, contact = contact_window(data, t0, t1)
+    t_all, mask = _state_window(data, t0, t1)
+    t = t_all[mask]
     if t.size < 2:
         return [np.zeros(0) for _ in range(6)]
-    legs = contact_metrics(data, t, contact, period_s, chatter_s, foot_heights(data, t0, t1))
+    contact = np.asarray(data.state.contact, dtype=bool)[mask]
+    # foot_pos z: the height above the ground plane in the states' frame (a slope's too).
+    heights = np.asarray(data.state.foot_pos, dtype=float)[mask][:, :, 2]
+    legs = contact_metrics(data, t, contact, period_s, chatter_s, heights)
     return [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
-
-
-def foot_heights(data, t0=None, t1=None):
-    """(n, 6) the feet's heights in the states with t0 <= t <= t1, as contact_window takes them:
-    foot_pos z, the height above the ground plane in the states' frame (a slope's too)."""
-    st = data.state
-    t_all = np.asarray(st.t, dtype=float)
-    if t_all.size == 0:
-        return np.zeros((0, 6))
-    lo = t_all[0] if t0 is None else t0
-    hi = t_all[-1] if t1 is None else t1
-    return np.asarray(st.foot_pos, dtype=float)[_in_window(t_all, lo, hi, True)][:, :, 2]
 
 
 def cpg_lags_deg(phase):
