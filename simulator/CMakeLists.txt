@@ -9,7 +9,8 @@ add_library(hexapod_sim_core
   src/nvector_kernels.cpp
   src/sim_model.cpp
   src/sim_world.cpp
-  src/simulation.cpp)
+  src/simulation.cpp
+  src/terrain.cpp)
 target_include_directories(hexapod_sim_core PUBLIC include)
 target_link_libraries(hexapod_sim_core
   PUBLIC hexapod_common PkgConfig::ODE Eigen3::Eigen

@@ -246,7 +246,11 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
   }
   {
     Section s = top.child("terrain");
-    c.terrain.kind = s.choice("kind", {"flat", "slope"}) == "slope" ? TerrainKind::Slope : TerrainKind::Flat;
+    const std::string kind = s.choice("kind", {"flat", "slope", "steps", "heightfield"});
+    c.terrain.kind = kind == "slope"         ? TerrainKind::Slope
+                     : kind == "steps"       ? TerrainKind::Steps
+                     : kind == "heightfield" ? TerrainKind::Heightfield
+                                             : TerrainKind::Flat;
     // Steeper than 45 degrees the robot cannot stand on a Table 2.2 ground
     // (its tangential spring would carry more than its normal one).
     c.terrain.slope_pitch_deg = s.number("slope_pitch_deg", -45.0, 45.0);
@@ -254,6 +258,21 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     if (c.terrain.kind == TerrainKind::Flat && (c.terrain.slope_pitch_deg != 0 || c.terrain.slope_roll_deg != 0)) {
       s.fail("terrain.slope_pitch_deg and terrain.slope_roll_deg", "0 with kind flat (kind: slope tilts the ground)");
     }
+    c.terrain.steps_pattern = s.choice("steps_pattern", {"stairs", "blocks"}) == "stairs" ? StepsPattern::Stairs
+                                                                                           : StepsPattern::Blocks;
+    // A riser higher than the swing's lift (0.05 m shipped) is a wall.
+    c.terrain.steps_height_m = s.number("steps_height_m", -0.2, 0.2);
+    c.terrain.steps_first_m = s.number("steps_first_m", -100.0, 100.0);
+    c.terrain.steps_spacing_m = s.number("steps_spacing_m", 0.0, 100.0, true);
+    c.terrain.steps_count = s.integer("steps_count", 0, 1000);
+    c.terrain.steps_edge_m = s.number("steps_edge_m", 0.0, 0.5, true);
+    if (c.terrain.steps_edge_m >= c.terrain.steps_spacing_m) {
+      s.fail("terrain.steps_edge_m", "shorter than terrain.steps_spacing_m (each riser ends before the next edge)");
+    }
+    c.terrain.heightfield_rms_m = s.number("heightfield_rms_m", 0.0, 0.1);
+    c.terrain.heightfield_correlation_m = s.number("heightfield_correlation_m", 0.0, 100.0, true);
+    c.terrain.heightfield_seed = s.integer("heightfield_seed", 0, 2147483647);
+    c.terrain.heightfield_flat_until_m = s.number("heightfield_flat_until_m", -100.0, 100.0);
     s.done();
   }
   {

@@ -11,7 +11,7 @@ namespace hexapod::sim {
 namespace {
 
 std::array<double, 3> slopeGravity(double g, const TerrainParams& terrain) {
-  if (terrain.kind == TerrainKind::Flat) return {0.0, 0.0, -g};
+  if (terrain.kind != TerrainKind::Slope) return {0.0, 0.0, -g};
   // The slope's frame in the world: R = Ry(-pitch) Rx(roll), so that its x
   // axis rises by the pitch and its y axis by the roll. Gravity in it is
   // R^T (0, 0, -g).
@@ -37,6 +37,7 @@ SimModel SimModel::fromConfig(const Config& c) {
       std::max(1, static_cast<int>(std::ceil(m.physics_dt_s / c.simulator.contact_event_step_s - 1e-9)));
   m.gravity_m_per_s2 = c.simulator.gravity_m_per_s2;
   m.gravity = slopeGravity(c.simulator.gravity_m_per_s2, c.terrain);
+  m.terrain = Terrain(c.terrain);
   m.ground_model = c.ground.model == "explicit"           ? GroundModel::Explicit
                    : c.ground.model == "ode_soft_contact" ? GroundModel::OdeSoftContact
                                                           : GroundModel::Cvode;

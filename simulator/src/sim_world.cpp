@@ -264,7 +264,18 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
     feedback_[leg] = dJointFeedback{};
     FootPointState s;
     footState(leg, s);
-    if (s.p[2] >= 0) continue;
+    // The depth below the surface's tangent plane under the foot, along its
+    // normal (on planar ground z and the z axis, exactly).
+    double depth = -s.p[2];
+    std::array<double, 3> normal = {0.0, 0.0, 1.0};
+    if (!model_.terrain.planar()) {
+      const TerrainPlane plane = model_.terrain.tangentPlane(s.p[0], s.p[1]);
+      double local[3];
+      plane.toLocal(s.p, local);
+      depth = -local[2];
+      normal = plane.normal;
+    }
+    if (depth <= 0) continue;
     dContact c{};
     c.surface.mode = dContactSoftERP | dContactSoftCFM;
     c.surface.mu = dInfinity;
@@ -272,8 +283,8 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
     c.geom.pos[0] = s.p[0];
     c.geom.pos[1] = s.p[1];
     c.geom.pos[2] = s.p[2];
-    c.geom.normal[2] = 1.0;
-    c.geom.depth = -s.p[2];
+    for (int a = 0; a < 3; ++a) c.geom.normal[a] = normal[a];
+    c.geom.depth = depth;
     dJointID j = dJointCreateContact(world_, contacts_, &c);
     dJointAttach(j, shank_[leg], nullptr);
     dJointSetFeedback(j, &feedback_[leg]);
@@ -513,11 +524,46 @@ LinkContacts SimWorld::addLinkContacts(double h) {
   c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
   c.surface.mu = model_.link_contact_mu;
   setSpringDamper(c.surface, model_.config.ground.ky_n_per_m, model_.config.ground.by_n_s_per_m, h);
+  const Terrain& terrain = model_.terrain;
   for (int k = 0; k < static_cast<int>(link_geoms_.size()); ++k) {
     // dCollide's own first test, without its dispatch and the geom's pose
     // update: while walking no box is down (1 nm of slack, so that rounding
     // in a different order never skips a box that ODE would find touching).
-    if (boxLowestZ(k) > 1e-9) continue;
+    if (terrain.planar()) {
+      if (boxLowestZ(k) > 1e-9) continue;
+    } else {
+      // Steps and heightfields: the box against one plane for the surface
+      // under it (docs/terrain.md). Steps: level, at the highest tread under
+      // the box's corners and centre, so a box across an edge rests on it
+      // (a riser's tangent plane would cut through the box). Heightfields,
+      // smooth on the scale of a link: the tangent plane under its centre.
+      const dGeomID g = link_geoms_[k];
+      const dReal* c = dGeomGetPosition(g);
+      const dReal* R = dGeomGetRotation(g);
+      const LinkBox& x = link_boxes_[k];
+      double top = terrain.height(c[0], c[1]);
+      for (int corner = 0; corner < 8; ++corner) {
+        const double l[3] = {(corner & 1 ? 0.5 : -0.5) * x.sx, (corner & 2 ? 0.5 : -0.5) * x.sy,
+                             (corner & 4 ? 0.5 : -0.5) * x.sz};
+        top = std::max(top, terrain.height(c[0] + R[0] * l[0] + R[1] * l[1] + R[2] * l[2],
+                                           c[1] + R[4] * l[0] + R[5] * l[1] + R[6] * l[2]));
+      }
+      if (terrain.params().kind == TerrainKind::Steps) {
+        if (boxLowestZ(k) > top + 1e-9) continue;
+        dGeomPlaneSetParams(plane_, 0.0, 0.0, 1.0, top);
+      } else {
+        // The tangent plane rises at most |grad h| times the box's half
+        // diagonal above the centre's height (at most top) under a corner.
+        double gx, gy;
+        terrain.heightAndGradient(c[0], c[1], gx, gy);
+        const double reach = 0.5 * std::sqrt(x.sx * x.sx + x.sy * x.sy + x.sz * x.sz);
+        if (boxLowestZ(k) > top + reach * std::hypot(gx, gy) + 1e-9) continue;
+        const TerrainPlane plane = terrain.tangentPlane(c[0], c[1]);
+        const std::array<double, 3>& n = plane.normal;
+        dGeomPlaneSetParams(plane_, n[0], n[1], n[2],
+                            n[0] * plane.origin[0] + n[1] * plane.origin[1] + n[2] * plane.origin[2]);
+      }
+    }
     dContactGeom found[4];
     // The body's box can lie on a face: its 4 vertices. A leg link turns about
     // its own axis only with the body (its hinge), so its deepest vertex is

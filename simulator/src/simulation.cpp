@@ -56,6 +56,70 @@ void Simulation::loadMobility() {
   mobility_ns_ = monotonicNs() - m0;
 }
 
+void Simulation::toFootPlanes() {
+  // Every step each foot meets the tangent plane under it, so that a foot
+  // in contact across a riser or a crest follows the surface. Its tangential
+  // spring's anchor is kept in the world (anchor_world_) and put in the
+  // step's plane.
+  const int n = problem_.num_feet;
+  for (int i = 0; i < n; ++i) {
+    const FootPointState& f = problem_.feet[i];
+    foot_planes_[i] = model_.terrain.tangentPlane(f.p[0], f.p[1]);
+    if (contacts_[i].anchored) {
+      double local[3];
+      foot_planes_[i].toLocal(anchor_world_[i].data(), local);
+      contacts_[i].anchor[0] = local[0];
+      contacts_[i].anchor[1] = local[1];
+    }
+  }
+  GroundProblem& local = local_problem_;
+  local.num_feet = n;
+  for (int i = 0; i < n; ++i) {
+    const TerrainPlane& plane = foot_planes_[i];
+    plane.toLocal(problem_.feet[i].p, local.feet[i].p);
+    plane.toLocalVector(problem_.feet[i].v, local.feet[i].v);
+    plane.toLocalVector(&problem_.accel_ext[3 * i], &local.accel_ext[3 * i]);
+  }
+  // Block (i, j) of the mobility: R_i^T A_ij R_j, R = [t1 t2 n].
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      double AR[3][3];  // A_ij R_j
+      const TerrainPlane& pj = foot_planes_[j];
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+          const std::array<double, 3>& col = b == 0 ? pj.t1 : b == 1 ? pj.t2 : pj.normal;
+          AR[a][b] = problem_.A(3 * i + a, 3 * j) * col[0] + problem_.A(3 * i + a, 3 * j + 1) * col[1] +
+                     problem_.A(3 * i + a, 3 * j + 2) * col[2];
+        }
+      }
+      const TerrainPlane& pi = foot_planes_[i];
+      for (int b = 0; b < 3; ++b) {
+        const double column[3] = {AR[0][b], AR[1][b], AR[2][b]};
+        double out[3];
+        pi.toLocalVector(column, out);
+        for (int a = 0; a < 3; ++a) local.A(3 * i + a, 3 * j + b) = out[a];
+      }
+    }
+  }
+}
+
+void Simulation::fromFootPlanes() {
+  for (int i = 0; i < problem_.num_feet; ++i) {
+    const TerrainPlane& plane = foot_planes_[i];
+    plane.toWorldVector(&local_result_.mean_force[3 * i], &result_.mean_force[3 * i]);
+    plane.toWorldVector(&local_result_.end_force[3 * i], &result_.end_force[3 * i]);
+    plane.toWorld(local_result_.end_state[i].p, result_.end_state[i].p);
+    plane.toWorldVector(local_result_.end_state[i].v, result_.end_state[i].v);
+    // Along the plane's normal, as ODE moves the foot by h v_end (the next
+    // step's plane, under the foot again, is this one to first order).
+    result_.height_offset_m[i] = local_result_.height_offset_m[i];
+    if (contacts_[i].anchored) {
+      const double local[3] = {contacts_[i].anchor[0], contacts_[i].anchor[1], 0.0};
+      plane.toWorld(local, anchor_world_[i].data());
+    }
+  }
+}
+
 void Simulation::groundStep(double h) {
   const int64_t t0 = monotonicNs();
   groundForce(h);
@@ -72,7 +136,13 @@ void Simulation::groundForce(double h) {
       return;
     case GroundModel::Explicit: {
       loadMobility();  // for the implicit PD
-      explicitGroundForce(g, problem_, contacts_, result_);
+      if (model_.terrain.planar()) {
+        explicitGroundForce(g, problem_, contacts_, result_);
+      } else {
+        toFootPlanes();
+        explicitGroundForce(g, local_problem_, contacts_, local_result_);
+        fromFootPlanes();
+      }
       break;
     }
     case GroundModel::Cvode: {
@@ -82,7 +152,13 @@ void Simulation::groundForce(double h) {
       // ground resists them inside the step and both end the step with the
       // same foot velocities.
       loadMobility();
-      ground_->integrate(problem_, h, contacts_, result_);
+      if (model_.terrain.planar()) {
+        ground_->integrate(problem_, h, contacts_, result_);
+      } else {
+        toFootPlanes();
+        ground_->integrate(local_problem_, h, contacts_, local_result_);
+        fromFootPlanes();
+      }
       // ODE's step moves each foot by h v_end: the next step starts a foot
       // in contact where the ground model ended it (GroundResult::height_offset_m).
       for (int leg = 0; leg < kNumLegs; ++leg) contacts_[leg].height_offset_m = result_.height_offset_m[leg];
@@ -295,6 +371,7 @@ void Simulation::checkpoint(SimCheckpoint& out) const {
     std::copy_n(dBodyGetAngularVel(b), 3, c.avel);
   }
   out.contacts = contacts_;
+  out.anchor_world = anchor_world_;
   out.segments = segments_;
   out.tau = tau_;
   out.grf = grf_;
@@ -326,6 +403,7 @@ void Simulation::restore(const SimCheckpoint& c) {
     dBodySetAngularVel(b, s.avel[0], s.avel[1], s.avel[2]);
   }
   contacts_ = c.contacts;
+  anchor_world_ = c.anchor_world;
   segments_ = c.segments;
   tau_ = c.tau;
   grf_ = c.grf;

@@ -116,9 +116,27 @@ TEST(Config, TerrainIsFlatInTheShippedFileAndASlopeReadsItsAngles) {
   EXPECT_NE(msg.find("kind flat"), std::string::npos) << msg;
   msg = refusal(withLine("  slope_roll_deg: [-0-9.]+", "  slope_roll_deg: 60.0"));
   EXPECT_NE(msg.find("terrain.slope_roll_deg"), std::string::npos) << msg;
-  msg = refusal(withLine("  kind: flat[^\n]*", "  kind: heightfield"));
+  msg = refusal(withLine("  kind: flat[^\n]*", "  kind: gravel"));
   EXPECT_NE(msg.find("terrain.kind"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("slope"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("heightfield"), std::string::npos) << msg;
+}
+
+TEST(Config, StepsAndHeightfieldsReadTheirFields) {
+  Config c = parseConfig(withLine("  kind: flat[^\n]*", "  kind: steps"), "t.yaml");
+  EXPECT_EQ(c.terrain.kind, TerrainKind::Steps);
+  EXPECT_EQ(c.terrain.steps_pattern, StepsPattern::Blocks);
+  EXPECT_EQ(c.terrain.steps_height_m, 0.03);
+  EXPECT_EQ(c.terrain.steps_count, 2);
+  c = parseConfig(withLine("  kind: flat[^\n]*", "  kind: heightfield"), "t.yaml");
+  EXPECT_EQ(c.terrain.kind, TerrainKind::Heightfield);
+  EXPECT_EQ(c.terrain.heightfield_rms_m, 0.01);
+  EXPECT_EQ(c.terrain.heightfield_correlation_m, 0.1);
+  std::string msg = refusal(withLine("  steps_edge_m: [0-9.]+", "  steps_edge_m: 0.7"));
+  EXPECT_NE(msg.find("terrain.steps_edge_m"), std::string::npos) << msg;
+  msg = refusal(withLine("  heightfield_correlation_m: [0-9.]+", "  heightfield_correlation_m: 0.0"));
+  EXPECT_NE(msg.find("terrain.heightfield_correlation_m"), std::string::npos) << msg;
+  msg = refusal(withLine("  steps_pattern: [a-z]+", "  steps_pattern: spiral"));
+  EXPECT_NE(msg.find("terrain.steps_pattern"), std::string::npos) << msg;
 }
 
 TEST(Config, NotYamlIsRefusedWithTheLine) {

@@ -104,3 +104,13 @@ gtest_discover_tests(test_simulator_contact_events PROPERTIES LABELS integration
 add_executable(test_simulator_leg_failure test_leg_failure.cpp)
 target_link_libraries(test_simulator_leg_failure PRIVATE hexapod_sim_core GTest::gtest_main)
 gtest_discover_tests(test_simulator_leg_failure PROPERTIES LABELS unit)
+
+# Steps and heightfields (issue 15, item 3): the height function, its
+# statistics and tangent planes; the robot walking over them.
+add_executable(test_simulator_terrain test_terrain.cpp)
+target_link_libraries(test_simulator_terrain PRIVATE hexapod_sim_core GTest::gtest_main)
+gtest_discover_tests(test_simulator_terrain PROPERTIES LABELS unit)
+add_executable(test_simulator_terrain_walk test_terrain_walk.cpp)
+target_include_directories(test_simulator_terrain_walk PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_simulator_terrain_walk PRIVATE hexapod_rollout GTest::gtest_main)
+gtest_discover_tests(test_simulator_terrain_walk PROPERTIES LABELS integration)

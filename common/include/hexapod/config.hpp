@@ -109,11 +109,32 @@ struct SimulatorParams {
 // there, and gravity is tilted instead (SimModel::gravity). Every state the
 // simulator reports is then in that frame: heights, roll and pitch are
 // relative to the slope.
-enum class TerrainKind { Flat, Slope };
+//
+// Steps and heightfields are a height function z = h(x, y) over that plane
+// (hexapod/sim/terrain.hpp): each foot meets the surface's tangent plane
+// under it, its force along the local normal.
+enum class TerrainKind { Flat, Slope, Steps, Heightfield };
+enum class StepsPattern { Stairs, Blocks };
 struct TerrainParams {
   TerrainKind kind = TerrainKind::Flat;
   double slope_pitch_deg = 0;  // the ground rises along +x (walking forward is uphill)
   double slope_roll_deg = 0;   // the ground rises along +y (towards the robot's left)
+  // steps: edges across x at steps_first_m + k steps_spacing_m, k < steps_count,
+  // each a riser steps_edge_m wide; stairs rise steps_height_m at every edge,
+  // blocks rise at the even edges and drop back at the odd ones.
+  StepsPattern steps_pattern = StepsPattern::Blocks;
+  double steps_height_m = 0;   // negative: down
+  double steps_first_m = 0;
+  double steps_spacing_m = 0;
+  int steps_count = 0;
+  double steps_edge_m = 0;
+  // heightfield: a seeded Gaussian random field, its heights' RMS and its
+  // Gaussian correlation length (exp(-r^2 / (2 l^2))); flat for x below
+  // heightfield_flat_until_m, blending in over one correlation length.
+  double heightfield_rms_m = 0;
+  double heightfield_correlation_m = 0;
+  int heightfield_seed = 0;
+  double heightfield_flat_until_m = 0;
 };
 
 struct DmpParams {

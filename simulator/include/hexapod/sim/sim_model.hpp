@@ -7,6 +7,7 @@
 
 #include "hexapod/config.hpp"
 #include "hexapod/sim/ground_force.hpp"
+#include "hexapod/sim/terrain.hpp"
 
 namespace hexapod::sim {
 
@@ -25,6 +26,8 @@ struct SimModel {
   // ground; on a slope the slope's own frame (its surface the plane z = 0), in
   // which gravity tilts by the slope's pitch and roll (terrain.kind slope).
   std::array<double, 3> gravity{};
+  // The surface over that frame's plane z = 0 (steps, heightfields; planar otherwise).
+  Terrain terrain;
   GroundModel ground_model = GroundModel::Cvode;
 
   // Hip positions in the body frame, per leg (0 fore-left .. 5 hind-right).

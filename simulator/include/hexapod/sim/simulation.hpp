@@ -63,6 +63,9 @@ struct SimCheckpoint {
   int64_t steps = 0;
   std::array<BodyCheckpoint, 1 + 2 * kNumLegs> bodies{};  // body, thighs, shanks
   std::array<FootContact, kMaxFeet> contacts{};
+  // Steps and heightfields: each anchored foot's tangential anchor, world (the
+  // contacts' anchors are then in the step's tangent plane).
+  std::array<std::array<double, 3>, kMaxFeet> anchor_world{};
   std::array<CubicSegment, kNumJoints> segments{};  // the joint command (a hold or ramp included)
   std::array<double, kNumJoints> tau{};
   std::array<double, 3 * kMaxFeet> grf{};
@@ -139,6 +142,10 @@ class Simulation {
   void finishStep(double h, LinkContacts& links);
   // problem_'s feet and their mobility under tau_ and pd_mass_ (SimWorld::footMobility).
   void loadMobility();
+  // Steps and heightfields: problem_ in each foot's tangent plane under it
+  // (local_problem_), and local_result_ back in the world's axes.
+  void toFootPlanes();
+  void fromFootPlanes();
 
   const SimModel& model_;
   std::unique_ptr<SimWorld> world_;
@@ -154,6 +161,10 @@ class Simulation {
   std::array<bool, kNumLegs> loaded_{};
   GroundProblem problem_;
   GroundResult result_;
+  std::array<TerrainPlane, kMaxFeet> foot_planes_{};  // this step's, recomputed before it
+  std::array<std::array<double, 3>, kMaxFeet> anchor_world_{};
+  GroundProblem local_problem_;
+  GroundResult local_result_;
   int64_t steps_ = 0;
   StepTiming timing_;
   FallStats falls_;

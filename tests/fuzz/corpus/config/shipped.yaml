@@ -45,9 +45,19 @@ simulator:
   ode_stepper: step          # step (dWorldStep) | quickstep (dWorldQuickStep)
 
 terrain:                     # the ground's shape (docs/terrain.md)
-  kind: flat                 # flat | slope (a uniform slope, simulated in its own frame: states are relative to it)
+  kind: flat                 # flat | slope (a uniform slope, simulated in its own frame: states are relative to it) | steps | heightfield
   slope_pitch_deg: 0.0       # slope: the ground rises along +x (forward is uphill); 0 with flat
   slope_roll_deg: 0.0        # slope: the ground rises along +y (to the left); 0 with flat
+  steps_pattern: blocks      # steps: blocks (up at even edges, down at odd) | stairs (up at every edge)
+  steps_height_m: 0.03       # steps: each edge's rise (negative: down)
+  steps_first_m: 0.3         # steps: the first edge's x (the robot starts at x = 0)
+  steps_spacing_m: 0.6       # steps: between edges along x
+  steps_count: 2             # steps: how many edges
+  steps_edge_m: 0.005        # steps: a riser's width (the height's smooth rise; docs/terrain.md)
+  heightfield_rms_m: 0.01    # heightfield: the heights' RMS
+  heightfield_correlation_m: 0.1  # heightfield: Gaussian correlation length
+  heightfield_seed: 1        # heightfield: the random field's seed
+  heightfield_flat_until_m: 0.3   # heightfield: flat below this x, blending in over one correlation length
 
 controller:
   rate_hz: 100.0             # section 4.1: 100 samples/s

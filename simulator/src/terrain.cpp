@@ -1,0 +1,142 @@
+#include "hexapod/sim/terrain.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+
+namespace hexapod::sim {
+
+namespace {
+
+constexpr double kTwoPi = 6.28318530717958647692;
+
+// 10u^3 - 15u^4 + 6u^5 on [0, 1] (0 below, 1 above) and its slope: a riser
+// with zero slope and curvature where it meets the treads.
+double smoothStep(double u, double& slope) {
+  if (u <= 0.0 || u >= 1.0) {
+    slope = 0.0;
+    return u <= 0.0 ? 0.0 : 1.0;
+  }
+  const double w = u * (1.0 - u);
+  slope = 30.0 * w * w;
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+
+// A uniform double in [0, 1) from the generator's top 53 bits. std::mt19937_64
+// is specified bit for bit; the standard's distributions are not, so a field
+// is the same for a seed on every standard library.
+double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+void cross(const std::array<double, 3>& a, const std::array<double, 3>& b, std::array<double, 3>& out) {
+  out = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+}  // namespace
+
+void TerrainPlane::toLocalVector(const double w[3], double l[3]) const {
+  l[0] = t1[0] * w[0] + t1[1] * w[1] + t1[2] * w[2];
+  l[1] = t2[0] * w[0] + t2[1] * w[1] + t2[2] * w[2];
+  l[2] = normal[0] * w[0] + normal[1] * w[1] + normal[2] * w[2];
+}
+
+void TerrainPlane::toLocal(const double w[3], double l[3]) const {
+  const double d[3] = {w[0] - origin[0], w[1] - origin[1], w[2] - origin[2]};
+  toLocalVector(d, l);
+}
+
+void TerrainPlane::toWorldVector(const double l[3], double w[3]) const {
+  for (int a = 0; a < 3; ++a) w[a] = t1[a] * l[0] + t2[a] * l[1] + normal[a] * l[2];
+}
+
+void TerrainPlane::toWorld(const double l[3], double w[3]) const {
+  toWorldVector(l, w);
+  for (int a = 0; a < 3; ++a) w[a] += origin[a];
+}
+
+Terrain::Terrain(const TerrainParams& params) : params_(params) {
+  planar_ = params.kind == TerrainKind::Flat || params.kind == TerrainKind::Slope ||
+            (params.kind == TerrainKind::Steps && (params.steps_height_m == 0.0 || params.steps_count == 0)) ||
+            (params.kind == TerrainKind::Heightfield && params.heightfield_rms_m == 0.0);
+  if (params.kind != TerrainKind::Heightfield || planar_) return;
+  // The Gaussian covariance rms^2 exp(-r^2 / (2 l^2)) has a Gaussian spectrum:
+  // wave vectors normal with standard deviation 1 / l per axis (Box-Muller).
+  std::mt19937_64 rng(static_cast<uint64_t>(params.heightfield_seed));
+  const double sigma_k = 1.0 / params.heightfield_correlation_m;
+  for (int k = 0; k < kHeightfieldModes; ++k) {
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform(rng)));
+    const double theta = kTwoPi * uniform(rng);
+    kx_[k] = sigma_k * r * std::cos(theta);
+    ky_[k] = sigma_k * r * std::sin(theta);
+    phase_[k] = kTwoPi * uniform(rng);
+  }
+  amplitude_ = params.heightfield_rms_m * std::sqrt(2.0 / kHeightfieldModes);
+}
+
+double Terrain::stepsHeight(double x, double& dhdx) const {
+  const TerrainParams& p = params_;
+  double h = 0.0;
+  dhdx = 0.0;
+  for (int k = 0; k < p.steps_count; ++k) {
+    const double edge = p.steps_first_m + k * p.steps_spacing_m;
+    if (x <= edge) break;  // the edges are in order: none further on is reached
+    const double rise = p.steps_pattern == StepsPattern::Stairs || k % 2 == 0 ? p.steps_height_m : -p.steps_height_m;
+    double slope = 0.0;
+    h += rise * smoothStep((x - edge) / p.steps_edge_m, slope);
+    dhdx += rise * slope / p.steps_edge_m;
+  }
+  return h;
+}
+
+double Terrain::heightfieldHeight(double x, double y, double& dhdx, double& dhdy) const {
+  const TerrainParams& p = params_;
+  double slope = 0.0;
+  const double w = smoothStep((x - p.heightfield_flat_until_m) / p.heightfield_correlation_m, slope);
+  dhdx = dhdy = 0.0;
+  if (w == 0.0) return 0.0;
+  double f = 0.0, fx = 0.0, fy = 0.0;
+  for (int k = 0; k < kHeightfieldModes; ++k) {
+    const double arg = kx_[k] * x + ky_[k] * y + phase_[k];
+    const double c = std::cos(arg), s = std::sin(arg);
+    f += c;
+    fx -= kx_[k] * s;
+    fy -= ky_[k] * s;
+  }
+  f *= amplitude_;
+  fx *= amplitude_;
+  fy *= amplitude_;
+  dhdx = w * fx + slope / p.heightfield_correlation_m * f;
+  dhdy = w * fy;
+  return w * f;
+}
+
+double Terrain::heightAndGradient(double x, double y, double& dhdx, double& dhdy) const {
+  dhdx = dhdy = 0.0;
+  if (planar_) return 0.0;
+  if (params_.kind == TerrainKind::Steps) return stepsHeight(x, dhdx);
+  return heightfieldHeight(x, y, dhdx, dhdy);
+}
+
+double Terrain::height(double x, double y) const {
+  double gx, gy;
+  return heightAndGradient(x, y, gx, gy);
+}
+
+TerrainPlane Terrain::tangentPlane(double x, double y) const {
+  TerrainPlane plane;
+  double gx, gy;
+  const double z = heightAndGradient(x, y, gx, gy);
+  plane.origin = {x, y, z};
+  if (gx == 0.0 && gy == 0.0) return plane;  // level: the world's axes, exactly
+  const double inv = 1.0 / std::sqrt(1.0 + gx * gx + gy * gy);
+  plane.normal = {-gx * inv, -gy * inv, inv};
+  // t1: the x axis projected on the plane, normalised.
+  const std::array<double, 3>& n = plane.normal;
+  std::array<double, 3> t1 = {1.0 - n[0] * n[0], -n[0] * n[1], -n[0] * n[2]};
+  const double len = std::sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
+  for (double& c : t1) c /= len;
+  plane.t1 = t1;
+  cross(n, t1, plane.t2);
+  return plane;
+}
+
+}  // namespace hexapod::sim

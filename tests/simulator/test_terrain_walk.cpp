@@ -1,0 +1,103 @@
+// The shipped gaits over steps and seeded heightfields (issue 15, item 3),
+// in-process rollouts of the lock-step run: each foot meets the tangent plane
+// of the surface under it (Simulation::toFootPlanes), the links the surface
+// under them (SimWorld::addLinkContacts). The library is the shipped one,
+// trained on flat ground: the controller has no terrain input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "hexapod/motion/gait_library.hpp"
+#include "hexapod/sim/rollout.hpp"
+#include "shipped.hpp"
+
+namespace hexapod::sim {
+namespace {
+
+using test::shippedConfig;
+using test::shippedLibrary;
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+struct Walk {
+  bool completed = false;
+  bool fell = false;
+  int64_t link_contact_steps = 0;
+  double final_x = 0;
+  double max_tilt_deg = 0;  // largest |roll| or |pitch|
+};
+
+Walk walk(const Config& config, Gait gait, double seconds) {
+  RolloutOptions options;
+  options.gait = gait;
+  options.duration_s = seconds;
+  options.keep_states = true;
+  const RolloutResult r = rollout(config, shippedLibrary(), options);
+  Walk w;
+  w.completed = r.completed;
+  w.fell = r.falls.fell();
+  w.link_contact_steps = r.falls.link_steps;
+  w.final_x = r.states.back().body_pos[0];
+  for (const SimState& s : r.states) {
+    const double qw = s.body_quat[0], qx = s.body_quat[1], qy = s.body_quat[2], qz = s.body_quat[3];
+    const double roll = std::atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy));
+    const double pitch = std::asin(std::clamp(2 * (qw * qy - qz * qx), -1.0, 1.0));
+    w.max_tilt_deg = std::max({w.max_tilt_deg, std::abs(roll) * kRadToDeg, std::abs(pitch) * kRadToDeg});
+  }
+  return w;
+}
+
+Config blocks(double height) {
+  Config c = shippedConfig();
+  c.terrain.kind = TerrainKind::Steps;
+  c.terrain.steps_pattern = StepsPattern::Blocks;
+  c.terrain.steps_height_m = height;
+  c.terrain.steps_first_m = 0.3;   // the fore feet stand at x = 0.25
+  c.terrain.steps_spacing_m = 0.6;
+  c.terrain.steps_count = 2;
+  c.terrain.steps_edge_m = 0.005;
+  return c;
+}
+
+// Past the second edge (0.9 m) with every foot: the hind feet are 0.25 m
+// behind the body's centre.
+constexpr double kPastTheBlockM = 0.9 + 0.25 + 0.05;
+
+TEST(TerrainWalk, TripodAndRippleCrossA3cmStepUpAndA3cmStepDown) {
+  for (Gait gait : {Gait::Tripod, Gait::Ripple}) {
+    const Walk w = walk(blocks(0.03), gait, gait == Gait::Tripod ? 10.0 : 14.0);
+    SCOPED_TRACE(gaitName(gait));
+    EXPECT_TRUE(w.completed);
+    EXPECT_FALSE(w.fell);
+    EXPECT_EQ(w.link_contact_steps, 0);
+    EXPECT_GT(w.final_x, kPastTheBlockM);
+    EXPECT_LT(w.max_tilt_deg, 10.0);
+  }
+}
+
+// Built to fail: a block higher than the swing's 5 cm lift is a wall; the
+// robot does not get past it.
+TEST(TerrainWalk, ABlockHigherThanTheLiftIsNotCrossed) {
+  const Walk w = walk(blocks(0.08), Gait::Tripod, 10.0);
+  EXPECT_TRUE(w.fell || w.final_x < kPastTheBlockM);
+}
+
+TEST(TerrainWalk, TripodWalks3mOverSeededHeightfieldsOf1cmRms) {
+  for (int seed : {1, 2, 3}) {
+    Config c = shippedConfig();
+    c.terrain.kind = TerrainKind::Heightfield;
+    c.terrain.heightfield_rms_m = 0.01;
+    c.terrain.heightfield_correlation_m = 0.1;
+    c.terrain.heightfield_seed = seed;
+    c.terrain.heightfield_flat_until_m = 0.3;
+    const Walk w = walk(c, Gait::Tripod, 18.0);
+    SCOPED_TRACE(seed);
+    EXPECT_TRUE(w.completed);
+    EXPECT_FALSE(w.fell);
+    EXPECT_GT(w.final_x, 3.0);
+  }
+}
+
+}  // namespace
+}  // namespace hexapod::sim
