@@ -19,6 +19,7 @@ COMMANDS = {
     "bench": "bench",
     "soak": "soak",
     "sweep": "sweep",
+    "terrain-bench": "terrain_bench",
     "learn": "learn",
     "foxglove": "foxglove",
     "urdf": "urdf",

@@ -1,0 +1,76 @@
+"""tools/hexapod terrain-bench (docs/terrain.md): its judge on real rollouts over a 3 cm block, and on
+the same states altered to hold each defect it exists to find (a stuck leg, a leg off the ground, a
+fall, a walk that stops short), so that each of its checks is seen to fail."""
+import copy
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hexapod_tools import rollout, terrain_bench
+
+import changed_configs
+
+
+@pytest.fixture(scope="module")
+def block_walk(tmp_path_factory):
+    path = changed_configs.write_changed(tmp_path_factory.mktemp("block"), {"terrain": {
+        "kind": "steps", "steps_pattern": "blocks", "steps_height_m": 0.03, "steps_first_m": 0.3,
+        "steps_spacing_m": 0.6, "steps_count": 2}})
+    return rollout.run(config=path, gait="tripod", duration_s=20.0)
+
+
+def with_contact(data, leg, value):
+    altered = copy.deepcopy(data)
+    contact = np.array(altered.state.fields["contact"], dtype=bool)
+    t = np.asarray(altered.state.fields["t"], dtype=float)
+    contact[t > 5.0, leg] = value
+    altered.state.fields["contact"] = contact
+    return altered
+
+
+def test_the_tripod_crosses_the_block_and_the_judge_passes_it(block_walk):
+    data, summary, config = block_walk
+    r = terrain_bench.judge(data, summary, config, "tripod", 3.0)
+    assert r["success"], r
+    assert r["stuck_legs"] == [] and r["off_ground_legs"] == [] and r["missed_touchdown_legs"] == []
+    assert 0.85 < r["speed_over_design"] < 1.15
+    assert r["heading_drift_deg_per_m"] < 5.0
+
+
+def test_each_check_fails_on_states_that_hold_its_defect(block_walk):
+    data, summary, config = block_walk
+    stuck = terrain_bench.judge(with_contact(data, 1, True), summary, config, "tripod", 3.0)
+    assert not stuck["success"] and stuck["stuck_legs"] == [2]
+    off = terrain_bench.judge(with_contact(data, 4, False), summary, config, "tripod", 3.0)
+    assert off["success"]  # a foot over a hollow is reported, not failed
+    assert off["off_ground_legs"] == [5] and off["missed_touchdown_legs"] == [5]
+    fell = terrain_bench.judge(data, {**summary, "fell": True}, config, "tripod", 3.0)
+    assert not fell["success"] and fell["fell"]
+    short = terrain_bench.judge(data, summary, config, "tripod", 30.0)
+    assert not short["success"] and not short["reached"]
+
+
+def test_the_table_counts_successes_per_gait_and_law():
+    results = {("step", "tripod", "open_loop"): {"success": True, "speed_over_design": 1.0,
+                                                  "heading_drift_deg_per_m": 0.5},
+               ("field-1", "tripod", "open_loop"): {"success": False, "fell": True, "reached": True, "speed_over_design": 0.5,
+                                                     "heading_drift_deg_per_m": 2.0, "off_ground_legs": [3]},
+               ("field-2", "tripod", "open_loop"): {"success": True, "speed_over_design": 1.0,
+                                                     "heading_drift_deg_per_m": 1.0}}
+    rows = terrain_bench.table(results, ["tripod"], ["open_loop"], ["step", "field-1", "field-2"])
+    assert rows[2].split(" | ")[2] == "1 / 1 (100 %)"
+    cells = rows[3].split(" | ")
+    assert cells[2] == "1 / 2 (50 %)" and cells[3] == "0.75" and cells[4] == "1.50 (max 2.00)"
+    assert cells[5] == "1" and cells[6] == "1"
+    assert terrain_bench.failures(results) == ["- tripod, open_loop, field-1: fell"]
+
+
+def test_help_documents_the_benchmark_and_bad_input_is_refused(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "hexapod_tools", "terrain-bench", "--help"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0 and "--seeds" in out.stdout and "heightfield" in out.stdout
+    bad = subprocess.run([sys.executable, "-m", "hexapod_tools", "terrain-bench", "--gaits", "gallop", "--doc", "-"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 1 and "gallop" in bad.stderr
