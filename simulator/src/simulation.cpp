@@ -173,8 +173,8 @@ void Simulation::step() {
   const int n = model_.contact_event_substeps;
   LinkContacts links;
   // A step with a touchdown or lift-off may be retaken. Before ODE's step only
-  // the ground's side changes (the contacts, the result, the integrator's
-  // state and counters; the torques are recomputed), so a retake restores
+  // the ground's side changes (the contacts and their world anchors, the
+  // result, the integrator's state and counters; the torques are recomputed), so a retake restores
   // those and starts again from the same state: a run is as deterministic as
   // without the trial.
   const bool may_retake = n > 1 && model_.ground_model == GroundModel::Cvode;
@@ -182,6 +182,7 @@ void Simulation::step() {
   const int64_t events = stats.touchdowns + stats.liftoffs;
   if (may_retake) {
     retake_.contacts = contacts_;
+    retake_.anchor_world = anchor_world_;
     retake_.result = result_;
     ground_->saveState(retake_.ground);
   }
@@ -191,6 +192,7 @@ void Simulation::step() {
     finishStep(h, links);
   } else {
     contacts_ = retake_.contacts;
+    anchor_world_ = retake_.anchor_world;
     result_ = retake_.result;
     ground_->restore(retake_.ground);
     ++timing_.retaken_steps;

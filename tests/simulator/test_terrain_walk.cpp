@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "hexapod/motion/gait_library.hpp"
 #include "hexapod/sim/rollout.hpp"
@@ -96,6 +97,41 @@ TEST(TerrainWalk, TripodWalks3mOverSeededHeightfieldsOf1cmRms) {
     EXPECT_TRUE(w.completed);
     EXPECT_FALSE(w.fell);
     EXPECT_GT(w.final_x, 3.0);
+  }
+}
+
+// A checkpoint on a heightfield resumes bit for bit: the feet's world anchors
+// are part of the state (SimCheckpoint::anchor_world), their tangent planes
+// are recomputed from it. Taken mid-walk, over the field (x > 0.3 m).
+TEST(TerrainWalk, ACheckpointOnAHeightfieldResumesBitForBit) {
+  Config c = shippedConfig();
+  c.terrain.kind = TerrainKind::Heightfield;
+  c.terrain.heightfield_rms_m = 0.01;
+  c.terrain.heightfield_correlation_m = 0.1;
+  c.terrain.heightfield_seed = 2;
+  c.terrain.heightfield_flat_until_m = 0.3;
+  c.ground.mu = 0.5;  // slips re-anchor feet too
+  RolloutOptions options;
+  options.duration_s = 6.0;
+  options.keep_states = true;
+  const RolloutResult full = rollout(c, shippedLibrary(), options);
+  ASSERT_TRUE(full.completed) << full.stopped;
+  RolloutOptions stop = options;
+  stop.checkpoint_at = 423;
+  const RolloutResult first = rollout(c, shippedLibrary(), stop);
+  ASSERT_TRUE(first.checkpointed);
+  ASSERT_GT(first.states.back().body_pos[0], 0.4);
+  RolloutOptions resume = options;
+  resume.resume_from = &first.checkpoint;
+  const RolloutResult second = rollout(c, shippedLibrary(), resume);
+  ASSERT_TRUE(second.completed) << second.stopped;
+  ASSERT_EQ(second.states.size() + 423, full.states.size());
+  for (std::size_t k = 0; k < second.states.size(); ++k) {
+    const SimState& a = second.states[k];
+    const SimState& b = full.states[k + 423];
+    ASSERT_EQ(std::memcmp(a.body_pos, b.body_pos, sizeof a.body_pos), 0) << "state " << k << " after it";
+    ASSERT_EQ(std::memcmp(a.q, b.q, sizeof a.q), 0) << "state " << k << " after it";
+    ASSERT_EQ(std::memcmp(a.grf, b.grf, sizeof a.grf), 0) << "state " << k << " after it";
   }
 }
 

@@ -175,6 +175,7 @@ class Simulation {
   // What a step's trial changes before ODE's step, kept to retake it in substeps.
   struct Retake {
     std::array<FootContact, kMaxFeet> contacts{};
+    std::array<std::array<double, 3>, kMaxFeet> anchor_world{};  // a slip re-anchors a foot in the trial
     GroundResult result;
     GroundIntegratorState ground;
   } retake_;
