@@ -4,6 +4,7 @@
 # hexapod_sim adds the LCM node (messages, watchdog, command line); the
 # executable's main only wires it together. docs/simulator.md explains it.
 add_library(hexapod_sim_core
+  src/contact_model.cpp
   src/ground_force.cpp
   src/interpolation.cpp
   src/nvector_kernels.cpp

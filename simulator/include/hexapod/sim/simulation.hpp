@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 
+#include "hexapod/sim/contact_model.hpp"
 #include "hexapod/sim/ground_force.hpp"
 #include "hexapod/sim/interpolation.hpp"
 #include "hexapod/sim/sim_model.hpp"
@@ -62,16 +63,11 @@ struct BodyCheckpoint {
 struct SimCheckpoint {
   int64_t steps = 0;
   std::array<BodyCheckpoint, 1 + 2 * kNumLegs> bodies{};  // body, thighs, shanks
-  std::array<FootContact, kMaxFeet> contacts{};
-  // Steps and heightfields: each anchored foot's tangential anchor, world (the
-  // contacts' anchors are then in the step's tangent plane).
-  std::array<std::array<double, 3>, kMaxFeet> anchor_world{};
+  ContactModelState contact;  // the feet's contacts, anchors, last ground force, integrator
   std::array<CubicSegment, kNumJoints> segments{};  // the joint command (a hold or ramp included)
   std::array<double, kNumJoints> tau{};
   std::array<double, 3 * kMaxFeet> grf{};
   std::array<bool, kNumLegs> loaded{};
-  GroundResult ground_result;  // the torque-limit prediction reads the last step's ground force
-  GroundIntegratorState ground;
   FallStats falls;
   LinkContacts link_contacts;
   std::array<LegFailure, kNumLegs> leg_failure{};
@@ -121,12 +117,12 @@ class Simulation {
   const SimModel& model() const { return model_; }
   SimWorld& world() { return *world_; }
   const SimWorld& world() const { return *world_; }
-  const GroundStats& groundStats() const { return ground_->stats(); }
+  const GroundStats& groundStats() const { return contact_->stats(); }
   const StepTiming& timing() const { return timing_; }
   const FallStats& fallStats() const { return falls_; }
   // The link contacts made for the last step.
   const LinkContacts& linkContacts() const { return link_contacts_; }
-  const std::array<FootContact, kMaxFeet>& contacts() const { return contacts_; }
+  const std::array<FootContact, kMaxFeet>& contacts() const { return contact_->contacts(); }
   // Ground force on each foot over the last step (impulse-averaged), world, N.
   const std::array<double, 3 * kMaxFeet>& footForces() const { return grf_; }
   bool footLoaded(int leg) const { return loaded_[leg]; }
@@ -135,22 +131,15 @@ class Simulation {
   void segmentsTo(Interpolation kind, double duration, const std::array<double, kNumJoints>& q,
                   const std::array<double, kNumJoints>& qd);
   // A step (or substep) h from t: the PD torques (tau_, pd_mass_), the ground
-  // force (result_, contacts_), then the forces on the bodies and ODE's step.
+  // force (the contact model's), then the forces on the bodies and ODE's step.
   void jointTorques(double t, double h);
-  void groundStep(double h);   // groundForce, timed
-  void groundForce(double h);
+  void groundStep(double h);   // the contact model's ground force, timed
   void finishStep(double h, LinkContacts& links);
-  // problem_'s feet and their mobility under tau_ and pd_mass_ (SimWorld::footMobility).
-  void loadMobility();
-  // Steps and heightfields: problem_ in each foot's tangent plane under it
-  // (local_problem_), and local_result_ back in the world's axes.
-  void toFootPlanes();
-  void fromFootPlanes();
 
   const SimModel& model_;
   std::unique_ptr<SimWorld> world_;
-  std::unique_ptr<GroundForceIntegrator> ground_;
-  std::array<FootContact, kMaxFeet> contacts_{};
+  std::unique_ptr<ContactModel> contact_;
+  PdStep pd_step_;  // this step's PD inputs (a member: the step allocates nothing)
   std::array<CubicSegment, kNumJoints> segments_{};
   std::array<double, kNumJoints> tau_{};
   // The implicit PD's mass per joint this step: h kd (+ h^2 kp with the
@@ -159,26 +148,15 @@ class Simulation {
   std::array<double, kNumJoints> pd_mass_{};
   std::array<double, 3 * kMaxFeet> grf_{};
   std::array<bool, kNumLegs> loaded_{};
-  GroundProblem problem_;
-  GroundResult result_;
-  std::array<TerrainPlane, kMaxFeet> foot_planes_{};  // this step's, recomputed before it
-  std::array<std::array<double, 3>, kMaxFeet> anchor_world_{};
-  GroundProblem local_problem_;
-  GroundResult local_result_;
   int64_t steps_ = 0;
   StepTiming timing_;
   FallStats falls_;
   LinkContacts link_contacts_;
   std::array<LegFailure, kNumLegs> leg_failure_{};
   std::array<double, kNumJoints> locked_q_{};  // a locked leg's joints' angles when it locked
-  int64_t mobility_ns_ = 0;  // this step's, set by groundStep
-  // What a step's trial changes before ODE's step, kept to retake it in substeps.
-  struct Retake {
-    std::array<FootContact, kMaxFeet> contacts{};
-    std::array<std::array<double, 3>, kMaxFeet> anchor_world{};  // a slip re-anchors a foot in the trial
-    GroundResult result;
-    GroundIntegratorState ground;
-  } retake_;
+  // What a step's trial changes before ODE's step (the contact model's
+  // state), kept to retake it in substeps.
+  ContactModelState retake_;
 };
 
 }  // namespace hexapod::sim
