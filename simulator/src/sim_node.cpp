@@ -11,6 +11,9 @@
 
 namespace hexapod::sim {
 
+static_assert(static_cast<int8_t>(TerrainKind::Steps) == terrain_under_feet_t::KIND_STEPS &&
+                  static_cast<int8_t>(TerrainKind::Heightfield) == terrain_under_feet_t::KIND_HEIGHTFIELD,
+              "the terrain kinds are the values HEXAPOD_TERRAIN carries");
 static_assert(static_cast<int8_t>(WatchdogState::Waiting) == loop_stats_t::WATCHDOG_WAITING &&
                   static_cast<int8_t>(WatchdogState::Ok) == loop_stats_t::WATCHDOG_OK &&
                   static_cast<int8_t>(WatchdogState::Holding) == loop_stats_t::WATCHDOG_HOLDING &&
@@ -178,6 +181,16 @@ void toStateMessage(const SimState& s, robot_state_t& m) {
   }
 }
 
+void toTerrainMessage(const TerrainUnderFeet& u, TerrainKind kind, terrain_under_feet_t& m) {
+  m.t = u.t;
+  m.kind = static_cast<int8_t>(kind);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    m.height[leg] = u.height[leg];
+    for (int a = 0; a < 3; ++a) m.normal[leg][a] = u.normal[leg][a];
+    m.clearance[leg] = u.clearance[leg];
+  }
+}
+
 void SimulatorNode::publishState() {
   sim_.snapshot(state_);
   toStateMessage(state_, state_msg_);
@@ -185,6 +198,14 @@ void SimulatorNode::publishState() {
   state_msg_.seq = state_seq_++;
   lcm_.publish(kStateChannel, &state_msg_);
   ++counters_.states_published;
+  // On a plane (flat, a slope in its own frame) the surface is z = 0 under
+  // every foot: nothing to say, and the channel stays silent.
+  if (model_.terrain.planar()) return;
+  toTerrainMessage(terrainUnderFeet(model_.terrain, state_), model_.terrain.params().kind, terrain_msg_);
+  terrain_msg_.utime = state_msg_.utime;
+  terrain_msg_.seq = state_msg_.seq;
+  lcm_.publish(kTerrainChannel, &terrain_msg_);
+  ++counters_.terrain_published;
 }
 
 void SimulatorNode::publishStats(int64_t period_ns, const TimingSummary& t) {

@@ -38,7 +38,7 @@ public class LcmVectors {
 
     public static void main(String[] args) throws Exception {
         String[] names = {"joint_targets_t", "robot_state_t", "cpg_state_t", "gait_command_t", "gait_command_v2_t",
-                          "leg_command_t", "loop_stats_t"};
+                          "leg_command_t", "loop_stats_t", "terrain_under_feet_t"};
         for (String name : names) {
             lcm.lcm.LCMEncodable msg =
                 (lcm.lcm.LCMEncodable) Class.forName("hexapod." + name).getDeclaredConstructor().newInstance();

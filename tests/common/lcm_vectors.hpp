@@ -12,6 +12,7 @@
 #include <hexapod/leg_command_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 #include <hexapod/robot_state_t.hpp>
+#include <hexapod/terrain_under_feet_t.hpp>
 
 #include <string>
 
@@ -93,6 +94,15 @@ inline loop_stats_t vectorLoopStats() {
   f(m.wake_latency_p50_ns); f(m.wake_latency_p99_ns); f(m.wake_latency_max_ns);
   f(m.compute_p50_ns); f(m.compute_p99_ns); f(m.compute_max_ns);
   f(m.rejected_messages); f(m.wrong_type_messages); f(m.messages_received); f(m.t); f(m.watchdog);
+  return m;
+}
+
+inline terrain_under_feet_t vectorTerrainUnderFeet() {
+  terrain_under_feet_t m;
+  VectorFill f;
+  f(m.utime); f(m.seq); f(m.t); f(m.kind); f(m.height);
+  for (auto& n : m.normal) f(n);
+  f(m.clearance);
   return m;
 }
 

@@ -25,5 +25,6 @@ int main() {
   print("gait_command_v2_t", vectorGaitCommandV2());
   print("leg_command_t", vectorLegCommand());
   print("loop_stats_t", vectorLoopStats());
+  print("terrain_under_feet_t", vectorTerrainUnderFeet());
   return 0;
 }

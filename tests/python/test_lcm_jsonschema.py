@@ -85,6 +85,9 @@ def test_the_constants_name_the_values_of_their_field():
         (n, getattr(hexapod.loop_stats_t, n)) for n in
         ("WATCHDOG_WAITING", "WATCHDOG_OK", "WATCHDOG_HOLDING", "WATCHDOG_STANDING")}
     assert all(o.get("description") for o in watchdog)
+    kind = s["hexapod.terrain_under_feet_t"]["properties"]["kind"]["oneOf"]
+    assert {(o["title"], o["const"]) for o in kind} == {
+        (n, getattr(hexapod.terrain_under_feet_t, n)) for n in ("KIND_STEPS", "KIND_HEIGHTFIELD")}
     # cpg_state_t.gait has no constants of its own: plain integer.
     assert "oneOf" not in s["hexapod.cpg_state_t"]["properties"]["gait"]
 
@@ -134,6 +137,8 @@ def random_message(type_name, rng):
                 return rng.randrange(4)
             if f.name == "action":  # leg_command_t's ACTION_ constants, 0-2
                 return rng.randrange(3)
+            if f.name == "kind":  # terrain_under_feet_t's KIND_ constants, 2 and 3
+                return rng.choice([2, 3])
             lo, hi = {"int8_t": (-128, 127), "int64_t": (-(1 << 63), (1 << 63) - 1)}.get(f.lcm_type, (0, 255))
             return rng.randint(lo, hi)
         if not f.dims:

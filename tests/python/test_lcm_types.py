@@ -9,7 +9,8 @@ from hexapod_tools import paths
 
 import hexapod  # the lcm-gen package of the build
 
-TYPES = ["joint_targets_t", "robot_state_t", "cpg_state_t", "gait_command_t", "gait_command_v2_t", "leg_command_t", "loop_stats_t"]
+TYPES = ["joint_targets_t", "robot_state_t", "cpg_state_t", "gait_command_t", "gait_command_v2_t", "leg_command_t", "loop_stats_t",
+         "terrain_under_feet_t"]
 
 
 class VectorFill:

@@ -216,6 +216,110 @@ TEST(LockstepLcm, ALegCommandBeforeTheTargetsMakesTheLegLimpFromThatPeriod) {
   }
 }
 
+// A 3 cm block from x = 0.3 m to 0.9 m, each riser 5 mm wide (docs/terrain.md).
+SimModel stepsModel() {
+  Config c = loadConfig(defaultConfigPath());
+  c.terrain.kind = TerrainKind::Steps;
+  c.terrain.steps_pattern = StepsPattern::Blocks;
+  c.terrain.steps_height_m = 0.03;
+  c.terrain.steps_first_m = 0.3;
+  c.terrain.steps_spacing_m = 0.6;
+  c.terrain.steps_count = 2;
+  c.terrain.steps_edge_m = 0.005;
+  return SimModel::fromConfig(c);
+}
+
+// HEXAPOD_TERRAIN's mapping: the surface under each foot tip's (x, y), its
+// normal, and the tip's height above it along the normal.
+TEST(TerrainMessage, CarriesTheHeightNormalAndClearanceUnderEachFoot) {
+  const SimModel model = stepsModel();
+  SimState s;
+  s.t = 1.25;
+  // before the block, on its tread, halfway up the first riser, at the foot of
+  // the far riser, past the block, and 1 cm into the tread
+  const double x[kNumLegs] = {0.1, 0.6, 0.3025, 0.905, 1.2, 0.5};
+  const double z[kNumLegs] = {0.02, 0.05, 0.015, 0.0, 0.01, 0.02};
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    s.foot_pos[leg][0] = x[leg];
+    s.foot_pos[leg][1] = 0.1 * leg - 0.25;
+    s.foot_pos[leg][2] = z[leg];
+  }
+  terrain_under_feet_t m{};
+  toTerrainMessage(terrainUnderFeet(model.terrain, s), model.terrain.params().kind, m);
+  EXPECT_EQ(m.t, 1.25);
+  EXPECT_EQ(m.kind, terrain_under_feet_t::KIND_STEPS);
+  const double expected_height[kNumLegs] = {0.0, 0.03, 0.015, 0.0, 0.0, 0.03};
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    EXPECT_NEAR(m.height[leg], expected_height[leg], 1e-12) << "leg " << leg;
+    const double* n = m.normal[leg];
+    EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-12) << "leg " << leg;
+    EXPECT_EQ(n[1], 0.0) << "the edges run across x: leg " << leg;
+  }
+  // Level where the surface is flat: the clearance is the height above it.
+  for (int leg : {0, 1, 4, 5}) {
+    EXPECT_EQ(m.normal[leg][2], 1.0) << "leg " << leg;
+    EXPECT_NEAR(m.clearance[leg], z[leg] - expected_height[leg], 1e-12) << "leg " << leg;
+  }
+  EXPECT_NEAR(m.clearance[5], -0.01, 1e-12) << "a tip in the ground is below the surface";
+  // Halfway up the riser (its steepest, 84 degrees): the normal leans back
+  // against the walk, and a tip at the surface's height is on the surface.
+  EXPECT_LT(m.normal[2][0], -0.99);
+  EXPECT_GT(m.normal[2][2], 0.0);
+  EXPECT_NEAR(m.clearance[2], 0.0, 1e-12);
+  EXPECT_NEAR(m.normal[3][0], 0.0, 1e-6) << "where the riser meets the ground again the quintic is level";
+}
+
+// Each state on steps is followed by its terrain message, with the state's
+// seq, utime and t, the heights under its feet; on flat ground none is sent.
+TEST(LockstepLcm, OnStepsEachStateHasItsTerrainUnderTheFeetAndOnFlatGroundNone) {
+  struct Listener {
+    std::vector<robot_state_t> states;
+    std::vector<terrain_under_feet_t> terrain;
+    void onState(const lcm::ReceiveBuffer*, const std::string&, const robot_state_t* s) { states.push_back(*s); }
+    void onTerrain(const lcm::ReceiveBuffer*, const std::string&, const terrain_under_feet_t* t) {
+      terrain.push_back(*t);
+    }
+  };
+  for (const bool steps : {true, false}) {
+    const SimModel model = steps ? stepsModel() : defaultModel();
+    Listener seen;
+    NodeCounters c;
+    {
+      lcm::LCM lcm("memq://");
+      ASSERT_TRUE(lcm.good());
+      SimulatorNode node(model, lcm);
+      FakeController ctrl(lcm, model);
+      lcm::Subscription* a = lcm.subscribe(kStateChannel, &Listener::onState, &seen);
+      lcm::Subscription* b = lcm.subscribe(kTerrainChannel, &Listener::onTerrain, &seen);
+      std::atomic<bool> stop{false};
+      node.runLockstep(0.3, stop);
+      c = node.counters();
+      while (lcm.handleTimeout(0) > 0) {
+      }
+      lcm.unsubscribe(a);
+      lcm.unsubscribe(b);
+    }
+    ASSERT_GT(seen.states.size(), 10u);
+    if (!steps) {
+      EXPECT_TRUE(seen.terrain.empty()) << "flat ground: HEXAPOD_TERRAIN stays silent";
+      EXPECT_EQ(c.terrain_published, 0);
+      continue;
+    }
+    ASSERT_EQ(seen.terrain.size(), seen.states.size());
+    EXPECT_EQ(c.terrain_published, c.states_published);
+    for (std::size_t i = 0; i < seen.states.size(); ++i) {
+      const robot_state_t& s = seen.states[i];
+      const terrain_under_feet_t& t = seen.terrain[i];
+      EXPECT_EQ(t.seq, s.seq) << i;
+      EXPECT_EQ(t.utime, s.utime) << i;
+      EXPECT_EQ(t.t, s.t) << i;
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        EXPECT_EQ(t.height[leg], model.terrain.height(s.foot_pos[leg][0], s.foot_pos[leg][1])) << i << " " << leg;
+      }
+    }
+  }
+}
+
 TEST(LockstepLcm, RepublishesTheStateWhileNoTargetArrives) {
   // No controller: the node must publish its first state again, same t and a
   // new seq, about every lockstepRepublishS() of wall time, and never advance.

@@ -1,13 +1,16 @@
 // The simulator process's loop: LCM in and out around a Simulation, in
 // lock-step or real-time mode (docs/simulator.md gives the protocol).
 //   in:  HEXAPOD_JOINT_TARGETS (joint_targets_t), validated before use
-//   out: HEXAPOD_STATE (robot_state_t), HEXAPOD_SIM_STATS (loop_stats_t, ~1 Hz)
+//   out: HEXAPOD_STATE (robot_state_t), HEXAPOD_SIM_STATS (loop_stats_t, ~1 Hz),
+//        and on steps and heightfields HEXAPOD_TERRAIN (terrain_under_feet_t)
+//        with each state, its seq and utime
 #pragma once
 
 #include <hexapod/joint_targets_t.hpp>
 #include <hexapod/leg_command_t.hpp>
 #include <hexapod/loop_stats_t.hpp>
 #include <hexapod/robot_state_t.hpp>
+#include <hexapod/terrain_under_feet_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <atomic>
@@ -18,17 +21,24 @@
 #include "hexapod/periodic_loop.hpp"
 #include "hexapod/sim/simulation.hpp"
 #include "hexapod/sim/target_validation.hpp"
+#include "hexapod/sim/terrain_under_feet.hpp"
 #include "hexapod/sim/watchdog.hpp"
 
 namespace hexapod::sim {
 
 // The physics' state as HEXAPOD_STATE carries it; utime and seq are the node's.
 void toStateMessage(const SimState& state, robot_state_t& msg);
+// The terrain under the feet as HEXAPOD_TERRAIN carries it (kind from the
+// terrain's params); utime and seq are the state's it goes with, the node's.
+void toTerrainMessage(const TerrainUnderFeet& under, TerrainKind kind, terrain_under_feet_t& msg);
 
 inline constexpr const char* kTargetsChannel = channels::kJointTargets;
 inline constexpr const char* kStateChannel = channels::kState;
 inline constexpr const char* kLegCommandChannel = channels::kLegCommand;
 inline constexpr const char* kStatsChannel = channels::kSimStats;
+// Not yet in common/include/hexapod/channels.hpp, which another change holds
+// this round: it moves there (tests/python/test_one_home.py lists this copy).
+inline constexpr const char* kTerrainChannel = "HEXAPOD_TERRAIN";
 
 enum class Mode { Lockstep, Realtime };
 
@@ -53,6 +63,7 @@ struct NodeCounters {
   int64_t rejected_messages = 0;
   int64_t wrong_type_messages = 0;
   int64_t states_published = 0;
+  int64_t terrain_published = 0;   // terrain_under_feet_t, one per state on steps and heightfields
   int64_t states_republished = 0;  // lock-step: same t again after 0.1 s without a target
   int64_t stats_published = 0;
   int64_t control_periods = 0;
@@ -138,6 +149,7 @@ class SimulatorNode {
   int64_t state_seq_ = 0, stats_seq_ = 0;
   SimState state_{};
   robot_state_t state_msg_{};
+  terrain_under_feet_t terrain_msg_{};
   loop_stats_t stats_msg_{};
 };
 
