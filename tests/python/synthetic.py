@@ -69,6 +69,8 @@ class Params:
     unknown_events: int = 3
     stats: bool = True
     controller_clock_offset_s: float = 0.0   # controller t minus simulation t (as in a real-time run)
+    terrain: bool = True                # write HEXAPOD_TERRAIN with each state (level ground at terrain_height_m)
+    terrain_height_m: float = 0.0
 
 
 @dataclass
@@ -216,6 +218,14 @@ def write_log(path, p: Params = None, with_config=True) -> Truth:
         if seq["state"] not in p.drop_state_seqs:
             log.write_event(utime, constants.STATE, s.encode())
             n_states += 1
+            if p.terrain:
+                tu = hexapod.terrain_under_feet_t()
+                tu.utime, tu.seq, tu.t = utime, seq["state"], t
+                tu.kind = hexapod.terrain_under_feet_t.KIND_STEPS
+                tu.height = [p.terrain_height_m] * 6
+                tu.normal = [[0.0, 0.0, 1.0] for _ in range(6)]
+                tu.clearance = [f[2] - p.terrain_height_m for f in feet]
+                log.write_event(utime, constants.TERRAIN, tu.encode())
         seq["state"] += 1
 
         jt = hexapod.joint_targets_t()

@@ -26,7 +26,11 @@ CPP_HOME = ROOT / "common" / "include" / "hexapod" / "channels.hpp"
 CHANNEL_NAMES = set(constants.CHANNELS) | {constants.RUN_MARK}
 GAIT_NAMES = {"tripod", "ripple", "wave", "stand"}
 # Files that still hold a copy, each with the reason it is not moved yet. Keep this short.
-KNOWN_CPP_COPIES = set()
+KNOWN_CPP_COPIES = {
+    # HEXAPOD_TERRAIN (issue 15): common/ was held by another change when the channel was added;
+    # its name moves into channels.hpp next, and this entry goes.
+    "simulator/include/hexapod/sim/sim_node.hpp",
+}
 
 
 def python_files():
@@ -130,7 +134,10 @@ def test_each_known_cpp_copy_is_still_a_copy_and_agrees():
 
 def test_the_cpp_home_and_the_python_home_name_the_same_channels():
     cpp = dict(re.findall(r'constexpr const char\* (k\w+) = "([A-Z0-9_]+)";', CPP_HOME.read_text()))
-    assert sorted(cpp.values()) == sorted(constants.CHANNELS), (cpp, constants.CHANNELS)
+    # A channel not yet in the home is in one of the known copies (and in no other C++ file).
+    waiting = {value for path in KNOWN_CPP_COPIES for _, value in cpp_channel_literals(ROOT / path)}
+    assert not waiting & set(cpp.values()), f"{waiting & set(cpp.values())} is in the home: drop the copy"
+    assert sorted(set(cpp.values()) | waiting) == sorted(constants.CHANNELS), (cpp, waiting, constants.CHANNELS)
     assert len(set(constants.CHANNELS)) == len(constants.CHANNELS)
 
 

@@ -97,7 +97,10 @@ def test_channel_counts_and_loop_timing_are_the_logs(reported):
     for name in (constants.GAIT_COMMAND, constants.GAIT_COMMAND_V2, constants.LEG_COMMAND):  # one of each per gait change
         assert summary["channels"][name]["count"] == len(SCHEDULE), name
     assert summary["channels"]["SOMETHING_ELSE"] == {"count": p.unknown_events, "unknown": True}
-    assert summary["events"] == (steps - len(DROPPED)) + 2 * steps + 3 * len(SCHEDULE) + 2 * windows + p.unknown_events
+    terrain = summary["channels"][constants.TERRAIN]  # one with each state the log holds
+    assert terrain["count"] == steps - len(DROPPED) and terrain["gaps"] == state["gaps"]
+    assert summary["events"] == (2 * (steps - len(DROPPED)) + 2 * steps + 3 * len(SCHEDULE) + 2 * windows
+                                 + p.unknown_events)
     # synthetic.write_log's stats: window j (0, 1, ...) has 1 / dt cycles, j % 2 overruns,
     # wake p99 60 + j us and max 90 + 2 j us, compute p99 80 + 0.5 j us and max 120 us.
     last = windows - 1

@@ -154,6 +154,11 @@ leg.utime = msg.utime
 leg.leg_index = 1
 leg.action = hexapod.leg_command_t.ACTION_RESTORE
 lc.publish(sys.argv[5], leg.encode())
+terrain = hexapod.terrain_under_feet_t()  # the run is on flat ground, where the simulator sends none
+terrain.utime = msg.utime
+terrain.kind = hexapod.terrain_under_feet_t.KIND_STEPS
+terrain.normal = [[0.0, 0.0, 1.0]] * 6
+lc.publish(sys.argv[6], terrain.encode())
 """
 
 
@@ -271,7 +276,8 @@ def test_lcm_spy_window_lists_every_project_channel_with_its_decoded_type(xvfb, 
         time.sleep(3.0)
         types = str(paths.build_dir() / "lcmtypes" / "python")
         subprocess.run(namespace.cmd(sys.executable, "-c", PUBLISH_COMMAND, types, url, constants.GAIT_COMMAND,
-                                     constants.GAIT_COMMAND_V2, constants.LEG_COMMAND), check=True, timeout=30,
+                                     constants.GAIT_COMMAND_V2, constants.LEG_COMMAND, constants.TERRAIN), check=True,
+                       timeout=30,
                        env=ENV)
         # Until the table holds every project channel (stats arrive once a second).
         deadline, dump = time.time() + 30, None

@@ -11,6 +11,7 @@ import functools
 # LCM channels (README, "Channels").
 JOINT_TARGETS = "HEXAPOD_JOINT_TARGETS"        # hexapod.joint_targets_t, controller -> simulator
 STATE = "HEXAPOD_STATE"                        # hexapod.robot_state_t, simulator -> everyone
+TERRAIN = "HEXAPOD_TERRAIN"                    # hexapod.terrain_under_feet_t, simulator -> everyone, steps and heightfields
 CPG = "HEXAPOD_CPG"                            # hexapod.cpg_state_t, controller -> everyone
 GAIT_COMMAND = "HEXAPOD_GAIT_COMMAND"          # hexapod.gait_command_t (deprecated), anyone -> controller
 GAIT_COMMAND_V2 = "HEXAPOD_GAIT_COMMAND_V2"    # hexapod.gait_command_v2_t, anyone -> controller
@@ -21,7 +22,7 @@ SIM_STATS = "HEXAPOD_SIM_STATS"                # hexapod.loop_stats_t, about 1 H
 RUN_MARK = "HEXAPOD_RUN_MARK"
 
 # Every channel the processes publish or listen on, in the README's order.
-CHANNELS = (JOINT_TARGETS, STATE, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, LEG_COMMAND, CONTROLLER_STATS, SIM_STATS)
+CHANNELS = (JOINT_TARGETS, STATE, TERRAIN, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, LEG_COMMAND, CONTROLLER_STATS, SIM_STATS)
 # Channels more than one sender may publish on in one run (the controller's schedule and a
 # script both send leg commands): their seq is each sender's own, so a jump is no loss.
 SHARED_CHANNELS = (LEG_COMMAND,)

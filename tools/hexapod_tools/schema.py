@@ -16,6 +16,7 @@ from . import constants, paths
 # channel -> (attribute on LogData, lcm type name)
 CHANNELS = {
     constants.STATE: ("state", "robot_state_t"),
+    constants.TERRAIN: ("terrain", "terrain_under_feet_t"),
     constants.JOINT_TARGETS: ("targets", "joint_targets_t"),
     constants.CPG: ("cpg", "cpg_state_t"),
     constants.GAIT_COMMAND: ("commands", "gait_command_t"),
