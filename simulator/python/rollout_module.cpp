@@ -1,7 +1,10 @@
 // Python's door to the in-process rollout (hexapod/sim/rollout.hpp), through
 // pybind11: `import hexapod_rollout; hexapod_rollout.rollout(gait="wave")`.
 // The states come back as a NumPy array, one row per control period, in
-// STATE_COLUMNS order (the same 92 doubles hexapod-rollout --states writes).
+// STATE_COLUMNS order (the same 92 doubles hexapod-rollout --states writes),
+// and on steps and heightfields the terrain under the feet of each state
+// (TERRAIN_COLUMNS, what HEXAPOD_TERRAIN carries). terrain_height gives the
+// simulator's own height function to the tools that draw the ground.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -9,6 +12,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hexapod/sim/rollout.hpp"
 #include "hexapod/sim/rollout_rows.hpp"
@@ -21,6 +25,34 @@ namespace {
 constexpr int kTargetColumns = 1 + 2 * hexapod::kNumJoints + 1;
 // Per tick: t, phase 6, alpha 6, omega 6, gait, duty_factor.
 constexpr int kCpgColumns = 1 + 3 * hexapod::kNumLegs + 2;
+// Per state on steps and heightfields: t, height 6, normal 6x3, clearance 6 (terrain_under_feet_t).
+constexpr int kTerrainColumns = 1 + 5 * hexapod::kNumLegs;
+constexpr const char* kTerrainColumnNames[] = {"t", "height", "normal", "clearance"};
+
+hexapod::Config configAt(const std::string& config_path) {
+  return hexapod::loadConfig(config_path.empty() ? hexapod::defaultConfigPath() : config_path);  // ConfigError -> ValueError
+}
+
+// The terrain's height h(x, y) at each point, in the simulator's frame (a
+// slope's own frame: 0 there), broadcasting x against y as NumPy does.
+py::array_t<double> terrainHeight(const std::string& config_path, const py::array_t<double>& xs,
+                                  const py::array_t<double>& ys) {
+  const hexapod::sim::Terrain terrain(configAt(config_path).terrain);
+  const py::module_ np = py::module_::import("numpy");
+  const py::tuple both = np.attr("broadcast_arrays")(xs, ys);
+  const auto x = np.attr("ascontiguousarray")(both[0], "float64").cast<py::array_t<double>>();
+  const auto y = np.attr("ascontiguousarray")(both[1], "float64").cast<py::array_t<double>>();
+  py::array_t<double> out(std::vector<py::ssize_t>(x.shape(), x.shape() + x.ndim()));
+  const double* px = x.data();
+  const double* py_ = y.data();
+  double* po = out.mutable_data();
+  const py::ssize_t n = x.size();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) po[i] = terrain.height(px[i], py_[i]);
+  }
+  return out;
+}
 
 // {"tripod": {"gait.swing_height_b_m": 0.04, ...}, ...} -> GaitRefinements.
 hexapod::motion::GaitRefinements refinementsFrom(const py::object& given) {
@@ -63,7 +95,7 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   using namespace hexapod;
   using sim::FallStats;
   if (!(duration_s >= 0)) throw py::value_error("duration_s must be >= 0, got " + std::to_string(duration_s));
-  const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);  // ConfigError -> ValueError
+  const Config config = configAt(config_path);
   if (!library_path.empty() && !refine.is_none()) {
     throw py::value_error("give gait_library or refine, not both (a library's refinements are in its file)");
   }
@@ -107,6 +139,18 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
     cr(i, c++) = static_cast<double>(static_cast<int>(k.cpg.gait));
     cr(i, c++) = k.cpg.duty_factor;
   }
+  py::array_t<double> terrain({static_cast<py::ssize_t>(result.terrain.size()),
+                               static_cast<py::ssize_t>(kTerrainColumns)});
+  auto te = terrain.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < result.terrain.size(); ++i) {
+    const sim::TerrainUnderFeet& u = result.terrain[i];
+    const auto r = static_cast<py::ssize_t>(i);
+    py::ssize_t c = 0;
+    te(r, c++) = u.t;
+    for (double v : u.height) te(r, c++) = v;
+    for (const auto& n : u.normal) for (double v : n) te(r, c++) = v;
+    for (double v : u.clearance) te(r, c++) = v;
+  }
   py::dict out;
   out["completed"] = result.completed;
   out["control_periods"] = result.control_periods;
@@ -139,6 +183,8 @@ py::dict runRollout(const std::string& config_path, const std::optional<std::str
   out["states"] = states;
   out["targets"] = targets;
   out["cpg"] = cpg;
+  out["terrain"] = terrain;
+  out["terrain_kind"] = static_cast<int>(config.terrain.kind);
   return out;
 }
 
@@ -156,12 +202,19 @@ PYBIND11_MODULE(hexapod_rollout, m) {
         "(the controller's --gait-library). Returns a dict: completed, "
         "control_periods, stopped (why not completed), fell, states (one row per control period, t = 0 "
         "first, in STATE_COLUMNS order), and with them targets (t, q 12, qd 12, gait) and cpg (t, phase 6, "
-        "alpha 6, omega 6, gait, duty_factor), one row per controller tick.");
+        "alpha 6, omega 6, gait, duty_factor), one row per controller tick, and terrain (t, height 6, "
+        "normal 6x3, clearance 6: terrain_under_feet_t, one row per state on steps and heightfields, none "
+        "on flat ground or a slope) with terrain_kind (terrain_under_feet_t's KIND_ values: flat 0, slope 1, "
+        "steps 2, heightfield 3).");
+  m.def("terrain_height", &terrainHeight, py::arg("config"), py::arg("x"), py::arg("y"),
+        "The terrain's height h(x, y) in m at each point (x and y broadcast), from the simulator's own "
+        "height function (hexapod::sim::Terrain) for the config's terrain section: 0 on flat ground and on "
+        "a slope, which is simulated in its own frame. config: a path; empty for the shipped config.");
   m.def(
       "train_library",
       [](const std::string& config_path, const py::object& refine, const std::string& out_path) {
         using namespace hexapod;
-        const Config config = loadConfig(config_path.empty() ? defaultConfigPath() : config_path);
+        const Config config = configAt(config_path);
         const motion::GaitLibrary library = libraryFor(config, "", refinementsFrom(refine), motion::kEveryWalkingGait);
         try {
           library.save(out_path);
@@ -176,4 +229,7 @@ PYBIND11_MODULE(hexapod_rollout, m) {
   py::list columns;
   for (const char* c : hexapod::sim::kRolloutRowColumns) columns.append(c);
   m.attr("STATE_COLUMNS") = columns;
+  py::list terrain_columns;
+  for (const char* c : kTerrainColumnNames) terrain_columns.append(c);
+  m.attr("TERRAIN_COLUMNS") = terrain_columns;
 }

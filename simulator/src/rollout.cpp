@@ -72,9 +72,14 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
   const std::size_t periods = static_cast<std::size_t>(std::ceil(options.duration_s / model.control_period_s));
   const std::size_t periods_left =
       periods > static_cast<std::size_t>(result.control_periods) ? periods - result.control_periods : 0;
+  const bool keep_terrain = options.keep_states && !model.terrain.planar();
   if (options.keep_states) {
     result.states.reserve(periods_left + 1);
     result.states.push_back(state);
+  }
+  if (keep_terrain) {
+    result.terrain.reserve(periods_left + 1);
+    result.terrain.push_back(terrainUnderFeet(model.terrain, state));
   }
   if (options.keep_ticks) result.ticks.reserve(periods_left + 1);
   // ControllerNode::onState, then runTick at the state's time.
@@ -120,6 +125,7 @@ RolloutResult rollout(const Config& config, const motion::GaitLibrary& library, 
     ++result.control_periods;
     sim.snapshot(state);
     if (options.keep_states) result.states.push_back(state);
+    if (keep_terrain) result.terrain.push_back(terrainUnderFeet(model.terrain, state));
   }
   result.completed = result.stopped.empty();
   // The controller node ticks on the last state too (the simulator has

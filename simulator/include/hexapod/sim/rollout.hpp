@@ -24,6 +24,7 @@
 #include "hexapod/motion/locomotion_controller.hpp"
 #include "hexapod/sim/sim_state.hpp"
 #include "hexapod/sim/simulation.hpp"
+#include "hexapod/sim/terrain_under_feet.hpp"
 
 namespace hexapod::sim {
 
@@ -70,6 +71,10 @@ struct RolloutTick {
 // the checkpoint included.
 struct RolloutResult {
   std::vector<SimState> states;
+  // With keep_states on terrain that is not a plane (steps, heightfields):
+  // the terrain under the feet of each state, one per state, as the node
+  // publishes it on HEXAPOD_TERRAIN. Empty on flat ground and slopes.
+  std::vector<TerrainUnderFeet> terrain;
   std::vector<RolloutTick> ticks;
   int64_t control_periods = 0;
   bool completed = false;     // ran the whole duration
