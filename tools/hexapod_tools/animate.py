@@ -9,7 +9,10 @@ gives the simulation time and the gait. GIF uses Pillow; MP4 needs ffmpeg.
 
 On a slope (`terrain.kind: slope`, docs/terrain.md) the states are in the
 slope's frame; the frame is drawn turned into the world's, so the ground
-tilts as it does.
+tilts as it does. On steps and heightfields the ground is a surface patch
+around the body, its heights from the simulator's own height function (the
+pybind11 module's terrain_height, not a copy of its formula), and a cross
+marks the terrain under each foot where the log has HEXAPOD_TERRAIN.
 """
 import math
 from pathlib import Path
@@ -58,6 +61,36 @@ def slope_to_world(config):
     ry = np.array([[math.cos(p), 0.0, -math.sin(p)], [0.0, 1.0, 0.0], [math.sin(p), 0.0, math.cos(p)]])
     rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(r), -math.sin(r)], [0.0, math.sin(r), math.cos(r)]])
     return ry @ rx
+
+
+PLANAR_KINDS = ("flat", "slope")
+PATCH_HALF_M = 0.45      # the surface patch's half width around the body
+PATCH_SNAP_M = 0.1       # the patch moves in steps of this, so that its heights are computed once per place
+PATCH_X_SAMPLES = 91     # 1 cm along x: the steps' risers are 5 mm wide
+PATCH_Y_SAMPLES = 31
+
+
+class TerrainPatch:
+    """The terrain's heights on a patch around a point, from the simulator's height function
+    (rollout.terrain_height), cached per snapped centre."""
+
+    def __init__(self, config_file):
+        self.config_file = str(config_file)
+        self._cache = {}
+
+    def around(self, cx, cy):
+        key = (round(cx / PATCH_SNAP_M), round(cy / PATCH_SNAP_M))
+        if key not in self._cache:
+            from . import rollout
+            x = key[0] * PATCH_SNAP_M + np.linspace(-PATCH_HALF_M, PATCH_HALF_M, PATCH_X_SAMPLES)
+            y = key[1] * PATCH_SNAP_M + np.linspace(-PATCH_HALF_M, PATCH_HALF_M, PATCH_Y_SAMPLES)
+            X, Y = np.meshgrid(x, y)
+            self._cache[key] = (X, Y, rollout.terrain_height(self.config_file, X, Y))
+        return self._cache[key]
+
+
+def terrain_kind(config) -> str:
+    return (config.get("terrain") or {}).get("kind", "flat")
 
 
 class Geometry:
@@ -144,9 +177,16 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
 
     S = slope_to_world(config)
     tilted = not np.array_equal(S, np.eye(3))
+    kind = terrain_kind(config)
+    patch = None if kind in PLANAR_KINDS else TerrainPatch(
+        Path(config_path) if config_path else logread.run_config_path(log))
+    under = data.terrain if len(data.terrain) else None
+    under_by_seq = {int(q): i for i, q in enumerate(under.seq)} if under is not None else {}
 
     fig = plt.figure(figsize=(6.4, 4.8))
-    ax = fig.add_subplot(projection="3d")
+    # A terrain patch is drawn first and the robot over it: matplotlib's depth sort of whole
+    # artists would put the large surface in front of the legs.
+    ax = fig.add_subplot(projection="3d", computed_zorder=patch is None)
     corners, edges = geom.box_edges()
     box_lines = [ax.plot([], [], [], color="0.2", lw=1.5)[0] for _ in edges]
     leg_lines = [ax.plot([], [], [], color="tab:blue", lw=2, marker="o", ms=2)[0] for _ in range(6)]
@@ -155,7 +195,10 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
     force_lines = [ax.plot([], [], [], color="tab:red", lw=1.5)[0] for _ in range(6)]
     half = 0.45
     grid = np.linspace(-1.0, 1.0, 11)
-    ground = [ax.plot([], [], [], color="0.6" if tilted else "0.85", lw=0.6)[0] for _ in range(2 * grid.size)]
+    ground = [ax.plot([], [], [], color="0.6" if tilted else "0.85", lw=0.6)[0]
+              for _ in range(0 if patch else 2 * grid.size)]
+    surface = []  # the patch's Poly3DCollection of the frame drawn last
+    marks = ax.plot([], [], [], "x", color="tab:brown", ms=6, mew=1.5, ls="none")[0]
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
@@ -196,14 +239,27 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
         ax.set_zlim(centre[2] - (half if tilted else 0.0), centre[2] + 0.4)
-        gx = np.round(cx / 0.2) * 0.2 + grid
-        gy = np.round(cy / 0.2) * 0.2 + grid
-        for i, g in enumerate(gx):
-            line3d(ground[i], [[g, gy[0], 0.0], [g, gy[-1], 0.0]])
-        for i, g in enumerate(gy):
-            line3d(ground[grid.size + i], [[gx[0], g, 0.0], [gx[-1], g, 0.0]])
+        if patch is None:
+            gx = np.round(cx / 0.2) * 0.2 + grid
+            gy = np.round(cy / 0.2) * 0.2 + grid
+            for i, g in enumerate(gx):
+                line3d(ground[i], [[g, gy[0], 0.0], [g, gy[-1], 0.0]])
+            for i, g in enumerate(gy):
+                line3d(ground[grid.size + i], [[gx[0], g, 0.0], [gx[-1], g, 0.0]])
+        else:
+            X, Y, Z = patch.around(cx, cy)
+            while surface:
+                surface.pop().remove()
+            surface.append(ax.plot_surface(X, Y, Z, cmap="YlOrBr", vmin=-0.06, vmax=0.06, linewidth=0,
+                                           antialiased=False, alpha=0.6, rstride=1, cstride=1, zorder=0))
+            ax.set_zlim(min(0.0, float(Z.min())) - 0.02, max(0.0, float(Z.max())) + 0.4)
+        j = under_by_seq.get(int(st.seq[k])) if under_by_seq and "seq" in st.fields else None
+        if j is not None:
+            line3d(marks, np.column_stack([feet[k, :, :2], under.height[j]]))
+        else:
+            line3d(marks, np.zeros((0, 3)))
         slope = (f"    slope {config['terrain']['slope_pitch_deg']:g} / {config['terrain']['slope_roll_deg']:g} deg"
-                 if tilted else "")
+                 if tilted else "" if patch is None else f"    terrain: {kind}")
         title.set_text(f"t = {st.t[k]:6.2f} s    gait: {gait_at(st.t[k])}{slope}")
         bar.update(n + 1 - bar.n)
         return []

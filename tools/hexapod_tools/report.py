@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import logread, metrics
+from . import constants, logread, metrics
 
 describe = "Figures (PNG) and a summary (summary.json, summary.md) of a log's gait, body, forces and timing."
 
@@ -21,6 +21,7 @@ FIGURES = {
     "joints.png": "joint targets against measured joint angles (thesis Fig 4.4)",
     "body.png": "body position, height, roll, pitch and yaw",
     "ground_force.png": "ground reaction force per foot",
+    "terrain.png": "body height and the terrain under the feet along x, and each foot's clearance above it",
     "loop_timing.png": "loop timing histograms from the stats channels",
 }
 LEG_LABELS = [f"{i + 1} {name}" for i, name in enumerate(metrics.LEG_NAMES)]
@@ -243,6 +244,79 @@ def figure_body(path, data, window, segments, stand_height):
     _save(fig, path)
 
 
+PLANAR_KINDS = ("flat", "slope")
+
+
+def terrain_under_feet(data, mask):
+    """(height (N, 6), clearance (N, 6), source) under the feet of the masked states: from
+    HEXAPOD_TERRAIN, matched to the states by seq, where the log has it; else the plane z = 0 of
+    the states' frame (flat ground or a slope, where the simulator sends none)."""
+    st = data.state
+    feet = np.asarray(st.foot_pos)[mask]
+    tr = data.terrain
+    if len(tr):
+        seq = np.asarray(st.seq)[mask]
+        order = np.argsort(tr.seq, kind="stable")
+        k = np.clip(np.searchsorted(tr.seq[order], seq), 0, len(tr) - 1)
+        k = order[k]
+        found = tr.seq[k] == seq
+        height = np.where(found[:, None], tr.height[k], np.nan)
+        clearance = np.where(found[:, None], tr.clearance[k], np.nan)
+        return height, clearance, constants.TERRAIN
+    return np.zeros(feet.shape[:2]), feet[:, :, 2], f"the plane z = 0 (no {constants.TERRAIN})"
+
+
+def terrain_profile(config, config_file, x, y):
+    """The simulator's height function along (x, y) (the pybind11 module's terrain_height), 0 on
+    planar terrain; None when the module is not built."""
+    if (config.get("terrain") or {}).get("kind", "flat") in PLANAR_KINDS:
+        return np.zeros(np.shape(x))
+    from . import rollout
+    try:
+        return rollout.terrain_height(config_file, x, y)
+    except (SystemExit, ImportError):
+        return None
+
+
+def figure_terrain(path, data, window, config, config_file):
+    """The body height and the terrain under each foot against x, the simulator's surface along
+    the body's path beneath them, and each foot's clearance above the surface over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7.5))
+    mask = _state_mask(data, window, fig, axes, path)
+    if mask is None:
+        return
+    st = data.state
+    t = st.t[mask]
+    pos = np.asarray(st.body_pos)[mask]
+    feet = np.asarray(st.foot_pos)[mask]
+    height, clearance, source = terrain_under_feet(data, mask)
+    ax = axes[0]
+    ax.plot(pos[:, 0], pos[:, 2], color="k", lw=1.2, label="body height z")
+    lo, hi = float(min(pos[:, 0].min(), feet[:, :, 0].min())), float(max(pos[:, 0].max(), feet[:, :, 0].max()))
+    xs = np.linspace(lo, hi, 400)
+    ys = np.interp(xs, pos[:, 0], pos[:, 1]) if np.all(np.diff(pos[:, 0]) > 0) else np.full_like(xs, pos[:, 1].mean())
+    profile = terrain_profile(config, config_file, xs, ys)
+    if profile is not None:
+        ax.plot(xs, profile, color="0.45", lw=1.0, label="terrain under the body's path")
+    for leg in range(6):
+        ax.plot(feet[:, leg, 0], height[:, leg], ".", ms=2, color=COLORS[leg], label=f"under foot {LEG_LABELS[leg]}")
+    kind = (config.get("terrain") or {}).get("kind", "flat")
+    ax.set_title(f"terrain: {kind}; under the feet: {source}", fontsize=10)
+    ax.set_xlabel("x (m)" + (", in the slope's frame" if kind == "slope" else ""))
+    ax.set_ylabel("height (m)")
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    ax = axes[1]
+    for leg in range(6):
+        ax.plot(t, clearance[:, leg], lw=0.8, color=COLORS[leg], label=LEG_LABELS[leg])
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_ylabel("foot clearance above the surface,\nalong its normal (m)")
+    ax.set_xlabel("simulation time (s)")
+    ax.legend(fontsize=7, loc="upper right", ncol=3)
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def figure_ground_force(path, data, window):
     plt = _pyplot()
     fig, axes = plt.subplots(6, 1, figsize=(10, 10), sharex=True)
@@ -450,6 +524,7 @@ def build_report(log_path, out_dir=None, *, config_path=None, t_start=None, t_en
     figure_joints(out / "joints.png", data, window, 1.0 / cfg["control_rate_hz"])
     figure_body(out / "body.png", data, window, segments, cfg["stand_height_m"])
     figure_ground_force(out / "ground_force.png", data, window)
+    figure_terrain(out / "terrain.png", data, window, config, config_file)
     figure_loop_timing(out / "loop_timing.png", data)
 
     summary = {
