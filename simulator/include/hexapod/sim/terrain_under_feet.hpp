@@ -20,7 +20,8 @@ struct TerrainUnderFeet {
 };
 
 // The surface under each foot tip of `state`: the tangent plane the ground
-// force meets at the tip's (x, y) (Simulation::toFootPlanes takes the same).
+// force meets at the tip's (x, y) (the contact models take the same,
+// contact_model.cpp).
 inline TerrainUnderFeet terrainUnderFeet(const Terrain& terrain, const SimState& state) {
   TerrainUnderFeet out;
   out.t = state.t;
