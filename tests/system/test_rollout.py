@@ -95,6 +95,24 @@ def test_python_judges_a_rollout_as_it_judges_the_lockstep_log(name, args, durat
         assert metrics.judge_walk(a) == metrics.judge_walk(b)
 
 
+def test_on_steps_the_rollout_gives_the_terrain_messages_of_the_lockstep_run(tmp_path):
+    """HEXAPOD_TERRAIN over LCM (the simulator node, one with each state, its seq and utime) and
+    the module's terrain rows (rollout.log_data) are the same, every field bit for bit."""
+    config = config_with(tmp_path, {"terrain.kind": "steps"})
+    out = OUT / "rollout_steps_terrain"
+    result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 3, "--config", config, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    log = load_log(out)
+    st, tr = log.state, log.terrain
+    assert len(tr) == len(st) and np.array_equal(tr.seq, st.seq) and np.array_equal(tr.utime, st.utime)
+    _, first = np.unique(np.asarray(st.t), return_index=True)  # a republished state repeats its t
+    data, summary, _ = in_process.run(config, gait="tripod", duration_s=3)
+    assert summary["completed"] and len(data.terrain) == len(first) == 301
+    for field in ("t", "kind", "height", "normal", "clearance"):
+        assert np.array_equal(tr.fields[field][first], data.terrain.fields[field]), field
+    assert np.isclose(tr.height, 0.03, atol=1e-9).any(), "the fore feet reached the block's tread"
+
+
 def test_the_comparison_sees_a_changed_config(tmp_path):
     """The check on a case built to fail: the rollout with one gain changed is compared with the
     shipped config's lock-step run, and differs."""
