@@ -24,7 +24,8 @@ The SceneUpdate on /scene (one per state; each entity replaces the one of the sa
 `body` (a box of robot.body's size in frame body), `legs` (hip -> knee -> foot lines in world),
 `feet` (spheres at foot_pos: green in contact, grey in swing), `ground_forces` (an arrow from each
 foot along its ground reaction force, FORCE_SCALE_M_PER_N long per newton; none at zero force)
-and `ground` (the flat plane z = 0 under the robot; the simulator has no terrain yet).
+and `ground` (the flat plane z = 0 under the robot; steps and heightfields are not drawn here
+yet: `animate` draws them, and HEXAPOD_TERRAIN carries the height under each foot).
 
 Messages are JSON, with JSON Schemas of Foxglove's well-known types under their names
 (`foxglove.FrameTransform`, `foxglove.SceneUpdate`); times are the state's simulation time as
