@@ -3,9 +3,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #ifndef HEXAPOD_DEFAULT_CONFIG
 #define HEXAPOD_DEFAULT_CONFIG "config/hexapod.yaml"
@@ -45,6 +47,69 @@ bool parseGaitName(const std::string& name, Gait& gait) {
 std::string defaultConfigPath() { return HEXAPOD_DEFAULT_CONFIG; }
 
 namespace {
+
+// terrain.heightfield_file: '#' comments, then "x0 y0 cell_m nx ny", then ny
+// rows of nx heights (m). Refused with the file's line on anything else.
+TerrainParams::Grid readHeightfieldGrid(const std::string& path, const std::string& source) {
+  const std::string field = source + ": field 'terrain.heightfield_file': " + path;
+  std::ifstream in(path);
+  if (!in) throw ConfigError(field + ": cannot open it");
+  TerrainParams::Grid g;
+  std::string line;
+  int line_no = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    std::istringstream words(line);
+    std::vector<double> values;
+    std::string word;
+    while (words >> word) {
+      char* end = nullptr;
+      const double v = std::strtod(word.c_str(), &end);
+      if (end == word.c_str() || *end != '\0' || !std::isfinite(v)) {
+        throw ConfigError(field + ": line " + std::to_string(line_no) + ": '" + word + "' is not a finite number");
+      }
+      values.push_back(v);
+    }
+    if (values.empty()) continue;
+    if (!header) {
+      if (values.size() != 5 || values[2] <= 0 || values[3] < 2 || values[4] < 2 || values[3] > 4096 ||
+          values[4] > 4096 || values[3] != std::floor(values[3]) || values[4] != std::floor(values[4])) {
+        throw ConfigError(field + ": line " + std::to_string(line_no) +
+                          ": expected the header 'x0 y0 cell_m nx ny' (cell_m > 0, nx and ny whole, 2 to 4096)");
+      }
+      g.x0 = values[0];
+      g.y0 = values[1];
+      g.cell_m = values[2];
+      g.nx = static_cast<int>(values[3]);
+      g.ny = static_cast<int>(values[4]);
+      g.heights.reserve(static_cast<std::size_t>(g.nx) * g.ny);
+      header = true;
+      continue;
+    }
+    if (static_cast<int>(values.size()) != g.nx) {
+      throw ConfigError(field + ": line " + std::to_string(line_no) + ": " + std::to_string(values.size()) +
+                        " heights, expected nx = " + std::to_string(g.nx));
+    }
+    for (double v : values) {
+      if (std::abs(v) > 1.0) {
+        throw ConfigError(field + ": line " + std::to_string(line_no) + ": a height beyond 1 m");
+      }
+    }
+    if (static_cast<int>(g.heights.size()) == g.nx * g.ny) {
+      throw ConfigError(field + ": line " + std::to_string(line_no) + ": more than ny = " + std::to_string(g.ny) + " rows");
+    }
+    g.heights.insert(g.heights.end(), values.begin(), values.end());
+  }
+  if (!header) throw ConfigError(field + ": no header 'x0 y0 cell_m nx ny'");
+  if (static_cast<int>(g.heights.size()) != g.nx * g.ny) {
+    throw ConfigError(field + ": " + std::to_string(g.heights.size() / g.nx) + " rows, expected ny = " +
+                      std::to_string(g.ny));
+  }
+  return g;
+}
 
 // Walks a YAML mapping, checking each field's type and range, and refuses any
 // key it was not asked for: a misspelt field is an error, not a silent default.
@@ -93,6 +158,12 @@ class Section {
       fail(name(key), "true or false", n);
     }
     return v;
+  }
+
+  std::string text(const std::string& key) {
+    const YAML::Node n = get(key, "a string");
+    if (!n.IsScalar()) fail(name(key), "a string", n);
+    return n.Scalar();
   }
 
   std::string choice(const std::string& key, const std::set<std::string>& allowed) {
@@ -273,6 +344,14 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.terrain.heightfield_correlation_m = s.number("heightfield_correlation_m", 0.0, 100.0, true);
     c.terrain.heightfield_seed = s.integer("heightfield_seed", 0, 2147483647);
     c.terrain.heightfield_flat_until_m = s.number("heightfield_flat_until_m", -100.0, 100.0);
+    c.terrain.heightfield_file = s.text("heightfield_file");
+    if (!c.terrain.heightfield_file.empty()) {
+      std::string path = c.terrain.heightfield_file;
+      const std::size_t slash = c.source.rfind('/');
+      if (path[0] != '/' && slash != std::string::npos) path = c.source.substr(0, slash + 1) + path;
+      c.terrain.heightfield_file = path;
+      c.terrain.heightfield_grid = readHeightfieldGrid(path, c.source);
+    }
     s.done();
   }
   {

@@ -1,5 +1,6 @@
 #include "hexapod/sim/terrain.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -56,8 +57,9 @@ void TerrainPlane::toWorld(const double l[3], double w[3]) const {
 Terrain::Terrain(const TerrainParams& params) : params_(params) {
   planar_ = params.kind == TerrainKind::Flat || params.kind == TerrainKind::Slope ||
             (params.kind == TerrainKind::Steps && (params.steps_height_m == 0.0 || params.steps_count == 0)) ||
-            (params.kind == TerrainKind::Heightfield && params.heightfield_rms_m == 0.0);
-  if (params.kind != TerrainKind::Heightfield || planar_) return;
+            (params.kind == TerrainKind::Heightfield && params.heightfield_rms_m == 0.0 &&
+             params.heightfield_grid.heights.empty());
+  if (params.kind != TerrainKind::Heightfield || planar_ || !params.heightfield_grid.heights.empty()) return;
   // The Gaussian covariance rms^2 exp(-r^2 / (2 l^2)) has a Gaussian spectrum:
   // wave vectors normal with standard deviation 1 / l per axis (Box-Muller).
   std::mt19937_64 rng(static_cast<uint64_t>(params.heightfield_seed));
@@ -87,6 +89,54 @@ double Terrain::stepsHeight(double x, double& dhdx) const {
   return h;
 }
 
+double Terrain::gridHeight(double x, double y, double& dhdx, double& dhdy) const {
+  // Catmull-Rom in x on four rows, then in y: C1, and exact on a plane.
+  // Beyond the grid its edge's heights hold (the point is clamped to it).
+  const TerrainParams::Grid& g = params_.heightfield_grid;
+  auto split = [](double s, int n, int& cell, double& t) {
+    const double clamped = std::clamp(s, 0.0, static_cast<double>(n - 1));
+    cell = std::min(static_cast<int>(std::floor(clamped)), n - 2);
+    t = clamped - cell;
+  };
+  int i, j;
+  double tx, ty;
+  split((x - g.x0) / g.cell_m, g.nx, i, tx);
+  split((y - g.y0) / g.cell_m, g.ny, j, ty);
+  // A neighbour one beyond the grid's edge (only the spline's outer points
+  // reach it) extrapolates the edge's last step linearly, so that a plane
+  // is exact up to the edge.
+  auto row = [&](int a, int b) {
+    const double* r = &g.heights[static_cast<std::size_t>(b) * g.nx];
+    if (a < 0) return 2.0 * r[0] - r[1];
+    if (a >= g.nx) return 2.0 * r[g.nx - 1] - r[g.nx - 2];
+    return r[a];
+  };
+  auto at = [&](int a, int b) {
+    if (b < 0) return 2.0 * row(a, 0) - row(a, 1);
+    if (b >= g.ny) return 2.0 * row(a, g.ny - 1) - row(a, g.ny - 2);
+    return row(a, b);
+  };
+  // The Catmull-Rom segment between p1 and p2 at t, and its slope in t.
+  auto spline = [](double p0, double p1, double p2, double p3, double t, double& slope) {
+    const double a = -p0 + p2, b = 2 * p0 - 5 * p1 + 4 * p2 - p3, c = -p0 + 3 * p1 - 3 * p2 + p3;
+    slope = 0.5 * (a + t * (2 * b + 3 * c * t));
+    return 0.5 * (2 * p1 + t * (a + t * (b + c * t)));
+  };
+  double rows[4], rows_dx[4];
+  for (int r = 0; r < 4; ++r) {
+    const int b = j - 1 + r;
+    rows[r] = spline(at(i - 1, b), at(i, b), at(i + 1, b), at(i + 2, b), tx, rows_dx[r]);
+  }
+  double unused, dy;
+  const double h = spline(rows[0], rows[1], rows[2], rows[3], ty, dy);
+  const double dx = spline(rows_dx[0], rows_dx[1], rows_dx[2], rows_dx[3], ty, unused);
+  const bool inside_x = x > g.x0 && x < g.x0 + (g.nx - 1) * g.cell_m;
+  const bool inside_y = y > g.y0 && y < g.y0 + (g.ny - 1) * g.cell_m;
+  dhdx = inside_x ? dx / g.cell_m : 0.0;
+  dhdy = inside_y ? dy / g.cell_m : 0.0;
+  return h;
+}
+
 double Terrain::heightfieldHeight(double x, double y, double& dhdx, double& dhdy) const {
   const TerrainParams& p = params_;
   double slope = 0.0;
@@ -94,6 +144,12 @@ double Terrain::heightfieldHeight(double x, double y, double& dhdx, double& dhdy
   dhdx = dhdy = 0.0;
   if (w == 0.0) return 0.0;
   double f = 0.0, fx = 0.0, fy = 0.0;
+  if (!p.heightfield_grid.heights.empty()) {
+    f = gridHeight(x, y, fx, fy);
+    dhdx = w * fx + slope / p.heightfield_correlation_m * f;
+    dhdy = w * fy;
+    return w * f;
+  }
   for (int k = 0; k < kHeightfieldModes; ++k) {
     const double arg = kx_[k] * x + ky_[k] * y + phase_[k];
     const double c = std::cos(arg), s = std::sin(arg);

@@ -160,7 +160,12 @@ def test_every_config_field_that_changes_the_trained_library_is_recorded_in_it(t
         if field == "format_version":
             continue
         config = yaml.safe_load(SHIPPED)
-        set_field(config, field, changed(value))
+        if field == "terrain.heightfield_file":  # another valid value is a grid file
+            grid = tmp_path / "grid.txt"
+            grid.write_text("0 0 0.1 2 2\n0 0.01\n0.01 0\n")
+            set_field(config, field, str(grid))
+        else:
+            set_field(config, field, changed(value))
         for companion, companion_value in COMPANIONS.get(field, {}).items():
             set_field(config, companion, companion_value)
         config_path = tmp_path / "changed.yaml"

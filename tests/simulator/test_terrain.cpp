@@ -4,8 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
 #include <vector>
 
+#include <unistd.h>
+
+#include "hexapod/config.hpp"
 #include "hexapod/sim/terrain.hpp"
 
 namespace hexapod::sim {
@@ -177,6 +183,98 @@ TEST(Terrain, TheTangentPlanesFrameIsOrthonormalAndTouchesTheSurface) {
     }
     EXPECT_LT(off[0], 1e-5);
     EXPECT_LT(off[1], off[0] / 50.0 + 1e-15);
+  }
+}
+
+// terrain.heightfield_file: a grid written here, read through the config.
+struct GridFile {
+  std::string path;
+  explicit GridFile(const std::string& text) {
+    path = "/tmp/hexapod_terrain_grid_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++) + ".txt";
+    std::ofstream(path) << text;
+  }
+  ~GridFile() { std::remove(path.c_str()); }
+  static int& counter() {
+    static int n = 0;
+    return n;
+  }
+};
+
+Config withGrid(const std::string& path) {
+  std::ifstream in(defaultConfigPath());
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("  kind: flat ", "  kind: heightfield ");
+  replace("  heightfield_file: \"\"", "  heightfield_file: " + path);
+  replace("  heightfield_flat_until_m: 0.3", "  heightfield_flat_until_m: -100.0");
+  return parseConfig(text, "/tmp/t.yaml");
+}
+
+// A plane h = 0.01 + 0.02 (x - x0) - 0.01 (y - y0) on an 11 x 6 grid of 0.1 m.
+std::string planeGrid() {
+  std::string text = "# a tilted plane\n0.0 -0.25 0.1 11 6\n";
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 11; ++i) text += std::to_string(0.01 + 0.02 * (0.1 * i) - 0.01 * (0.1 * j)) + " ";
+    text += "\n";
+  }
+  return text;
+}
+
+TEST(Terrain, AGridFileIsInterpolatedExactlyOnAPlaneAndSmoothlyElsewhere) {
+  const GridFile plane(planeGrid());
+  const Terrain terrain(withGrid(plane.path).terrain);
+  EXPECT_FALSE(terrain.planar());
+  for (double x = 0.03; x < 0.98; x += 0.047) {
+    for (double y = -0.22; y < 0.24; y += 0.061) {
+      double gx, gy;
+      const double h = terrain.heightAndGradient(x, y, gx, gy);
+      EXPECT_NEAR(h, 0.01 + 0.02 * x - 0.01 * (y + 0.25), 1e-8) << x << ", " << y;  // the file's 6 digits
+      EXPECT_NEAR(gx, 0.02, 1e-6);
+      EXPECT_NEAR(gy, -0.01, 1e-6);
+    }
+  }
+  // Beyond the grid the edge holds: level along the axis it left.
+  double gx, gy;
+  EXPECT_NEAR(terrain.heightAndGradient(5.0, 0.0, gx, gy), 0.01 + 0.02 * 1.0 - 0.01 * 0.25, 1e-8);
+  EXPECT_EQ(gx, 0.0);
+  std::string bumps = "0 0 0.05 9 9\n";
+  for (int j = 0; j < 9; ++j) {
+    for (int i = 0; i < 9; ++i) bumps += std::to_string(0.01 * std::sin(1.3 * i) * std::cos(0.7 * j)) + " ";
+    bumps += "\n";
+  }
+  const GridFile bumpy(bumps);
+  const Terrain rough(withGrid(bumpy.path).terrain);
+  for (double x = 0.02; x < 0.39; x += 0.0123) expectGradientMatchesHeight(rough, x, 0.4 - 0.9 * x);
+}
+
+TEST(Terrain, ABadGridFileIsRefusedNamingTheFieldAndTheLine) {
+  auto refusal = [](const std::string& text) {
+    const GridFile file(text);
+    try {
+      withGrid(file.path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  std::string msg = refusal("0 0 0.1 3 2\n0.01 0.02 0.03\n0.01 0.02\n");
+  EXPECT_NE(msg.find("terrain.heightfield_file"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("line 3"), std::string::npos) << msg;
+  msg = refusal("0 0 0.1 3 2\n0.01 0.02 0.03\n");
+  EXPECT_NE(msg.find("expected ny = 2"), std::string::npos) << msg;
+  msg = refusal("0 0 -0.1 3 2\n0 0 0\n0 0 0\n");
+  EXPECT_NE(msg.find("line 1"), std::string::npos) << msg;
+  msg = refusal("0 0 0.1 2 2\n0 x\n0 0\n");
+  EXPECT_NE(msg.find("'x'"), std::string::npos) << msg;
+  try {
+    withGrid("/nonexistent/grid.txt");
+    ADD_FAILURE() << "a missing file was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos) << e.what();
   }
 }
 

@@ -9,6 +9,7 @@
 #include <array>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace hexapod {
 
@@ -135,6 +136,16 @@ struct TerrainParams {
   double heightfield_correlation_m = 0;
   int heightfield_seed = 0;
   double heightfield_flat_until_m = 0;
+  // heightfield: a grid read from heightfield_file instead of the random
+  // field ("" for none; a relative path is from the config file's directory):
+  // heights at x0 + i cell, y0 + j cell, row-major by j, interpolated
+  // bicubically (Catmull-Rom, C1), held at the grid's edge beyond it.
+  std::string heightfield_file;
+  struct Grid {
+    double x0 = 0, y0 = 0, cell_m = 0;
+    int nx = 0, ny = 0;
+    std::vector<double> heights;  // nx * ny, index j * nx + i
+  } heightfield_grid;
 };
 
 struct DmpParams {

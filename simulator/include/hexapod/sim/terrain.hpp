@@ -54,10 +54,11 @@ class Terrain {
  private:
   double stepsHeight(double x, double& dhdx) const;
   double heightfieldHeight(double x, double y, double& dhdx, double& dhdy) const;
+  double gridHeight(double x, double y, double& dhdx, double& dhdy) const;  // heightfield_file's
 
   TerrainParams params_;
   bool planar_ = true;
-  // heightfield: h = w(x) sum_k a cos(kx_k x + ky_k y + phase_k), with the
+  // heightfield (random; a file's grid is in params_): h = w(x) sum_k a cos(kx_k x + ky_k y + phase_k), with the
   // wave vectors drawn from the Gaussian covariance's spectrum (normal, 1 / l
   // per axis) and a = rms sqrt(2 / modes).
   std::array<double, kHeightfieldModes> kx_{}, ky_{}, phase_{};

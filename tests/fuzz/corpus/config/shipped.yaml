@@ -58,6 +58,7 @@ terrain:                     # the ground's shape (docs/terrain.md)
   heightfield_correlation_m: 0.1  # heightfield: Gaussian correlation length
   heightfield_seed: 1        # heightfield: the random field's seed
   heightfield_flat_until_m: 0.3   # heightfield: flat below this x, blending in over one correlation length
+  heightfield_file: ""       # heightfield: a grid file instead of the random field (docs/terrain.md); "" for none
 
 controller:
   rate_hz: 100.0             # section 4.1: 100 samples/s
