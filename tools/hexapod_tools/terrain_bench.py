@@ -32,7 +32,7 @@ SETTLE_S = 3.0
 
 
 def add_arguments(parser):
-    parser.add_argument("--gaits", default="tripod,ripple", help="comma-separated gaits (default tripod,ripple)")
+    parser.add_argument("--gaits", default="tripod,ripple,wave", help="comma-separated gaits (default tripod,ripple,wave)")
     parser.add_argument("--seeds", type=int, default=20, help="heightfield seeds per gait and law (default 20)")
     parser.add_argument("--first-seed", type=int, default=1, help="the first heightfield seed (default 1)")
     parser.add_argument("--rms", type=float, default=0.01, help="heightfield RMS, m (default 0.01)")
