@@ -417,6 +417,13 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
         dip.done();
       }
       shape.early_stance_dip_cycle_fraction = f.number("early_stance_dip_cycle_fraction", 0.0, 1.0, true);
+      {
+        Section b = f.child("backward");
+        shape.backward.surface_offset_fraction = b.number("surface_offset_fraction", 0.0, 10.0);
+        shape.backward.lift_ramp_cycle_fraction = b.number("lift_ramp_cycle_fraction", 0.0, 1.0, true);
+        shape.backward.stance_shift_m = b.number("stance_shift_m", -0.5, 0.5);
+        b.done();
+      }
       f.done();
     }
     Gait g = Gait::Tripod;

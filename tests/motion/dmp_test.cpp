@@ -145,9 +145,12 @@ TEST(RhythmicDmp, ReproductionOfEveryGaitAndJointIsUnderPointTwoDegreesRms) {
   const Config& config = defaultConfig();
   ASSERT_LE(config.elanfis.rules, 30) << "the must-show is for the default rule count, at most 30";
   for (const FitSummary& fit : defaultLibrary().evaluate(config)) {
-    std::cout << "[ " << gaitName(fit.gait) << " " << jointName(fit.joint) << " reproduction RMS "
-              << fit.reproduction_rms_rad / kDeg << " deg, max " << fit.reproduction_max_rad / kDeg << " deg ]\n";
-    EXPECT_LT(fit.reproduction_rms_rad, 0.2 * kDeg) << gaitName(fit.gait) << " " << jointName(fit.joint);
+    // Forward and backward (the mirrored demonstration) alike.
+    std::cout << "[ " << gaitName(fit.gait) << " " << directionName(fit.direction) << " " << jointName(fit.joint)
+              << " reproduction RMS " << fit.reproduction_rms_rad / kDeg << " deg, max "
+              << fit.reproduction_max_rad / kDeg << " deg ]\n";
+    EXPECT_LT(fit.reproduction_rms_rad, 0.2 * kDeg)
+        << gaitName(fit.gait) << " " << directionName(fit.direction) << " " << jointName(fit.joint);
   }
 }
 

@@ -85,6 +85,48 @@ TEST(GaitDemo, PhaseZeroIsTouchdownAtTheFrontAndLiftOffIsAtTheBack) {
   }
 }
 
+// Walking backward is the forward path mirrored about the hip's vertical and
+// moved forward by gait.foot_path.backward.stance_shift_m, the foot moving
+// forward in stance, from shift - A at touchdown to shift + A at lift-off, at
+// the forward ground speed. Its lift is the forward one's but for the
+// backward walk's own surface offset and lift ramp (gait.foot_path.backward):
+// with those set to the forward values, the heights are the forward ones at
+// every phase (the same touchdown, lift-off and duty factor).
+TEST(GaitDemo, TheBackwardPathIsTheForwardOneMirroredSoTheFootMovesForwardInStance) {
+  Config same_lift = defaultConfig();
+  FootPathShapeParams& shape = same_lift.gait.foot_path;
+  shape.backward.surface_offset_fraction = shape.surface_offset_fraction;
+  shape.backward.lift_ramp_cycle_fraction = shape.lift_ramp_cycle_fraction;
+  const double shift = shape.backward.stance_shift_m;
+  ASSERT_GT(shift, 0.0);
+  for (Gait gait : kWalkingGaits) {
+    const FootPathParams forward = FootPathParams::fromConfig(same_lift, gait);
+    const FootPathParams backward = FootPathParams::fromConfig(same_lift, gait, WalkDirection::Backward);
+    EXPECT_EQ(backward.direction, WalkDirection::Backward);
+    for (int k = 0; k < 1000; ++k) {
+      const double phase = kTwoPi * k / 1000.0;
+      const FootPoint f = footPosition(forward, phase), b = footPosition(backward, phase);
+      EXPECT_EQ(b.x, shift - f.x) << phase;
+      EXPECT_EQ(b.z, f.z) << phase;
+    }
+    EXPECT_NEAR(footPosition(backward, 0.0).x, shift - backward.stride_a_m, 1e-12);
+    EXPECT_NEAR(footPosition(backward, kTwoPi * backward.duty_factor).x, shift + backward.stride_a_m, 1e-12);
+    // The shipped backward lift: its own surface offset and lift ramp.
+    const FootPathParams shipped = FootPathParams::fromConfig(defaultConfig(), gait, WalkDirection::Backward);
+    const FootPathShapeParams& s = defaultConfig().gait.foot_path;
+    EXPECT_DOUBLE_EQ(shipped.surface_offset_m,
+                     forward.surface_offset_m * s.backward.surface_offset_fraction / s.surface_offset_fraction);
+    EXPECT_DOUBLE_EQ(shipped.lift_ramp_rad, kTwoPi * s.backward.lift_ramp_cycle_fraction);
+    const double mid = kPi * backward.duty_factor;  // mid-stance
+    const double speed = (footPosition(backward, mid + 1e-6).x - footPosition(backward, mid - 1e-6).x) / 2e-6;
+    EXPECT_NEAR(speed, 2.0 * backward.stride_a_m / (kTwoPi * backward.duty_factor), 1e-6) << gaitName(gait);
+    // The joints differ (the knee-forward leg is not symmetric front to back),
+    // and stay inside the limits (training checks that, refusing otherwise).
+    const LegGeometry leg = LegGeometry::fromConfig(defaultConfig().robot);
+    EXPECT_NE(legAnglesAt(forward, leg, 0.3).hip, legAnglesAt(backward, leg, 0.3).hip);
+  }
+}
+
 TEST(GaitDemo, ConstantSpeedProfileMovesTheFootAtOneGroundSpeedThroughoutStance) {
   for (Gait gait : kWalkingGaits) {
     const FootPathParams path = pathFor(gait, StanceProfile::ConstantSpeed);

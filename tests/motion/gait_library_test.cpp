@@ -58,12 +58,14 @@ TEST(GaitLibrary, SaveThenLoadGivesIdenticalForcingTerms) {
   defaultLibrary().save(path);
   const GaitLibrary back = GaitLibrary::load(path, defaultConfig());
   for (Gait g : kWalkingGaits) {
-    for (int j : {kHip, kKnee}) {
-      const RhythmicDmp& a = defaultLibrary().dmps(g).joint(j);
-      const RhythmicDmp& b = back.dmps(g).joint(j);
-      EXPECT_EQ(a.goal(), b.goal());
-      EXPECT_EQ(a.tauDemo(), b.tauDemo());
-      for (double p = 0; p < kTwoPi; p += 0.05) EXPECT_EQ(a.forcing(p), b.forcing(p));
+    for (WalkDirection d : {WalkDirection::Forward, WalkDirection::Backward}) {
+      for (int j : {kHip, kKnee}) {
+        const RhythmicDmp& a = defaultLibrary().dmps(g).joint(j, d);
+        const RhythmicDmp& b = back.dmps(g).joint(j, d);
+        EXPECT_EQ(a.goal(), b.goal());
+        EXPECT_EQ(a.tauDemo(), b.tauDemo());
+        for (double p = 0; p < kTwoPi; p += 0.05) EXPECT_EQ(a.forcing(p), b.forcing(p));
+      }
     }
   }
   std::remove(path.c_str());
@@ -218,11 +220,46 @@ TEST(GaitLibrary, AVersionOneLibraryIsRefusedSayingToRetrain) {
   const std::string path = tempPath("version_one_edited");
   writeAll(path, old);
   const std::string error = loadError(path, defaultConfig());
-  EXPECT_NE(error.find(path + ": line 1: format version 1 is not supported (this build reads 2)"), std::string::npos)
+  EXPECT_NE(error.find(path + ": line 1: format version 1 is not supported (this build reads 2 to 3)"),
+            std::string::npos)
       << error;
   EXPECT_NE(error.find("older hexapod-train"), std::string::npos) << error;
   EXPECT_NE(error.find("retrain with tools/hexapod train"), std::string::npos) << error;
   std::remove(path.c_str());
+}
+
+// A version 2 file (before the backward DMPs) records every input and
+// refinement that shaped it: it loads, its forward DMPs are the file's, and its
+// backward DMPs are trained from those inputs, the same bits a version 3 file
+// of the same training holds. (config/learned/ holds version 2 libraries.)
+TEST(GaitLibrary, AVersionTwoLibraryLoadsWithItsBackwardDmpsTrainedFromItsInputs) {
+  GaitRefinements refinements;
+  refinements[static_cast<std::size_t>(Gait::Tripod)].fields = {{"gait.swing_height_b_m", 0.04}};
+  const GaitLibrary refined = GaitLibrary::train(defaultConfig(), refinements);
+  const std::string v3 = savedText(refined, "version_two_source");
+  ASSERT_EQ(v3.rfind("hexapod-gait-library 3\n", 0), 0u);
+  // The version 2 form: the same file without the backward joints.
+  std::istringstream in(v3);
+  std::string line, v2;
+  bool skipping = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("joint ", 0) == 0) skipping = line.find("_backward") != std::string::npos;
+    if (line.rfind("gait ", 0) == 0 || line == "end") skipping = false;
+    // Nor the backward walk's recorded inputs, which version 2 did not have.
+    if (!skipping && line.rfind("gait.foot_path.backward.", 0) != 0) v2 += line + "\n";
+  }
+  v2.replace(0, v2.find('\n'), "hexapod-gait-library 2");
+  ASSERT_EQ(v2.find("_backward"), std::string::npos);
+  const std::string path = tempPath("version_two");
+  writeAll(path, v2);
+  const GaitLibrary loaded = GaitLibrary::load(path, defaultConfig());
+  std::remove(path.c_str());
+  EXPECT_EQ(savedText(loaded, "version_two_resaved"), v3);
+  // The refinement shaped the backward training too (else the check above proves little).
+  std::ostringstream unrefined, trained_at_load;
+  defaultLibrary().dmps(Gait::Tripod).joint(kKnee, WalkDirection::Backward).forcingTerm().write(unrefined);
+  loaded.dmps(Gait::Tripod).joint(kKnee, WalkDirection::Backward).forcingTerm().write(trained_at_load);
+  EXPECT_NE(unrefined.str(), trained_at_load.str());
 }
 
 // A library whose every recorded input matches walks as the one trained at
@@ -278,7 +315,7 @@ TEST(GaitLibrary, ASelectionTrainsOnlyItsGaitsEachAsInTheFullLibrary) {
   EXPECT_FALSE(std::ifstream(path).good()) << "a refused save must leave no file";
   std::ostringstream out;
   EXPECT_THROW(ripple_only.write(out), std::logic_error);
-  EXPECT_EQ(ripple_only.evaluate(defaultConfig()).size(), 2u);  // ripple's hip and knee
+  EXPECT_EQ(ripple_only.evaluate(defaultConfig()).size(), 4u);  // ripple's hip and knee, forward and backward
 }
 
 // The controller on such a library: it starts in a gait it has, refuses the

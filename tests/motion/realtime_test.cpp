@@ -62,12 +62,16 @@ TEST(MotionRealTime, ControllerStepAllocatesNothingThroughWalkingTransitionsAndS
     for (int k = 0; k < 200; ++k) controller.step(out, cpg);
     controller.requestGait(Gait::Tripod, 0.3, 0.5);  // the fastest period: 4 DMP sub-steps a tick
     for (int k = 0; k < 200; ++k) controller.step(out, cpg);
+    controller.setStrideScale(-1.0);  // through 0 on to the backward DMPs, and back
+    for (int k = 0; k < 250; ++k) controller.step(out, cpg);
+    controller.setStrideScale(1.0);
+    for (int k = 0; k < 50; ++k) controller.step(out, cpg);
     controller.requestGait(Gait::Stand, 0.0, 0.0);
     for (int k = 0; k < 300; ++k) controller.step(out, cpg);
     allocations = g_allocations;
   }
   EXPECT_EQ(allocations, 0);
-  EXPECT_GT(controller.time(), 10.9);
+  EXPECT_GT(controller.time(), 13.9);
 }
 
 TEST(MotionRealTime, ApproximatorRealTimePredictionAllocatesNothing) {

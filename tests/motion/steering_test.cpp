@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iostream>
 
 #include "hexapod/motion/gait_schedule.hpp"
 #include "hexapod/motion/locomotion_controller.hpp"
@@ -123,6 +124,110 @@ TEST(Steering, TheControllerScalesEachSidesStrideAndStopsCleanly) {
   steered.stopSteering();
   EXPECT_EQ(steered.steering().mode, SteeringMode::Off);
   EXPECT_EQ(steered.steering().differential, 0.0);
+}
+
+// Stride -1 walks the gait's backward DMPs: each leg's targets follow the
+// mirrored demonstration (the foot moving forward in stance) at its CPG
+// phase, as stride 1 follows the forward one. The old rule (the forward DMPs
+// with the hip's forcing reversed) is far from it: the test tells them apart.
+TEST(Steering, StrideMinusOneFollowsTheMirroredDemonstration) {
+  const Config& config = defaultConfig();
+  for (Gait gait : {Gait::Tripod, Gait::Ripple}) {
+    Config c = config;
+    c.gait.initial_gait = gait;
+    LocomotionController controller(c, defaultLibrary());
+    controller.setStrideScale(-1.0);
+    JointTargets out;
+    CpgOutput cpg;
+    for (int k = 0; k < 400; ++k) controller.step(out, cpg);  // ramped in and settled
+    double worst = 0, worst_old_rule = 0;
+    const double hip_goal = defaultLibrary().dmps(gait).hip.goal();
+    for (int k = 0; k < 100; ++k) {
+      controller.step(out, cpg);
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        for (int joint : {kHip, kKnee}) {
+          const double phase = cpg.phase[leg];
+          const double want = demonstratedJointAngle(c, gait, joint, phase, WalkDirection::Backward);
+          worst = std::max(worst, std::fabs(out.q[2 * leg + joint] - want));
+          // The old rule's steady target: the forward hip mirrored about its centre, the forward knee.
+          const double fwd = demonstratedJointAngle(c, gait, joint, phase);
+          const double old_rule = joint == kHip ? 2.0 * hip_goal - fwd : fwd;
+          worst_old_rule = std::max(worst_old_rule, std::fabs(old_rule - want));
+        }
+      }
+    }
+    std::cout << "[ " << gaitName(gait) << " at stride -1: largest target error against the mirrored demonstration "
+              << worst / kDeg << " deg (the old rule's targets are " << worst_old_rule / kDeg << " deg from it) ]\n";
+    // The DMPs reproduce their demonstrations within 0.34 deg at worst
+    // (RhythmicDmp.ReproductionOfEveryGaitAndJoint...; measured here 0.07-0.12).
+    EXPECT_LT(worst, 0.5 * kDeg) << gaitName(gait);
+    EXPECT_GT(worst_old_rule, 5.0 * worst) << gaitName(gait);
+  }
+}
+
+// From stride 1 to -1 and back (slewed at 1 / gait.transition_s per s): the
+// targets never jump, each leg passing from the forward to the backward DMPs
+// through the standing pose (its forcing s+ f_forward + s- f_backward is 0 at
+// s = 0). The largest per-tick step stays within that of steady walking, as
+// the gait transitions' do (docs/motion.md: bound 1.25x).
+TEST(Steering, ReversingTheStrideBlendsTheDmpSetsWithoutATargetJump) {
+  for (Gait gait : {Gait::Tripod, Gait::Ripple}) {
+    Config c = defaultConfig();
+    c.gait.initial_gait = gait;
+    LocomotionController controller(c, defaultLibrary());
+    JointTargets out, last;
+    CpgOutput cpg;
+    auto largestStep = [&](int ticks) {
+      double largest = 0;
+      for (int k = 0; k < ticks; ++k) {
+        last = out;
+        controller.step(out, cpg);
+        for (int j = 0; j < kNumJoints; ++j) largest = std::max(largest, std::fabs(out.q[j] - last.q[j]));
+      }
+      return largest;
+    };
+    largestStep(300);
+    const double steady_forward = largestStep(200);
+    controller.setStrideScale(-1.0);
+    const double reversing = largestStep(300);  // 2 s of slew at the shipped 1 s transition, then walking back
+    const double steady_backward = largestStep(200);
+    controller.setStrideScale(1.0);
+    const double returning = largestStep(400);
+    std::cout << "[ " << gaitName(gait) << ": largest target step per tick, forward " << steady_forward / kDeg
+              << " deg, backward " << steady_backward / kDeg << ", reversing " << reversing / kDeg
+              << ", returning " << returning / kDeg << " ]\n";
+    // Steered through the crossing: a heading far to the left saturates the
+    // differential (0.8), so at s = 0 the sides walk at -/+ 0.8 and the
+    // forcing changes sets in one tick; the DMP's state keeps the target
+    // continuous.
+    SensedState sensed;
+    sensed.valid = true;
+    sensed.body_quat = {1.0, 0.0, 0.0, 0.0};
+    controller.setSensedState(sensed);
+    ASSERT_TRUE(controller.setHeading(1.0));
+    largestStep(100);
+    controller.setStrideScale(-1.0);
+    const double steered_reversing = largestStep(300);
+    controller.stopSteering();
+    controller.setStrideScale(1.0);
+    largestStep(300);
+    std::cout << "[ " << gaitName(gait) << ": reversing while steered, largest step " << steered_reversing / kDeg
+              << " deg ]\n";
+    const double walking = std::max(steady_forward, steady_backward);
+    EXPECT_LE(reversing, 1.25 * walking) << gaitName(gait);
+    EXPECT_LE(returning, 1.25 * walking) << gaitName(gait);
+    EXPECT_LE(steered_reversing, 1.25 * walking) << gaitName(gait);
+    // Back at stride 1 the forward targets again (the backward DMPs have decayed).
+    double worst = 0;
+    for (int k = 0; k < 100; ++k) {
+      controller.step(out, cpg);
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        worst = std::max(worst, std::fabs(out.q[2 * leg + kHip] -
+                                          demonstratedJointAngle(c, gait, kHip, cpg.phase[leg])));
+      }
+    }
+    EXPECT_LT(worst, 0.5 * kDeg) << gaitName(gait);
+  }
 }
 
 TEST(Steering, TheScheduleCarriesTurnRatesHeadingsAndStrides) {

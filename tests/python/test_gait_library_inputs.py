@@ -181,7 +181,8 @@ def test_every_config_field_that_changes_the_trained_library_is_recorded_in_it(t
     assert not unrecorded, f"fields that change the trained library but are not recorded in it: {unrecorded}"
     # The check can fail: the foot path's ground and mass terms do change it.
     for field in ("ground.ky_n_per_m", "robot.body.mass_kg", "simulator.gravity_m_per_s2",
-                  "gait.foot_path.early_stance_dip_m.wave", "elanfis.seed"):
+                  "gait.foot_path.early_stance_dip_m.wave", "elanfis.seed",
+                  "gait.foot_path.backward.stance_shift_m"):  # the backward DMPs' (docs/steering.md)
         assert field in changes_the_library, field
 
 

@@ -180,6 +180,15 @@ struct FootPathShapeParams {
   double full_lift_swing_fraction = 0;       // a shorter swing lifts B x (1 - beta) / this
   std::array<double, kNumWalkingGaits> early_stance_dip_m{};  // tripod, ripple, wave; 0: none
   double early_stance_dip_cycle_fraction = 0;                 // the dip's length
+  // Walking backwards (the mirrored path, docs/steering.md): its own values of
+  // the two fields above that the backward walk was tuned with, and the
+  // mirrored path's shift forward, towards the centre of mass that the
+  // knee-forward legs put ahead of the hips.
+  struct Backward {
+    double surface_offset_fraction = 0;
+    double lift_ramp_cycle_fraction = 0;
+    double stance_shift_m = 0;
+  } backward;
 };
 
 struct GaitParams {

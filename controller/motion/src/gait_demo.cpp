@@ -16,7 +16,11 @@ double wrapPhase(double phase) {
 
 double wrappedDifference(double a, double b) { return wrapPhase(a - b + kPi) - kPi; }
 
-FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
+const char* directionName(WalkDirection direction) {
+  return direction == WalkDirection::Backward ? "backward" : "forward";
+}
+
+FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkDirection direction) {
   if (gait == Gait::Stand) throw std::invalid_argument("FootPathParams: Stand has no foot path");
   const FootPathShapeParams& shape = config.gait.foot_path;
   const int g = static_cast<int>(gait);
@@ -40,9 +44,12 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   // feet carry 1/4 of the weight, not the mean 1/3; docs/tuning.md).
   const RobotParams& r = config.robot;
   const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
-  p.surface_offset_m = shape.surface_offset_fraction * mass_kg * config.simulator.gravity_m_per_s2 /
+  const bool backward = direction == WalkDirection::Backward;
+  const double offset_fraction =
+      backward ? shape.backward.surface_offset_fraction : shape.surface_offset_fraction;
+  p.surface_offset_m = offset_fraction * mass_kg * config.simulator.gravity_m_per_s2 /
                        (6.0 * p.duty_factor * config.ground.ky_n_per_m);
-  p.lift_ramp_rad = kTwoPi * shape.lift_ramp_cycle_fraction;
+  p.lift_ramp_rad = kTwoPi * (backward ? shape.backward.lift_ramp_cycle_fraction : shape.lift_ramp_cycle_fraction);
   p.touchdown_ramp_rad = kTwoPi * shape.touchdown_ramp_cycle_fraction;
   p.lift_shape = shape.lift_shape_b;
   // m/s at the trained period to m per rad of phase: the phase runs at
@@ -56,6 +63,19 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait) {
   // 1.7-2.0 mm before the simulator's contact-event fix).
   p.landing_dip_m = shape.early_stance_dip_m[g];
   p.landing_dip_rad = kTwoPi * shape.early_stance_dip_cycle_fraction;
+  p.direction = direction;
+  // The backward walk's own values (gait.foot_path.backward; docs/steering.md
+  // "Walking backwards"), above and here. Its landing feet are the hind ones,
+  // and with the centre of mass ahead of the hips (the knee-forward legs) a
+  // tripod's hind foot lands under about a third of the load a forward
+  // step's fore foot does (statics of the three feet): it meets the surface
+  // higher (a smaller surface offset), and a slower lift-off of the other
+  // tripod hands the load on to it more gently. The shift moves the stance
+  // towards the centre of mass (a mirror about it would need twice its
+  // 3.4 cm; the swing's overshoot ahead reaches the 1.2 rad hip limit at
+  // about 1.9 cm). The values were tuned in the simulator at the shipped
+  // ground and mass, as the forward ones were (docs/tuning.md).
+  if (backward) p.backward_shift_m = shape.backward.stance_shift_m;
   if (p.profile == StanceProfile::ConstantSpeed && p.swing_height_b_m > 0.0) {
     // The landing sinks from the surface to the stance line over 2 d / w of
     // phase (liftAboveStanceLine); it must end within the stance.
@@ -164,7 +184,9 @@ double liftAboveStanceLine(const FootPathParams& path, double phi) {
 
 }  // namespace
 
-FootPoint footPosition(const FootPathParams& path, double phase) {
+namespace {
+
+FootPoint forwardFootPosition(const FootPathParams& path, double phase) {
   const double phi = wrapPhase(phase);
   const double beta = path.duty_factor;
   const double stance_end = kTwoPi * beta;
@@ -192,6 +214,17 @@ FootPoint footPosition(const FootPathParams& path, double phase) {
   const double end_slope = -2.0 * A * (1.0 - beta) / beta;
   const double x = -A + end_slope * u + (2.0 * A - end_slope) * quinticRise(u);
   return {x, -h + lift};
+}
+
+}  // namespace
+
+FootPoint footPosition(const FootPathParams& path, double phase) {
+  const FootPoint foot = forwardFootPosition(path, phase);
+  // Backward walks the path mirrored about the hip's vertical and moved
+  // forward (fromConfig gave it its own lift timing): phase 0 is touchdown and
+  // the stance lasts beta, as forward.
+  if (path.direction == WalkDirection::Backward) return {path.backward_shift_m - foot.x, foot.z};
+  return foot;
 }
 
 LegAngles legAnglesAt(const FootPathParams& path, const LegGeometry& leg, double phase) {

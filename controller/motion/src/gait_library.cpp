@@ -24,12 +24,14 @@ double standingAngle(const Config& config, int joint) {
   return joint == kHip ? stand.hip : stand.knee;
 }
 
-void checkJointLimits(const Config& config, Gait gait, int joint, const Eigen::VectorXd& q) {
+void checkJointLimits(const Config& config, Gait gait, WalkDirection direction, int joint, const Eigen::VectorXd& q) {
   const double lo = joint == kHip ? config.robot.hip_min_rad : config.robot.knee_min_rad;
   const double hi = joint == kHip ? config.robot.hip_max_rad : config.robot.knee_max_rad;
   if (q.minCoeff() < lo || q.maxCoeff() > hi) {
     std::ostringstream msg;
-    msg << config.source << ": the " << gaitName(gait) << " demonstration's " << jointName(joint) << " angle spans ["
+    msg << config.source << ": the " << gaitName(gait)
+        << (direction == WalkDirection::Backward ? " backward" : "") << " demonstration's " << jointName(joint)
+        << " angle spans ["
         << q.minCoeff() << ", " << q.maxCoeff() << "] rad, outside robot." << jointName(joint) << "_limits_rad [" << lo
         << ", " << hi << "]; reduce gait.stride_a_m or gait.swing_height_b_m";
     throw std::runtime_error(msg.str());
@@ -95,8 +97,8 @@ Config FootPathRefinement::applied(const Config& config, Gait gait) const {
 
 const char* jointName(int joint) { return joint == kHip ? "hip" : "knee"; }
 
-ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joint) {
-  const FootPathParams path = FootPathParams::fromConfig(config, gait);
+ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joint, WalkDirection direction) {
+  const FootPathParams path = FootPathParams::fromConfig(config, gait, direction);
   const LegGeometry leg = LegGeometry::fromConfig(config.robot);
   ForcingTrainingData data;
   data.tau = tauForPeriod(config.gait.period_s);
@@ -112,7 +114,7 @@ ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joi
     targets.resize(n * count);
     for (int i = 0; i < count; ++i) {
       const JointDemonstration& j = demos[i].joint(joint);
-      checkJointLimits(config, gait, joint, j.q);
+      checkJointLimits(config, gait, direction, joint, j.q);
       phases.segment(i * n, n) = j.phase;
       targets.segment(i * n, n) = forcingTarget(gains, data.tau, data.goal, demos[i].dt_s, j.q);
       data.dt = demos[i].dt_s;
@@ -123,32 +125,43 @@ ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joi
   return data;
 }
 
-double demonstratedJointAngle(const Config& config, Gait gait, int joint, double phase) {
-  const LegAngles q =
-      legAnglesAt(FootPathParams::fromConfig(config, gait), LegGeometry::fromConfig(config.robot), phase);
+double demonstratedJointAngle(const Config& config, Gait gait, int joint, double phase, WalkDirection direction) {
+  const LegAngles q = legAnglesAt(FootPathParams::fromConfig(config, gait, direction),
+                                  LegGeometry::fromConfig(config.robot), phase);
   return joint == kHip ? q.hip : q.knee;
 }
 
-std::uint32_t elanfisSeed(const Config& config, Gait gait) {
-  // Draws use seed, seed+1, ...: keep the gaits' ranges apart.
-  return config.elanfis.seed + 1000u * static_cast<std::uint32_t>(gait);
+std::uint32_t elanfisSeed(const Config& config, Gait gait, WalkDirection direction) {
+  // Draws use seed, seed+1, ... (at most 1000 draws): keep the gaits' and the
+  // directions' ranges apart. Forward is the seed it always was.
+  const auto set = static_cast<std::uint32_t>(gait) +
+                   (direction == WalkDirection::Backward ? static_cast<std::uint32_t>(kNumWalkingGaits) : 0u);
+  return config.elanfis.seed + 1000u * set;
 }
 
-GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports,
-                       const FootPathRefinement& refinement) {
-  if (!refinement.empty()) return trainGaitDmps(refinement.applied(config, gait), gait, reports);
-  const ForcingTrainingData hip = forcingTrainingData(config, gait, kHip);
-  const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee);
+std::pair<RhythmicDmp, RhythmicDmp> trainJointDmps(const Config& config, Gait gait, WalkDirection direction,
+                                                   std::vector<ElanfisFitReport>* reports,
+                                                   const FootPathRefinement& refinement) {
+  if (!refinement.empty()) return trainJointDmps(refinement.applied(config, gait), gait, direction, reports);
+  const ForcingTrainingData hip = forcingTrainingData(config, gait, kHip, direction);
+  const ForcingTrainingData knee = forcingTrainingData(config, gait, kKnee, direction);
   // Hip and knee run on the same phase samples, so they can share one premise.
   Eigen::MatrixXd targets(hip.target.size(), 2), validation(hip.validation_target.size(), 2);
   targets << hip.target, knee.target;
   validation << hip.validation_target, knee.validation_target;
-  std::vector<Elanfis> models = Elanfis::fitShared(config.elanfis, elanfisSeed(config, gait), hip.phase, targets,
-                                                   hip.validation_phase, validation, reports);
+  std::vector<Elanfis> models = Elanfis::fitShared(config.elanfis, elanfisSeed(config, gait, direction), hip.phase,
+                                                   targets, hip.validation_phase, validation, reports);
   const DmpGains gains{config.dmp.alpha_z, config.dmp.beta_z};
-  return {gait, config.gait.duty_factor[static_cast<int>(gait)],
-          RhythmicDmp(gains, hip.tau, hip.goal, std::make_unique<Elanfis>(std::move(models[0]))),
+  return {RhythmicDmp(gains, hip.tau, hip.goal, std::make_unique<Elanfis>(std::move(models[0]))),
           RhythmicDmp(gains, knee.tau, knee.goal, std::make_unique<Elanfis>(std::move(models[1])))};
+}
+
+GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports,
+                       const FootPathRefinement& refinement) {
+  auto forward = trainJointDmps(config, gait, WalkDirection::Forward, reports, refinement);
+  auto backward = trainJointDmps(config, gait, WalkDirection::Backward, reports, refinement);
+  return {gait, config.gait.duty_factor[static_cast<int>(gait)], std::move(forward.first), std::move(forward.second),
+          std::move(backward.first), std::move(backward.second)};
 }
 
 GaitLibrary GaitLibrary::train(const Config& config, const GaitRefinements& refinements,
@@ -179,24 +192,28 @@ const GaitDmps& GaitLibrary::dmps(Gait gait) const {
 std::vector<FitSummary> GaitLibrary::evaluate(const Config& config) const {
   std::vector<FitSummary> out;
   const double dt = 1.0 / config.controller.rate_hz;
-  for (const std::optional<GaitDmps>& trained : gaits_) {
-    if (!trained) continue;
-    const GaitDmps& g = *trained;
-    for (int joint : {kHip, kKnee}) {
-      const RhythmicDmp& dmp = g.joint(joint);
-      const Gait gait = g.gait;
-      auto demo = [&](double phase) { return demonstratedJointAngle(config, gait, joint, phase); };
-      // Start on the demonstrated cycle at a phase that is no training sample.
-      const double start_phase = 0.37;
-      const double tau = dmp.tauDemo();
-      const double eps = 1e-6;
-      const DmpState start{demo(start_phase), tau * (demo(start_phase + eps) - demo(start_phase - eps)) / (2 * eps)};
-      const ReproductionError e = measureReproduction(dmp, demo, tau, dt, start_phase, start, 6, 2);
-      const ForcingTrainingData data = forcingTrainingData(config, gait, joint);
-      const double f_rms = std::sqrt((dmp.forcingTerm().predict(data.validation_phase) - data.validation_target)
-                                         .squaredNorm() /
-                                     static_cast<double>(data.validation_target.size()));
-      out.push_back({gait, joint, f_rms, e.rms_rad, e.max_abs_rad});
+  // Forward gaits first, as before the backward sets existed, then the backward ones.
+  for (WalkDirection direction : {WalkDirection::Forward, WalkDirection::Backward}) {
+    for (const std::optional<GaitDmps>& trained : gaits_) {
+      if (!trained) continue;
+      const GaitDmps& g = *trained;
+      for (int joint : {kHip, kKnee}) {
+        const RhythmicDmp& dmp = g.joint(joint, direction);
+        const Gait gait = g.gait;
+        auto demo = [&](double phase) { return demonstratedJointAngle(config, gait, joint, phase, direction); };
+        // Start on the demonstrated cycle at a phase that is no training sample.
+        const double start_phase = 0.37;
+        const double tau = dmp.tauDemo();
+        const double eps = 1e-6;
+        const DmpState start{demo(start_phase),
+                             tau * (demo(start_phase + eps) - demo(start_phase - eps)) / (2 * eps)};
+        const ReproductionError e = measureReproduction(dmp, demo, tau, dt, start_phase, start, 6, 2);
+        const ForcingTrainingData data = forcingTrainingData(config, gait, joint, direction);
+        const double f_rms = std::sqrt((dmp.forcingTerm().predict(data.validation_phase) - data.validation_target)
+                                           .squaredNorm() /
+                                       static_cast<double>(data.validation_target.size()));
+        out.push_back({gait, joint, f_rms, e.rms_rad, e.max_abs_rad, direction});
+      }
     }
   }
   return out;
@@ -232,7 +249,9 @@ RecordedInput word(std::string field, std::string v) {
 // Add a field here when training starts reading one (and bump kFormatVersion);
 // tests/python/test_gait_library_inputs.py changes every config field in turn
 // and fails if one that changes the trained library is not recorded here.
-std::vector<RecordedInput> trainingInputs(const Config& c) {
+// `version`: the inputs a file of that version records (2 lacks the backward
+// walk's gait.foot_path.backward fields, which only the backward DMPs read).
+std::vector<RecordedInput> trainingInputs(const Config& c, int version = GaitLibrary::kFormatVersion) {
   const char* gaits[] = {"tripod", "ripple", "wave"};
   std::vector<RecordedInput> in = {
       number("controller.rate_hz", c.controller.rate_hz),
@@ -268,6 +287,11 @@ std::vector<RecordedInput> trainingInputs(const Config& c) {
     in.push_back(number(std::string("gait.foot_path.early_stance_dip_m.") + gaits[g], f.early_stance_dip_m[g]));
   }
   in.push_back(number("gait.foot_path.early_stance_dip_cycle_fraction", f.early_stance_dip_cycle_fraction));
+  if (version >= 3) {
+    in.push_back(number("gait.foot_path.backward.surface_offset_fraction", f.backward.surface_offset_fraction));
+    in.push_back(number("gait.foot_path.backward.lift_ramp_cycle_fraction", f.backward.lift_ramp_cycle_fraction));
+    in.push_back(number("gait.foot_path.backward.stance_shift_m", f.backward.stance_shift_m));
+  }
   const ElanfisParams& e = c.elanfis;
   const std::vector<RecordedInput> rest = {
       number("dmp.alpha_z", c.dmp.alpha_z),
@@ -312,6 +336,11 @@ std::pair<std::string, std::string> shown(double a, double b) {
   return {};
 }
 
+// A joint's name in the file: "hip", "knee", "hip_backward", "knee_backward".
+std::string fileJointName(int joint, WalkDirection direction) {
+  return std::string(jointName(joint)) + (direction == WalkDirection::Backward ? "_backward" : "");
+}
+
 std::string retrainWith(const Config& config) {
   return "retrain with tools/hexapod train --config " + config.source + " (hexapod-train)";
 }
@@ -330,7 +359,7 @@ void GaitLibrary::requireEveryGait(const char* caller) const {
 void GaitLibrary::write(std::ostream& out) const {
   requireEveryGait("GaitLibrary::write");
   out << "hexapod-gait-library " << kFormatVersion << "\n";
-  out << "# Trained DMPs (hip and knee, shared by all legs) for tripod, ripple, wave.\n";
+  out << "# Trained DMPs (hip and knee, shared by all legs) for tripod, ripple, wave, forward and backward.\n";
   // Who wrote the file is not the library's to know (hexapod-train, tools/hexapod learn).
   out << "# Trained from " << config_.source << "; docs/motion.md explains the fields.\n";
   out << "# Every config value the training read, by its config path:\n";
@@ -350,12 +379,14 @@ void GaitLibrary::write(std::ostream& out) const {
   for (const std::optional<GaitDmps>& trained : gaits_) {
     const GaitDmps& g = *trained;
     out << "gait " << gaitName(g.gait) << "\n";
-    for (int joint : {kHip, kKnee}) {
-      const RhythmicDmp& dmp = g.joint(joint);
-      out << "joint " << jointName(joint) << "\n";
-      out << "tau_s " << dmp.tauDemo() << "\n";
-      out << "goal_rad " << dmp.goal() << "\n";
-      dmp.forcingTerm().write(out);
+    for (WalkDirection direction : {WalkDirection::Forward, WalkDirection::Backward}) {
+      for (int joint : {kHip, kKnee}) {
+        const RhythmicDmp& dmp = g.joint(joint, direction);
+        out << "joint " << fileJointName(joint, direction) << "\n";
+        out << "tau_s " << dmp.tauDemo() << "\n";
+        out << "goal_rad " << dmp.goal() << "\n";
+        dmp.forcingTerm().write(out);
+      }
     }
   }
   out << "end\n";
@@ -380,9 +411,9 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
     reader.fail("not a gait library (expected the header 'hexapod-gait-library <version>')");
   }
   const int version = reader.toInteger(header[1], "format version");
-  if (version != kFormatVersion) {
+  if (version < kOldestReadableVersion || version > kFormatVersion) {
     reader.fail("format version " + header[1] + " is not supported (this build reads " +
-                std::to_string(kFormatVersion) + ")" +
+                std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion) + ")" +
                 (version < kFormatVersion
                      ? ": the library was written by an older hexapod-train and does not record every input that "
                        "shaped it; "
@@ -395,7 +426,7 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
   };
 
   // The recorded inputs, in the order written, up to the first gait.
-  const std::vector<RecordedInput> expected = trainingInputs(config);
+  const std::vector<RecordedInput> expected = trainingInputs(config, version);
   std::vector<std::string> tokens = reader.next("the recorded inputs");
   for (const RecordedInput& want : expected) {
     if (tokens[0] != want.field) {
@@ -460,9 +491,14 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
     }
     if (tokens[1] != name) reader.fail("gait: expected " + name + ", found " + tokens[1]);
     std::vector<RhythmicDmp> joints;
-    for (int joint : {kHip, kKnee}) {
+    // Version 2 holds the forward DMPs only; the backward ones are trained below.
+    const int directions = version >= 3 ? kNumWalkDirections : 1;
+    for (int set = 0; set < 2 * directions; ++set) {
+      const int joint = set % 2;
+      const auto direction = static_cast<WalkDirection>(set / 2);
+      const std::string want = fileJointName(joint, direction);
       const std::string jname = reader.word("joint");
-      if (jname != jointName(joint)) reader.fail("joint: expected " + std::string(jointName(joint)) + ", found " + jname);
+      if (jname != want) reader.fail("joint: expected " + want + ", found " + jname);
       // tau and the centre derive from the recorded inputs; a file that
       // contradicts them was edited, not trained.
       const double tau = reader.number("tau_s");
@@ -482,8 +518,19 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
       }
       joints.emplace_back(DmpGains{config.dmp.alpha_z, config.dmp.beta_z}, tau, goal, std::move(forcing));
     }
+    if (directions == 1) {
+      // A version 2 file records every input that shapes the forward training
+      // and its refinements, all checked above; the backward DMPs are trained
+      // from them and the config's gait.foot_path.backward (which version 2
+      // did not have), as a library trained from this config would hold them.
+      auto backward = trainJointDmps(config, expected_gait, WalkDirection::Backward, nullptr,
+                                     refinements[static_cast<std::size_t>(expected_gait)]);
+      joints.push_back(std::move(backward.first));
+      joints.push_back(std::move(backward.second));
+    }
     gaits.push_back(GaitDmps{expected_gait, config.gait.duty_factor[static_cast<int>(expected_gait)],
-                             std::move(joints[0]), std::move(joints[1])});
+                             std::move(joints[0]), std::move(joints[1]), std::move(joints[2]),
+                             std::move(joints[3])});
   }
   reader.expect("end", 0);
   GaitLibrary library(std::move(gaits));

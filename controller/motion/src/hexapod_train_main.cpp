@@ -52,12 +52,15 @@ int main(int argc, char** argv) {
     library.save(out_path);
     std::printf("trained %d-rule ELANFIS DMPs in %.1f ms from %s\n", config.elanfis.rules, train_ms,
                 config_path.c_str());
-    std::printf("%-7s %-5s %16s %16s %16s\n", "gait", "joint", "forcing_rms", "reproduce_rms_deg",
+    std::printf("%-7s %-13s %16s %16s %16s\n", "gait", "joint", "forcing_rms", "reproduce_rms_deg",
                 "reproduce_max_deg");
     for (const auto& fit : library.evaluate(config)) {
-      std::printf("%-7s %-5s %16.6g %16.5f %16.5f\n", hexapod::gaitName(fit.gait),
-                  hexapod::motion::jointName(fit.joint), fit.forcing_validation_rms,
-                  fit.reproduction_rms_rad * kRadToDeg, fit.reproduction_max_rad * kRadToDeg);
+      // The backward DMPs' joints as the library file names them (hip_backward, knee_backward).
+      const std::string joint = std::string(hexapod::motion::jointName(fit.joint)) +
+                                (fit.direction == hexapod::motion::WalkDirection::Backward ? "_backward" : "");
+      std::printf("%-7s %-13s %16.6g %16.5f %16.5f\n", hexapod::gaitName(fit.gait), joint.c_str(),
+                  fit.forcing_validation_rms, fit.reproduction_rms_rad * kRadToDeg,
+                  fit.reproduction_max_rad * kRadToDeg);
     }
     std::printf("wrote %s\n", out_path.c_str());
   } catch (const std::exception& e) {

@@ -47,16 +47,19 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
     throw std::invalid_argument(config.source + ": the gait library was not trained for " +
                                 gaitName(first_walking) + ", the gait the controller starts in");
   }
-  for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave}) {
-    trained_[static_cast<int>(g)] = library.has(g);
-    // A gait the library lacks holds the first gait's DMPs in its slot, so
-    // that the slots stay indexed by gait. They are never evaluated: the
-    // gait's forcing weight stays 0, since requestGait refuses it.
-    const GaitDmps& source = library.dmps(library.has(g) ? g : first_walking);
-    for (int joint : {kHip, kKnee}) dmps_.push_back(source.joint(joint));
-    const auto* hip = dynamic_cast<const Elanfis*>(&source.hip.forcingTerm());
-    const auto* knee = dynamic_cast<const Elanfis*>(&source.knee.forcingTerm());
-    shared_premise_[static_cast<int>(g)] = hip && knee && hip->sharesPremiseWith(*knee);
+  for (WalkDirection direction : {WalkDirection::Forward, WalkDirection::Backward}) {
+    for (Gait g : {Gait::Tripod, Gait::Ripple, Gait::Wave}) {
+      trained_[static_cast<int>(g)] = library.has(g);
+      // A gait the library lacks holds the first gait's DMPs in its slot, so
+      // that the slots stay indexed by gait. They are never evaluated: the
+      // gait's forcing weight stays 0, since requestGait refuses it.
+      const GaitDmps& source = library.dmps(library.has(g) ? g : first_walking);
+      for (int joint : {kHip, kKnee}) dmps_.push_back(source.joint(joint, direction));
+      const auto* hip = dynamic_cast<const Elanfis*>(&source.joint(kHip, direction).forcingTerm());
+      const auto* knee = dynamic_cast<const Elanfis*>(&source.joint(kKnee, direction).forcingTerm());
+      shared_premise_[static_cast<int>(g) + kNumWalkingGaits * static_cast<int>(direction)] =
+          hip && knee && hip->sharesPremiseWith(*knee);
+    }
   }
   // Every gait's DMPs were trained at gait.period_s (GaitLibrary checks tau_s).
   trained_step_ = trainedStep(gains_, dmps_.front().tauDemo(), dt_);
@@ -175,19 +178,20 @@ void LocomotionController::setStrideScale(double scale) {
   s_.stride_scale_target = std::clamp(scale, -kMaxStrideScale, kMaxStrideScale);
 }
 
-std::array<double, 2> LocomotionController::blendedForcing(double phase) const {
+std::array<double, 2> LocomotionController::blendedForcing(double phase, WalkDirection direction) const {
   const double cos_phase = std::cos(phase), sin_phase = std::sin(phase);
   std::array<double, 2> forcing{};
   for (int g = 0; g < kNumWalkingGaits; ++g) {
     const double w = s_.current.forcing_weight[g];
     if (w == 0.0) continue;
+    const int set = g + kNumWalkingGaits * static_cast<int>(direction);
     std::array<double, 2> f{};
-    if (shared_premise_[g]) {
-      Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * g + kHip].forcingTerm()),
-                                    static_cast<const Elanfis&>(dmps_[2 * g + kKnee].forcingTerm()), cos_phase,
+    if (shared_premise_[set]) {
+      Elanfis::predictSharedPremise(static_cast<const Elanfis&>(dmps_[2 * set + kHip].forcingTerm()),
+                                    static_cast<const Elanfis&>(dmps_[2 * set + kKnee].forcingTerm()), cos_phase,
                                     sin_phase, f[kHip], f[kKnee]);
     } else {
-      for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * g + joint].forcingOnCircle(cos_phase, sin_phase);
+      for (int joint : {kHip, kKnee}) f[joint] = dmps_[2 * set + joint].forcingOnCircle(cos_phase, sin_phase);
     }
     forcing[kHip] += w * f[kHip];
     forcing[kKnee] += w * f[kKnee];
@@ -208,17 +212,28 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
   // (steering.hpp) the right legs' s + d - e and the left legs' s - d - e.
   // The shift e slows both sides just enough that the outer one never walks
   // a longer stride than max(1, |s|): the trained stride or the commanded
-  // one (at 1.5 the shipped tripod's hips would pass their limit). Its sign
-  // goes to the hip (the stride: negative walks backwards), its size to the
-  // knee (the lift), so that every leg's foot path keeps its shape.
+  // one (at 1.5 the shipped tripod's hips would pass their limit).
+  // The sign of s picks the DMPs: the forward ones, or for s < 0 the backward
+  // ones (the mirrored foot path, gait_demo.hpp WalkDirection). A leg's scale
+  // goes, with its sign relative to that direction, to the hip (the stride: a
+  // side steered past 0 walks its set's path with the hip reversed) and, by
+  // its size, to the knee (the lift). Unsteered, Eq 3.3 is linear in f, so
+  // the forcing |s| f_forward or |s| f_backward passes through the standing
+  // pose (f = 0) as s passes 0: the sets hand over with no target jump.
+  // Steered (d != 0) at the crossing the forcing changes sets in one tick;
+  // the DMP's state, and so the target, stays continuous (steering_test.cpp).
+  // Every s >= 0 is the forward DMPs exactly as before the backward ones,
+  // turning on the spot included.
   stepSteering(steering_, dt_, s_.sensed.valid, s_.sensed.body_quat, s_.steering);
   const double d = s_.steering.differential;
   const double s = s_.stride_scale;
   const double e = std::copysign(std::max(0.0, std::fabs(s) + std::fabs(d) - std::max(1.0, std::fabs(s))), s);
+  const WalkDirection direction = s < 0.0 ? WalkDirection::Backward : WalkDirection::Forward;
+  const double hip_sign = direction == WalkDirection::Backward ? -1.0 : 1.0;
   LegArray hip_amplitude{}, knee_amplitude{};
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const double leg_scale = d == 0.0 ? s : s + (isLeftLeg(leg) ? -d : d) - e;
-    hip_amplitude[leg] = leg_scale * s_.current.gait_amplitude;
+    hip_amplitude[leg] = hip_sign * leg_scale * s_.current.gait_amplitude;
     knee_amplitude[leg] = std::fabs(leg_scale) * s_.current.gait_amplitude;
   }
   // The DMPs sample the forcing term along the CPG's phase through the tick:
@@ -248,7 +263,7 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
       phase[leg] = s == 0 ? start_phase[leg] : start_phase[leg] + s * dt_sub * s_.phase_rate[leg];
       int same = 0;
       while (same < leg && !sameBits(phase[same], phase[leg])) ++same;
-      forcing[leg] = same < leg ? forcing[same] : blendedForcing(phase[leg]);
+      forcing[leg] = same < leg ? forcing[same] : blendedForcing(phase[leg], direction);
     }
     for (int leg = 0; leg < kNumLegs; ++leg) {
       for (int joint : {kHip, kKnee}) {

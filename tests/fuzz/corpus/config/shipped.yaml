@@ -92,6 +92,10 @@ gait:                        # section 4.2, Table 4.1
     full_lift_swing_fraction: 0.25      # a shorter swing lifts B (1 - beta) / this (wave: 2/3 B)
     early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 0.5-2.0 mm, docs/tuning.md)
     early_stance_dip_cycle_fraction: 0.2
+    backward:                           # walking backwards, the mirrored path (docs/steering.md "Walking backwards")
+      surface_offset_fraction: 0.24     # its landing hind feet carry far less than a forward step's fore feet
+      lift_ramp_cycle_fraction: 0.3     # a gentler lift-off hands the load on to them more slowly
+      stance_shift_m: 0.015             # towards the centre of mass ahead of the hips (the hip limit allows about 0.019)
   initial_gait: tripod
 
 dmp:                         # Eq 3.3-3.6

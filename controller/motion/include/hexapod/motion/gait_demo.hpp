@@ -23,6 +23,23 @@ double wrapPhase(double phase);
 // a - b wrapped to [-pi, pi).
 double wrappedDifference(double a, double b);
 
+// Which way the body walks (issue 15; docs/steering.md "Walking backwards").
+// Backward is the forward path mirrored about the hip's vertical, x -> -x: in
+// stance the foot moves forward, from x = -A to x = +A, so the body goes
+// backward at the forward speed, and the swing carries it back over the same
+// lift. Phase 0 is still touchdown and stance still the fraction beta, so the
+// CPG's timing (Table 4.1) and the duty factor are the forward gait's. The
+// hip alone reversed (a negative stride scale on the forward DMPs) does not
+// mirror the path: the foot's height depends on both joints, so its stance
+// is no longer flat; reversing the knee too would put it on the other branch.
+// The robot is not symmetric front to back (its knee-forward legs, 6 of its
+// 8 kg, put the centre of mass ~3.4 cm ahead of the hips), so a backward step
+// lands its hind feet nearly unloaded; three values of the path are the
+// backward walk's own (gait.foot_path.backward, fromConfig says which).
+enum class WalkDirection { Forward = 0, Backward = 1 };
+constexpr int kNumWalkDirections = 2;
+const char* directionName(WalkDirection direction);  // "forward" or "backward"
+
 // Every quantity that shapes the path comes from the config (docs/motion.md
 // "Walking constants"); FootPathParams::fromConfig states each formula:
 //   A, B', h, beta          gait.stride_a_m, gait.stance_depth_b2_m, robot.stand_height_m, gait.duty_factor
@@ -67,11 +84,17 @@ struct FootPathParams {
   // stance line, a smooth bump over phase [0, landing_dip_rad) (0: none).
   double landing_dip_m = 0;
   double landing_dip_rad = 0;
+  // Backward: the path mirrored, x -> -x (WalkDirection), then moved forward
+  // by backward_shift_m: x -> backward_shift_m - x.
+  WalkDirection direction = WalkDirection::Forward;
+  double backward_shift_m = 0;
 
-  static FootPathParams fromConfig(const Config& config, Gait gait);
+  static FootPathParams fromConfig(const Config& config, Gait gait,
+                                   WalkDirection direction = WalkDirection::Forward);
 };
 
-// The foot relative to the hip at a leg phase (any real number; it is wrapped).
+// The foot relative to the hip at a leg phase (any real number; it is wrapped),
+// mirrored and shifted (x -> backward_shift_m - x) for WalkDirection::Backward.
 //   Ellipse (the thesis's path): the ellipse angle psi runs linearly over
 //     [0, pi) in stance and [pi, 2*pi) in swing, x = A cos psi, z = -h - B' sin psi
 //     in stance and -h - B sin psi in swing.

@@ -51,26 +51,41 @@ struct ForcingTrainingData {
   Eigen::VectorXd phase, target;
   Eigen::VectorXd validation_phase, validation_target;
 };
-ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joint);
+ForcingTrainingData forcingTrainingData(const Config& config, Gait gait, int joint,
+                                        WalkDirection direction = WalkDirection::Forward);
 
 // The demonstrated joint angle at any phase, by inverse kinematics.
-double demonstratedJointAngle(const Config& config, Gait gait, int joint, double phase);
+double demonstratedJointAngle(const Config& config, Gait gait, int joint, double phase,
+                              WalkDirection direction = WalkDirection::Forward);
 
-// Seed of the ELANFIS draws for one gait.
-std::uint32_t elanfisSeed(const Config& config, Gait gait);
+// Seed of the ELANFIS draws for one gait and direction. Draws use seed,
+// seed + 1, ... (elanfis.draws <= 1000): forward gaits start 1000 apart,
+// the backward sets 3000 after their forward gait's.
+std::uint32_t elanfisSeed(const Config& config, Gait gait, WalkDirection direction = WalkDirection::Forward);
 
+// One gait's DMPs: hip and knee walking forward (the thesis's demonstration),
+// and hip and knee walking backward (the mirrored demonstration, gait_demo.hpp
+// WalkDirection), which a negative stride scale walks (locomotion_controller.hpp).
 struct GaitDmps {
   Gait gait;
   double duty_factor;
   RhythmicDmp hip, knee;
-  const RhythmicDmp& joint(int j) const { return j == kHip ? hip : knee; }
+  RhythmicDmp backward_hip, backward_knee;
+  const RhythmicDmp& joint(int j, WalkDirection direction = WalkDirection::Forward) const {
+    if (direction == WalkDirection::Backward) return j == kHip ? backward_hip : backward_knee;
+    return j == kHip ? hip : knee;
+  }
 };
 
-// One gait's hip and knee DMPs. Their ELANFIS forcing terms share one premise
-// (Elanfis::fitShared): the two joints share the leg's oscillator (section
-// 3.3), and the controller then evaluates the firing strengths once per leg.
-// With a refinement, the demonstration is the refined config's
-// (FootPathRefinement::applied); everything else is the config's.
+// One gait's hip and knee DMPs in one direction. Their ELANFIS forcing terms
+// share one premise (Elanfis::fitShared): the two joints share the leg's
+// oscillator (section 3.3), and the controller then evaluates the firing
+// strengths once per leg. With a refinement, the demonstration is the refined
+// config's (FootPathRefinement::applied); everything else is the config's.
+std::pair<RhythmicDmp, RhythmicDmp> trainJointDmps(const Config& config, Gait gait, WalkDirection direction,
+                                                   std::vector<ElanfisFitReport>* reports = nullptr,
+                                                   const FootPathRefinement& refinement = {});
+// Both directions; `reports` gets the forward fit's, then the backward one's.
 GaitDmps trainGaitDmps(const Config& config, Gait gait, std::vector<ElanfisFitReport>* reports = nullptr,
                        const FootPathRefinement& refinement = {});
 
@@ -80,6 +95,7 @@ struct FitSummary {
   double forcing_validation_rms;  // forcing-term units (rad, scaled by tau^2 / s^2)
   double reproduction_rms_rad;    // integrated DMP vs the demonstration, after 2 periods
   double reproduction_max_rad;
+  WalkDirection direction = WalkDirection::Forward;
 };
 
 // Which walking gaits to train, indexed by Gait (tripod, ripple, wave).
@@ -88,9 +104,15 @@ inline constexpr GaitSelection kEveryWalkingGait{true, true, true};
 
 class GaitLibrary {
  public:
-  // 2: the file records every config value the training read (by config
-  // path) and load() checks them all; 1 recorded only some.
-  static constexpr int kFormatVersion = 2;
+  // 3: each gait holds its backward DMPs too (joint hip_backward and
+  // knee_backward after hip and knee), and the gait.foot_path.backward fields
+  // are recorded. 2: the file records every config value the training read
+  // (by config path) and load() checks them all; 1 recorded only some.
+  // load() reads 3, and 2 by training the backward DMPs from the recorded
+  // inputs and refinements (in full in a version 2 file) and the config's
+  // gait.foot_path.backward: the ones a retrain would give. It refuses 1.
+  static constexpr int kFormatVersion = 3;
+  static constexpr int kOldestReadableVersion = 2;
 
   // Trains all three walking gaits (ELANFIS forcing terms) from the config,
   // each gait's demonstration refined by its FootPathRefinement (none by

@@ -111,8 +111,10 @@ class LocomotionController {
   bool requestGait(Gait gait, double period_s, double transition_s);
   // Amplitude modulation, clamped to [-kMaxStrideScale, kMaxStrideScale];
   // slewed at 1 / gait.transition_s per second so it never jumps. Its size
-  // scales the hip's and the knee's forcing; a negative scale walks backwards:
-  // it reverses the hip's swing (the stride) and keeps the knee's (the lift).
+  // scales the hip's and the knee's forcing; a negative scale walks backwards
+  // on the gait's backward DMPs (the mirrored foot path, gait_demo.hpp
+  // WalkDirection). The forcing |s| f_forward or |s| f_backward passes from
+  // one set to the other through the standing pose as the scale passes 0.
   void setStrideScale(double scale);
   // Skid-steering (steering.hpp, docs/steering.md): hold a turn rate, turn to
   // an absolute heading (world frame, at most controller.steering.
@@ -164,8 +166,9 @@ class LocomotionController {
   // `target` with the offsets, forcing and duty factor of the walking gait
   // `gait`, or of the five-leg gait while a leg is out.
   void setWalkingShape(Gait gait, GaitBlend& target) const;
-  // The current blend of the gaits' hip and knee forcing terms at a phase.
-  std::array<double, 2> blendedForcing(double phase) const;
+  // The current blend of the gaits' hip and knee forcing terms at a phase,
+  // from the forward or the backward DMPs.
+  std::array<double, 2> blendedForcing(double phase, WalkDirection direction) const;
   void startTransition(const GaitBlend& target, double duration_s);
 
   // Model: fixed at construction.
@@ -178,10 +181,12 @@ class LocomotionController {
   double default_period_s_;
   Gait initial_gait_;
   std::array<double, kNumWalkingGaits> duty_factor_{};
-  std::vector<RhythmicDmp> dmps_;  // index 2 * gait + joint
+  // Index 2 * set + joint, set = gait + kNumWalkingGaits * direction (the
+  // forward gaits first, then the backward ones).
+  std::vector<RhythmicDmp> dmps_;
   std::array<bool, kNumWalkingGaits> trained_{};  // the library has the gait (requestGait accepts it)
-  // The gait's hip and knee forcing terms are ELANFIS with one premise.
-  std::array<bool, kNumWalkingGaits> shared_premise_{};
+  // The set's hip and knee forcing terms are ELANFIS with one premise.
+  std::array<bool, kNumWalkingGaits * kNumWalkDirections> shared_premise_{};
   double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
   SensoryFeedback feedback_;  // its law and gains; its memory is in s_.feedback
   SteeringParams steering_;
