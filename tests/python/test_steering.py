@@ -98,22 +98,46 @@ def test_a_square_of_1_m_sides_by_headings_returns_within_15_cm(gait):
     assert miss <= SQUARE_M, miss
 
 
-# Walking backwards reverses the hip's swing and keeps the knee's lift, and that does not
-# mirror the foot path: the foot's height depends on both joints, so the stance is no longer
-# flat and the feet bounce (tripod 2.2, ripple 1.9 touchdowns per cycle; duty off by 0.12 and
-# 0.08). So only the speed and the stance are asserted here; the forward bounds on duty, lags
-# and touchdowns are not met backwards (docs/steering.md says what would meet them: a
-# demonstration with the stride mirrored, trained as gaits of their own).
+# Walking backwards walks each gait's backward DMPs, trained on the mirrored foot path (the foot
+# moving forward in stance) with the backward walk's own lift timing (gait.foot_path.backward),
+# and blended from the forward ones as the stride scale passes 0 (docs/steering.md). It is held
+# to the forward walking bounds (issue 15: duty, lags; issue 14: touchdowns per cycle), judged
+# by the same metrics.judge_walk as forward walking, and to the stance's height and attitude.
+BACKWARD_CHECKS = ("duty", "lags", "touchdowns", "height", "attitude")
+
+
+def backward_walk(gait, config=None):
+    data, cfg = walk(gait, f"0:{gait},0.5:stride=-1", 20.0, config)
+    _, settled, verdict = metrics.judge_gait(data, cfg, gait, 6.0)  # height, attitude: the whole run
+    speed, design = settled["forward_speed_m_s"], settled["design_speed_m_s"]
+    checks = {c["name"]: c for c in verdict["checks"]}
+    print(f"{gait}: backwards at {speed:+.4f} m/s, design {design:.4f}; "
+          + ", ".join(f"{n} {checks[n]['value']:.3f} ({checks[n]['note']})" for n in BACKWARD_CHECKS))
+    return speed, design, checks
+
+
 @pytest.mark.parametrize("gait", ["tripod", "ripple"])
 def test_walking_backwards_reaches_80_percent_of_the_design_speed_without_a_fall(gait):
-    data, config = walk(gait, f"0:{gait},0.5:stride=-1", 20.0)
-    _, settled, verdict = metrics.judge_gait(data, config, gait, 6.0)  # height, attitude: the whole run
-    speed, design = settled["forward_speed_m_s"], settled["design_speed_m_s"]
-    print(f"{gait}: backwards at {speed:+.4f} m/s, design {design:.4f}; checks "
-          + ", ".join(f"{c['name']} {c['ratio']:.2f}" for c in verdict["checks"] if c["ratio"] is not None))
+    speed, design, checks = backward_walk(gait)
     assert speed < 0 and -speed >= BACKWARD * design, (speed, design)
-    stance = [c for c in verdict["checks"] if c["name"] in ("height", "attitude") and not c["pass"]]
-    assert not stance, stance
+    failed = {n: (checks[n]["value"], checks[n]["bound"], checks[n]["note"]) for n in BACKWARD_CHECKS
+              if not checks[n]["pass"]}
+    assert not failed, failed
+
+
+def test_the_backward_check_fails_with_the_forward_lift_timing(tmp_path):
+    """The check on a case built to fail: the mirrored path with the forward walk's lift timing
+    (gait.foot_path.backward set to the forward values, no shift) lands the tripod's hind feet
+    nearly unloaded, and they bounce off as the other tripod lifts: the same checks report it."""
+    config = yaml.safe_load(paths.default_config().read_text())
+    shape = config["gait"]["foot_path"]
+    shape["backward"] = {"surface_offset_fraction": shape["surface_offset_fraction"],
+                         "lift_ramp_cycle_fraction": shape["lift_ramp_cycle_fraction"],
+                         "stance_shift_m": 0.0}
+    path = tmp_path / "forward_timing.yaml"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    _, _, checks = backward_walk("tripod", path)
+    assert not checks["touchdowns"]["pass"], checks["touchdowns"]
 
 
 # Tuned for a range, not a point: the same gain tracks the same rate on other grounds, masses,
