@@ -26,11 +26,7 @@ CPP_HOME = ROOT / "common" / "include" / "hexapod" / "channels.hpp"
 CHANNEL_NAMES = set(constants.CHANNELS) | {constants.RUN_MARK}
 GAIT_NAMES = {"tripod", "ripple", "wave", "stand"}
 # Files that still hold a copy, each with the reason it is not moved yet. Keep this short.
-KNOWN_CPP_COPIES = {
-    # HEXAPOD_TERRAIN (issue 15): common/ was held by another change when the channel was added;
-    # its name moves into channels.hpp next, and this entry goes.
-    "simulator/include/hexapod/sim/sim_node.hpp",
-}
+KNOWN_CPP_COPIES: set = set()
 
 
 def python_files():

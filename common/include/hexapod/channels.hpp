@@ -14,6 +14,7 @@ inline constexpr const char* kCpg = "HEXAPOD_CPG";
 inline constexpr const char* kGaitCommand = "HEXAPOD_GAIT_COMMAND";  // gait_command_t, deprecated
 inline constexpr const char* kGaitCommandV2 = "HEXAPOD_GAIT_COMMAND_V2";
 inline constexpr const char* kLegCommand = "HEXAPOD_LEG_COMMAND";
+inline constexpr const char* kTerrain = "HEXAPOD_TERRAIN";  // terrain_under_feet_t, steps and heightfields
 inline constexpr const char* kControllerStats = "HEXAPOD_CONTROLLER_STATS";
 inline constexpr const char* kSimStats = "HEXAPOD_SIM_STATS";
 }  // namespace channels

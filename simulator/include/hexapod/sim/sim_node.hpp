@@ -36,9 +36,7 @@ inline constexpr const char* kTargetsChannel = channels::kJointTargets;
 inline constexpr const char* kStateChannel = channels::kState;
 inline constexpr const char* kLegCommandChannel = channels::kLegCommand;
 inline constexpr const char* kStatsChannel = channels::kSimStats;
-// Not yet in common/include/hexapod/channels.hpp, which another change holds
-// this round: it moves there (tests/python/test_one_home.py lists this copy).
-inline constexpr const char* kTerrainChannel = "HEXAPOD_TERRAIN";
+inline constexpr const char* kTerrainChannel = channels::kTerrain;
 
 enum class Mode { Lockstep, Realtime };
 
