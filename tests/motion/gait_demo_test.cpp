@@ -127,6 +127,31 @@ TEST(GaitDemo, TheBackwardPathIsTheForwardOneMirroredSoTheFootMovesForwardInStan
   }
 }
 
+// The backward stance's shift gives way where the mirrored path would pass
+// a joint limit (a higher lift or longer stride than the shipped one), so
+// that a config that walks forward is never refused for its backward set.
+TEST(GaitDemo, TheBackwardShiftGivesWayWhereTheMirroredPathWouldPassTheHipLimit) {
+  const double configured = defaultConfig().gait.foot_path.backward.stance_shift_m;
+  const LegGeometry leg = LegGeometry::fromConfig(defaultConfig().robot);
+  auto hipSpan = [&](const FootPathParams& path) {
+    double hi = -1e9;
+    for (int k = 0; k < 400; ++k) hi = std::max(hi, legAnglesAt(path, leg, kTwoPi * k / 400.0).hip);
+    return hi;
+  };
+  for (Gait gait : kWalkingGaits) {
+    EXPECT_EQ(FootPathParams::fromConfig(defaultConfig(), gait, WalkDirection::Backward).backward_shift_m, configured);
+  }
+  Config high = defaultConfig();
+  high.gait.swing_height_b_m = 0.06;
+  const FootPathParams fitted = FootPathParams::fromConfig(high, Gait::Tripod, WalkDirection::Backward);
+  EXPECT_GT(fitted.backward_shift_m, 0.0);
+  EXPECT_LT(fitted.backward_shift_m, configured);
+  EXPECT_LE(hipSpan(fitted), high.robot.hip_max_rad);
+  FootPathParams unfitted = fitted;  // the configured shift would pass the limit: the case the fit is for
+  unfitted.backward_shift_m = configured;
+  EXPECT_GT(hipSpan(unfitted), high.robot.hip_max_rad);
+}
+
 TEST(GaitDemo, ConstantSpeedProfileMovesTheFootAtOneGroundSpeedThroughoutStance) {
   for (Gait gait : kWalkingGaits) {
     const FootPathParams path = pathFor(gait, StanceProfile::ConstantSpeed);

@@ -20,6 +20,46 @@ const char* directionName(WalkDirection direction) {
   return direction == WalkDirection::Backward ? "backward" : "forward";
 }
 
+namespace {
+
+// Whether the path keeps both joints within robot's limits (and in reach) at
+// every phase the training and validation samples take: 4 per control tick.
+bool withinJointLimits(const Config& config, const FootPathParams& path) {
+  const LegGeometry leg = LegGeometry::fromConfig(config.robot);
+  const long n = 4 * std::lround(config.gait.period_s * config.controller.rate_hz);
+  const RobotParams& r = config.robot;
+  for (long k = 0; k < n; ++k) {
+    LegAngles q;
+    if (inverseKinematics(leg, footPosition(path, kTwoPi * static_cast<double>(k) / static_cast<double>(n)), q) !=
+        IkStatus::Ok) {
+      return false;
+    }
+    if (q.hip < r.hip_min_rad || q.hip > r.hip_max_rad || q.knee < r.knee_min_rad || q.knee > r.knee_max_rad) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// The backward stance's shift towards the centre of mass: the configured one
+// where the mirrored path keeps the joints within their limits with it, else
+// the largest that does (bisection down to 0, the mirror about the hip, which
+// spans the forward path's positions). The configured shift was tuned at the
+// shipped stride; a longer stride or a higher lift reaches the hip's limit
+// with less, and a forward walk must not be refused for its backward set.
+double fittedBackwardShift(const Config& config, FootPathParams path, double configured) {
+  path.backward_shift_m = configured;
+  if (configured <= 0.0 || withinJointLimits(config, path)) return configured;
+  double lo = 0.0, hi = configured;
+  for (int i = 0; i < 30; ++i) {
+    path.backward_shift_m = 0.5 * (lo + hi);
+    (withinJointLimits(config, path) ? lo : hi) = path.backward_shift_m;
+  }
+  return lo;
+}
+
+}  // namespace
+
 FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkDirection direction) {
   if (gait == Gait::Stand) throw std::invalid_argument("FootPathParams: Stand has no foot path");
   const FootPathShapeParams& shape = config.gait.foot_path;
@@ -75,7 +115,7 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
   // 3.4 cm; the swing's overshoot ahead reaches the 1.2 rad hip limit at
   // about 1.9 cm). The values were tuned in the simulator at the shipped
   // ground and mass, as the forward ones were (docs/tuning.md).
-  if (backward) p.backward_shift_m = shape.backward.stance_shift_m;
+  if (backward) p.backward_shift_m = fittedBackwardShift(config, p, shape.backward.stance_shift_m);
   if (p.profile == StanceProfile::ConstantSpeed && p.swing_height_b_m > 0.0) {
     // The landing sinks from the surface to the stance line over 2 d / w of
     // phase (liftAboveStanceLine); it must end within the stance.
