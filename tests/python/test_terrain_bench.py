@@ -74,3 +74,34 @@ def test_help_documents_the_benchmark_and_bad_input_is_refused(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "hexapod_tools", "terrain-bench", "--gaits", "gallop", "--doc", "-"],
                          capture_output=True, text=True)
     assert bad.returncode == 1 and "gallop" in bad.stderr
+
+
+def test_on_the_block_the_touchdowns_are_placed_by_the_height_above_its_tread(block_walk):
+    """The gait metrics place a touchdown within its sample by the foot's height above the surface
+    under it (HEXAPOD_TERRAIN's clearance), not its world z: on the block's tread the world z is
+    3 cm above the ground the foot lands on, which would clamp each landing to the first sample in
+    contact. Built to fail: the same refinement on world z does that."""
+    from hexapod_tools import metrics
+    data, summary, config = block_walk
+    t_all, mask = metrics._state_window(data, 1.0, 20.0)
+    t = t_all[mask]
+    contact = np.asarray(data.state.contact, dtype=bool)[mask]
+    feet = np.asarray(data.state.foot_pos, dtype=float)[mask]
+    clearance = metrics.terrain_under_feet(data, mask)[1]
+    on_tread = inside_by_surface = inside_by_world_z = 0
+    for leg in range(6):
+        c = contact[:, leg]
+        edge = np.flatnonzero(c[1:] & ~c[:-1]) + 1           # the first sample in contact
+        starts = (t[edge] + t[edge - 1]) / 2
+        by_surface = metrics.refine_touchdowns(starts, t, c, clearance[:, leg])
+        by_world_z = metrics.refine_touchdowns(starts, t, c, feet[:, leg, 2])
+        tread = (feet[edge, leg, 0] > 0.31) & (feet[edge, leg, 0] < 0.89)
+        on_tread += int(tread.sum())
+        # Placed within the sample: moved off both the midpoint and the first sample in contact.
+        inside_by_surface += int(np.sum((by_surface != starts) & (by_surface < t[edge] - 1e-6) & tread))
+        inside_by_world_z += int(np.sum((by_world_z != starts) & (by_world_z < t[edge] - 1e-6) & tread))
+    # A foot still above the surface by more than its last sample's fall keeps the first sample in
+    # contact either way (a slow landing); most land within the sample.
+    assert on_tread >= 6
+    assert inside_by_surface >= 0.7 * on_tread, (inside_by_surface, on_tread)
+    assert inside_by_world_z == 0, (inside_by_world_z, on_tread)

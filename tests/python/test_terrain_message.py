@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 import hexapod
-from hexapod_tools import animate, constants, logread, paths, report, rollout, schema
+from hexapod_tools import animate, constants, logread, metrics, paths, report, rollout, schema
 
 # A 3 cm block from x = 0.3 m to 0.9 m, each riser 5 mm wide from its edge on.
 BLOCK = {"kind": "steps", "steps_pattern": "blocks", "steps_height_m": 0.03, "steps_first_m": 0.3,
@@ -176,7 +176,7 @@ def test_the_report_on_flat_ground_draws_the_plane_without_the_binding(tmp_path,
     report.build_report(tmp_path / "hexapod.lcmlog", tmp_path / "report", config_path=paths.default_config(),
                         data=data)
     assert (tmp_path / "report" / "terrain.png").exists()
-    height, clearance, source = report.terrain_under_feet(data, np.ones(len(data.state), bool))
+    height, clearance, source = metrics.terrain_under_feet(data, np.ones(len(data.state), bool))
     assert np.array_equal(height, np.zeros((len(data.state), 6)))
     assert np.array_equal(clearance, np.asarray(data.state.foot_pos)[:, :, 2])
     assert "no HEXAPOD_TERRAIN" in source

@@ -222,6 +222,25 @@ def contact_time(contact, t, a, b):
     return float(np.sum(overlap[c]))
 
 
+def terrain_under_feet(data, mask):
+    """(height (N, 6), clearance (N, 6), source) under the feet of the masked states: from
+    HEXAPOD_TERRAIN, matched to the states by seq, where the log has it; else the plane z = 0 of
+    the states' frame (flat ground or a slope, where the simulator sends none)."""
+    st = data.state
+    feet = np.asarray(st.foot_pos)[mask]
+    tr = data.terrain
+    if len(tr):
+        seq = np.asarray(st.seq)[mask]
+        order = np.argsort(tr.seq, kind="stable")
+        k = np.clip(np.searchsorted(tr.seq[order], seq), 0, len(tr) - 1)
+        k = order[k]
+        found = tr.seq[k] == seq
+        height = np.where(found[:, None], tr.height[k], np.nan)
+        clearance = np.where(found[:, None], tr.clearance[k], np.nan)
+        return height, clearance, constants.TERRAIN
+    return np.zeros(feet.shape[:2]), feet[:, :, 2], f"the plane z = 0 (no {constants.TERRAIN})"
+
+
 def refine_touchdowns(starts, t, contact, heights):
     """Touchdown times within the sample: each start (an edge's midpoint between the last
     sample out of contact, k, and the first in it) moved to where the foot's height, carried on
@@ -375,8 +394,8 @@ def step_touchdown_times(data, period_s, t0=None, t1=None, chatter_s=CHATTER_S):
     if t.size < 2:
         return [np.zeros(0) for _ in range(6)]
     contact = np.asarray(data.state.contact, dtype=bool)[mask]
-    # foot_pos z: the height above the ground plane in the states' frame (a slope's too).
-    heights = np.asarray(data.state.foot_pos, dtype=float)[mask][:, :, 2]
+    # Each foot's height above the surface under it (a slope's plane, or steps and heightfields).
+    heights = terrain_under_feet(data, mask)[1]
     legs = contact_metrics(data, t, contact, period_s, chatter_s, heights)
     return [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]
 
@@ -503,7 +522,7 @@ def window_metrics(data, cfg, t0, t1, gait=None, chatter_s=CHATTER_S, closed_end
     # Contacts: every touchdown, duty factor, chatter, and the touchdown that begins each step.
     raw = np.asarray(st.contact, dtype=bool)[mask]
     cpg_period = _cpg_period(data, t0, t1, closed_end)
-    heights = np.asarray(st.foot_pos, dtype=float)[mask][:, :, 2]
+    heights = terrain_under_feet(data, mask)[1]  # above the surface under each foot
     legs = contact_metrics(data, t, raw, cpg_period or cfg["period_s"], chatter_s, heights)
     duty = [_f(leg["duty"]) for leg in legs]
     tds = [leg["steps"][~np.isnan(leg["steps"])] for leg in legs]

@@ -247,25 +247,6 @@ def figure_body(path, data, window, segments, stand_height):
 PLANAR_KINDS = ("flat", "slope")
 
 
-def terrain_under_feet(data, mask):
-    """(height (N, 6), clearance (N, 6), source) under the feet of the masked states: from
-    HEXAPOD_TERRAIN, matched to the states by seq, where the log has it; else the plane z = 0 of
-    the states' frame (flat ground or a slope, where the simulator sends none)."""
-    st = data.state
-    feet = np.asarray(st.foot_pos)[mask]
-    tr = data.terrain
-    if len(tr):
-        seq = np.asarray(st.seq)[mask]
-        order = np.argsort(tr.seq, kind="stable")
-        k = np.clip(np.searchsorted(tr.seq[order], seq), 0, len(tr) - 1)
-        k = order[k]
-        found = tr.seq[k] == seq
-        height = np.where(found[:, None], tr.height[k], np.nan)
-        clearance = np.where(found[:, None], tr.clearance[k], np.nan)
-        return height, clearance, constants.TERRAIN
-    return np.zeros(feet.shape[:2]), feet[:, :, 2], f"the plane z = 0 (no {constants.TERRAIN})"
-
-
 def terrain_profile(config, config_file, x, y):
     """The simulator's height function along (x, y) (the pybind11 module's terrain_height), 0 on
     planar terrain; None when the module is not built."""
@@ -290,7 +271,7 @@ def figure_terrain(path, data, window, config, config_file):
     t = st.t[mask]
     pos = np.asarray(st.body_pos)[mask]
     feet = np.asarray(st.foot_pos)[mask]
-    height, clearance, source = terrain_under_feet(data, mask)
+    height, clearance, source = metrics.terrain_under_feet(data, mask)
     ax = axes[0]
     ax.plot(pos[:, 0], pos[:, 2], color="k", lw=1.2, label="body height z")
     lo, hi = float(min(pos[:, 0].min(), feet[:, :, 0].min())), float(max(pos[:, 0].max(), feet[:, :, 0].max()))
