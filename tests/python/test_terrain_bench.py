@@ -30,6 +30,10 @@ def with_contact(data, leg, value):
     return altered
 
 
+def r_per_cycle(data, summary, config):
+    return terrain_bench.judge(data, summary, config, "tripod", 3.0)["touchdowns_per_cycle"]
+
+
 def test_the_tripod_crosses_the_block_and_the_judge_passes_it(block_walk):
     data, summary, config = block_walk
     r = terrain_bench.judge(data, summary, config, "tripod", 3.0)
@@ -46,6 +50,13 @@ def test_each_check_fails_on_states_that_hold_its_defect(block_walk):
     off = terrain_bench.judge(with_contact(data, 4, False), summary, config, "tripod", 3.0)
     assert off["success"]  # a foot over a hollow is reported, not failed
     assert off["off_ground_legs"] == [5] and off["missed_touchdown_legs"] == [5]
+    chatter = copy.deepcopy(data)
+    contact = np.array(chatter.state.fields["contact"], dtype=bool)
+    t = np.asarray(chatter.state.fields["t"], dtype=float)
+    contact[(t > 5.0) & (np.arange(t.size) % 2 == 0), 0] = False  # leg 1 lifts every other sample
+    chatter.state.fields["contact"] = contact
+    bouncing = terrain_bench.judge(chatter, summary, config, "tripod", 3.0)
+    assert bouncing["touchdowns_per_cycle"] > max(5.0, 2 * r_per_cycle(data, summary, config))
     fell = terrain_bench.judge(data, {**summary, "fell": True}, config, "tripod", 3.0)
     assert not fell["success"] and fell["fell"]
     short = terrain_bench.judge(data, summary, config, "tripod", 30.0)

@@ -89,6 +89,8 @@ def judge(data, summary, config: dict, gait: str, distance: float) -> dict:
     start = min(int(np.searchsorted(t, SETTLE_S)), end)
     period = config["gait"]["period_s"]
     stuck, off_ground, missed = [], [], []
+    per_cycle = []  # every touchdown counted: a bounce or a graze is one more
+    cycles = (t[end] - t[start]) / period
     for leg in range(6):
         c = contact[start:end + 1, leg]
         if _longest_run(c, True, t[start:end + 1]) > 2.0 * period + 1e-9:
@@ -99,11 +101,13 @@ def judge(data, summary, config: dict, gait: str, distance: float) -> dict:
         marks = np.concatenate(([t[start]], rises, [t[end]]))
         if np.max(np.diff(marks)) > 1.5 * period + 1e-9:
             missed.append(leg + 1)
+        per_cycle.append(rises.size / cycles if cycles >= 1.0 else None)
     walked = float(np.hypot(pos[end, 0] - pos[start, 0], pos[end, 1] - pos[start, 1]))
     span = float(t[end] - t[start])
     fell = bool(summary["fell"])
     reached = bool(beyond.size)
     return {"reached": reached, "fell": fell, "stuck_legs": stuck, "off_ground_legs": off_ground, "missed_touchdown_legs": missed,
+            "touchdowns_per_cycle": max((v for v in per_cycle if v is not None), default=None),
             "success": reached and not fell and not stuck and bool(summary["completed"]),
             "speed_m_s": walked / span if span > 0 else None,
             "speed_over_design": (walked / span / design_speed(config, gait)) if span > 0 else None,
@@ -142,14 +146,15 @@ def table(results: dict, gaits, laws, names) -> list:
     """Markdown rows: per gait and terrain class, each law's success rate and mean figures."""
     fields = [f"{law}: success" for law in laws] + [f"{law}: speed / design" for law in laws] + \
         [f"{law}: drift deg/m" for law in laws] + [f"{law}: falls" for law in laws] + \
-        [f"{law}: off the ground" for law in laws] + [f"{law}: missed a touchdown" for law in laws]
+        [f"{law}: off the ground" for law in laws] + [f"{law}: missed a touchdown" for law in laws] + \
+        [f"{law}: touchdowns per leg per cycle, worst (mean, max)" for law in laws]
     lines = ["| gait | terrain | " + " | ".join(fields) + " |", "|---|---|" + "---|" * len(fields)]
     for gait in gaits:
         for label, chosen in (("step up and down", [n for n in names if n == "step"]),
                               ("heightfields", [n for n in names if n.startswith("field-")])):
             if not chosen:
                 continue
-            cells = {k: [] for k in ("success", "speed", "drift", "falls", "off", "missed")}
+            cells = {k: [] for k in ("success", "speed", "drift", "falls", "off", "missed", "per_cycle")}
             for law in laws:
                 runs = [results[(n, gait, law)] for n in chosen]
                 ok = sum(1 for r in runs if r.get("success"))
@@ -162,8 +167,12 @@ def table(results: dict, gaits, laws, names) -> list:
                 cells["falls"].append(str(sum(1 for r in runs if r.get("fell"))))
                 cells["off"].append(str(sum(1 for r in runs if r.get("off_ground_legs"))))
                 cells["missed"].append(str(sum(1 for r in runs if r.get("missed_touchdown_legs"))))
+                pc = [r["touchdowns_per_cycle"] for r in runs if r.get("touchdowns_per_cycle") is not None]
+                cells["per_cycle"].append(_fmt(float(np.mean(pc)) if pc else None, ".2f") +
+                                          (f" ({max(pc):.2f})" if len(pc) > 1 else ""))
             lines.append(f"| {gait} | {label} | " + " | ".join(cells["success"] + cells["speed"] + cells["drift"] +
-                                                             cells["falls"] + cells["off"] + cells["missed"]) + " |")
+                                                             cells["falls"] + cells["off"] + cells["missed"] +
+                                                             cells["per_cycle"]) + " |")
     return lines
 
 
@@ -230,7 +239,8 @@ def run(args) -> int:
                f"- success: the body walks {args.distance:g} m forward of its start without a fall and without a "
                "stuck leg (none in contact for more than two gait periods without a break); *off the ground*: runs in which a leg "
                "touched nothing for more than two periods (a foot over a hollow; not a failure); *missed a touchdown*: runs in "
-               "which a leg went more than 1.5 periods between touchdowns (not a failure either); speed and drift over the walk "
+               "which a leg went more than 1.5 periods between touchdowns (not a failure either); *touchdowns per leg per "
+               "cycle*: every touchdown counted, the worst leg's, so a bounce or a graze shows (1 is one a step); speed and drift over the walk "
                f"from {SETTLE_S:g} s to where it reached the distance; drift is |yaw change| per metre walked",
                f"- heightfields: {args.seeds} seeds from {args.first_seed}, RMS {args.rms * 100:g} cm, correlation "
                f"length {args.correlation * 100:g} cm, flat until x = 0.3 m; the step: a block "
