@@ -100,6 +100,54 @@ TEST(TerrainWalk, TripodWalks3mOverSeededHeightfieldsOf1cmRms) {
   }
 }
 
+// Issue 15's must-show: on seeded heightfields of 1 cm RMS at least 90 % of
+// 20 seeds walk 3 m without a fall or a stuck leg (one in contact for more
+// than two gait periods without a break), tripod and ripple, open loop (the
+// shipped law). tools/hexapod terrain-bench measures the same with feedback
+// too, and its figures (docs/terrain.md).
+TEST(TerrainWalk, NinetyPercentOf20HeightfieldSeedsWalk3mWithoutAFallOrAStuckLeg) {
+  for (Gait gait : {Gait::Tripod, Gait::Ripple}) {
+    int walked = 0;
+    for (int seed = 1; seed <= 20; ++seed) {
+      Config c = shippedConfig();
+      c.terrain.kind = TerrainKind::Heightfield;
+      c.terrain.heightfield_rms_m = 0.01;
+      c.terrain.heightfield_correlation_m = 0.1;
+      c.terrain.heightfield_seed = seed;
+      c.terrain.heightfield_flat_until_m = 0.3;
+      const double design = 2.0 * c.gait.stride_a_m / (c.gait.duty_factor[static_cast<int>(gait)] * c.gait.period_s);
+      RolloutOptions options;
+      options.gait = gait;
+      options.duration_s = 4.5 + 3.0 / (0.7 * design);
+      options.keep_states = true;
+      const RolloutResult r = rollout(c, shippedLibrary(), options);
+      // From 3 s (the start-up ramp over) to where the body has walked 3 m.
+      const double x0 = r.states.front().body_pos[0];
+      bool reached = false, stuck = false;
+      std::array<double, kNumLegs> in_contact_since{};
+      in_contact_since.fill(-1.0);
+      for (const SimState& st : r.states) {
+        if (st.body_pos[0] - x0 >= 3.0) {
+          reached = true;
+          break;
+        }
+        if (st.t < 3.0) continue;
+        for (int leg = 0; leg < kNumLegs; ++leg) {
+          if (!st.contact[leg]) {
+            in_contact_since[leg] = -1.0;
+          } else if (in_contact_since[leg] < 0.0) {
+            in_contact_since[leg] = st.t;
+          } else if (st.t - in_contact_since[leg] > 2.0 * c.gait.period_s + 1e-9) {
+            stuck = true;
+          }
+        }
+      }
+      walked += r.completed && reached && !r.falls.fell() && !stuck;
+    }
+    EXPECT_GE(walked, 18) << gaitName(gait) << ": " << walked << " of 20 seeds walked 3 m";
+  }
+}
+
 // A checkpoint on a heightfield resumes bit for bit: the feet's world anchors
 // are part of the state (SimCheckpoint::anchor_world), their tangent planes
 // are recomputed from it. Taken mid-walk, over the field (x > 0.3 m).
