@@ -539,26 +539,28 @@ LinkContacts SimWorld::addLinkContacts(double h) {
       // smooth on the scale of a link: the tangent plane under its centre.
       const dGeomID g = link_geoms_[k];
       const dReal* c = dGeomGetPosition(g);
-      const dReal* R = dGeomGetRotation(g);
       const LinkBox& x = link_boxes_[k];
-      double top = terrain.height(c[0], c[1]);
-      for (int corner = 0; corner < 8; ++corner) {
-        const double l[3] = {(corner & 1 ? 0.5 : -0.5) * x.sx, (corner & 2 ? 0.5 : -0.5) * x.sy,
-                             (corner & 4 ? 0.5 : -0.5) * x.sz};
-        top = std::max(top, terrain.height(c[0] + R[0] * l[0] + R[1] * l[1] + R[2] * l[2],
-                                           c[1] + R[4] * l[0] + R[5] * l[1] + R[6] * l[2]));
-      }
       if (terrain.params().kind == TerrainKind::Steps) {
+        const dReal* R = dGeomGetRotation(g);
+        double top = terrain.height(c[0], c[1]);
+        for (int corner = 0; corner < 8; ++corner) {
+          const double l[3] = {(corner & 1 ? 0.5 : -0.5) * x.sx, (corner & 2 ? 0.5 : -0.5) * x.sy,
+                               (corner & 4 ? 0.5 : -0.5) * x.sz};
+          top = std::max(top, terrain.height(c[0] + R[0] * l[0] + R[1] * l[1] + R[2] * l[2],
+                                             c[1] + R[4] * l[0] + R[5] * l[1] + R[6] * l[2]));
+        }
         if (boxLowestZ(k) > top + 1e-9) continue;
         dGeomPlaneSetParams(plane_, 0.0, 0.0, 1.0, top);
       } else {
         // The tangent plane rises at most |grad h| times the box's half
-        // diagonal above the centre's height (at most top) under a corner.
+        // diagonal above the centre's height under any point of the box, so
+        // a box above that misses it: one evaluation of the field (64
+        // cosines) decides, instead of one per corner.
         double gx, gy;
-        terrain.heightAndGradient(c[0], c[1], gx, gy);
+        const double hc = terrain.heightAndGradient(c[0], c[1], gx, gy);
         const double reach = 0.5 * std::sqrt(x.sx * x.sx + x.sy * x.sy + x.sz * x.sz);
-        if (boxLowestZ(k) > top + reach * std::hypot(gx, gy) + 1e-9) continue;
-        const TerrainPlane plane = terrain.tangentPlane(c[0], c[1]);
+        if (boxLowestZ(k) > hc + reach * std::hypot(gx, gy) + 1e-9) continue;
+        const TerrainPlane plane = TerrainPlane::through(c[0], c[1], hc, gx, gy);
         const std::array<double, 3>& n = plane.normal;
         dGeomPlaneSetParams(plane_, n[0], n[1], n[2],
                             n[0] * plane.origin[0] + n[1] * plane.origin[1] + n[2] * plane.origin[2]);

@@ -178,9 +178,13 @@ double Terrain::height(double x, double y) const {
 }
 
 TerrainPlane Terrain::tangentPlane(double x, double y) const {
-  TerrainPlane plane;
   double gx, gy;
   const double z = heightAndGradient(x, y, gx, gy);
+  return TerrainPlane::through(x, y, z, gx, gy);
+}
+
+TerrainPlane TerrainPlane::through(double x, double y, double z, double gx, double gy) {
+  TerrainPlane plane;
   plane.origin = {x, y, z};
   if (gx == 0.0 && gy == 0.0) return plane;  // level: the world's axes, exactly
   const double inv = 1.0 / std::sqrt(1.0 + gx * gx + gy * gy);

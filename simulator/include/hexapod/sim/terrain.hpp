@@ -29,6 +29,10 @@ struct TerrainPlane {
   void toLocalVector(const double world[3], double local[3]) const;    // a direction
   void toWorldVector(const double local[3], double world[3]) const;
   void toWorld(const double local[3], double world[3]) const;
+
+  // The plane through (x, y, z) with slopes dz/dx = gx, dz/dy = gy (a
+  // surface's height and gradient there: Terrain::tangentPlane).
+  static TerrainPlane through(double x, double y, double z, double gx, double gy);
 };
 
 // The number of Fourier modes of a heightfield: the field's statistics are
