@@ -61,6 +61,18 @@ Config blocks(double height) {
   return c;
 }
 
+// A seeded heightfield of 1 cm RMS and 10 cm correlation length, flat where
+// the robot starts (its fore feet at x = 0.25 m).
+Config heightfield(int seed) {
+  Config c = shippedConfig();
+  c.terrain.kind = TerrainKind::Heightfield;
+  c.terrain.heightfield_rms_m = 0.01;
+  c.terrain.heightfield_correlation_m = 0.1;
+  c.terrain.heightfield_seed = seed;
+  c.terrain.heightfield_flat_until_m = 0.3;
+  return c;
+}
+
 // Past the second edge (0.9 m) with every foot: the hind feet are 0.25 m
 // behind the body's centre.
 constexpr double kPastTheBlockM = 0.9 + 0.25 + 0.05;
@@ -86,12 +98,7 @@ TEST(TerrainWalk, ABlockHigherThanTheLiftIsNotCrossed) {
 
 TEST(TerrainWalk, TripodWalks3mOverSeededHeightfieldsOf1cmRms) {
   for (int seed : {1, 2, 3}) {
-    Config c = shippedConfig();
-    c.terrain.kind = TerrainKind::Heightfield;
-    c.terrain.heightfield_rms_m = 0.01;
-    c.terrain.heightfield_correlation_m = 0.1;
-    c.terrain.heightfield_seed = seed;
-    c.terrain.heightfield_flat_until_m = 0.3;
+    const Config c = heightfield(seed);
     const Walk w = walk(c, Gait::Tripod, 18.0);
     SCOPED_TRACE(seed);
     EXPECT_TRUE(w.completed);
@@ -109,12 +116,7 @@ TEST(TerrainWalk, NinetyPercentOf20HeightfieldSeedsWalk3mWithoutAFallOrAStuckLeg
   for (Gait gait : {Gait::Tripod, Gait::Ripple}) {
     int walked = 0;
     for (int seed = 1; seed <= 20; ++seed) {
-      Config c = shippedConfig();
-      c.terrain.kind = TerrainKind::Heightfield;
-      c.terrain.heightfield_rms_m = 0.01;
-      c.terrain.heightfield_correlation_m = 0.1;
-      c.terrain.heightfield_seed = seed;
-      c.terrain.heightfield_flat_until_m = 0.3;
+      const Config c = heightfield(seed);
       const double design = 2.0 * c.gait.stride_a_m / (c.gait.duty_factor[static_cast<int>(gait)] * c.gait.period_s);
       RolloutOptions options;
       options.gait = gait;
@@ -152,12 +154,7 @@ TEST(TerrainWalk, NinetyPercentOf20HeightfieldSeedsWalk3mWithoutAFallOrAStuckLeg
 // are part of the state (SimCheckpoint::anchor_world), their tangent planes
 // are recomputed from it. Taken mid-walk, over the field (x > 0.3 m).
 TEST(TerrainWalk, ACheckpointOnAHeightfieldResumesBitForBit) {
-  Config c = shippedConfig();
-  c.terrain.kind = TerrainKind::Heightfield;
-  c.terrain.heightfield_rms_m = 0.01;
-  c.terrain.heightfield_correlation_m = 0.1;
-  c.terrain.heightfield_seed = 2;
-  c.terrain.heightfield_flat_until_m = 0.3;
+  Config c = heightfield(2);
   c.ground.mu = 0.5;  // slips re-anchor feet too
   RolloutOptions options;
   options.duration_s = 6.0;
