@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli, paths
+from . import cli, metrics, paths
 from .sweep import dump_config, git_state, machine, make_config
 
 describe = ("each gait over seeded heightfields and a step up and down, open loop against feedback "
@@ -93,11 +93,12 @@ def judge(data, summary, config: dict, gait: str, distance: float) -> dict:
     cycles = (t[end] - t[start]) / period
     for leg in range(6):
         c = contact[start:end + 1, leg]
-        if _longest_run(c, True, t[start:end + 1]) > 2.0 * period + 1e-9:
+        tw = t[start:end + 1]
+        if _longest_run(c, tw) > 2.0 * period + 1e-9:
             stuck.append(leg + 1)
-        if _longest_run(c, False, t[start:end + 1]) > 2.0 * period + 1e-9:
+        if _longest_run(~c, tw) > 2.0 * period + 1e-9:
             off_ground.append(leg + 1)
-        rises = t[start:end + 1][1:][c[1:] & ~c[:-1]]
+        rises, _ = metrics.contact_edges(c, tw)
         marks = np.concatenate(([t[start]], rises, [t[end]]))
         if np.max(np.diff(marks)) > 1.5 * period + 1e-9:
             missed.append(leg + 1)
@@ -116,16 +117,11 @@ def judge(data, summary, config: dict, gait: str, distance: float) -> dict:
             "stopped": summary.get("stopped")}
 
 
-def _longest_run(flags, value: bool, t) -> float:
-    """The longest time the flags hold `value` without a break (0 if never), by sample times."""
-    longest, since = 0.0, None
-    for k, f in enumerate(flags):
-        if bool(f) == value:
-            since = t[k] if since is None else since
-            longest = max(longest, t[k] - since)
-        else:
-            since = None
-    return float(longest)
+def _longest_run(flags, t) -> float:
+    """The longest run of True flags (0 if none), between its edges as the gait metrics place them
+    (metrics.contact_runs)."""
+    starts, ends, _ = metrics.contact_runs(flags, t)
+    return float(np.max(ends - starts)) if starts.size else 0.0
 
 
 def _one(job):
