@@ -63,7 +63,6 @@ def slope_to_world(config):
     return ry @ rx
 
 
-PLANAR_KINDS = ("flat", "slope")
 PATCH_HALF_M = 0.45      # the surface patch's half width around the body
 PATCH_SNAP_M = 0.1       # the patch moves in steps of this, so that its heights are computed once per place
 PATCH_X_SAMPLES = 91     # 1 cm along x: the steps' risers are 5 mm wide
@@ -87,10 +86,6 @@ class TerrainPatch:
             X, Y = np.meshgrid(x, y)
             self._cache[key] = (X, Y, rollout.terrain_height(self.config_file, X, Y))
         return self._cache[key]
-
-
-def terrain_kind(config) -> str:
-    return (config.get("terrain") or {}).get("kind", "flat")
 
 
 class Geometry:
@@ -177,11 +172,11 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
 
     S = slope_to_world(config)
     tilted = not np.array_equal(S, np.eye(3))
-    kind = terrain_kind(config)
-    patch = None if kind in PLANAR_KINDS else TerrainPatch(
+    kind = metrics.terrain_kind(config)
+    patch = None if kind in metrics.PLANAR_TERRAIN_KINDS else TerrainPatch(
         Path(config_path) if config_path else logread.run_config_path(log))
-    under = data.terrain if len(data.terrain) else None
-    under_by_seq = {int(q): i for i, q in enumerate(under.seq)} if under is not None else {}
+    # The terrain under each state's feet (NaN where its HEXAPOD_TERRAIN is missing), if the log has any.
+    under = metrics.terrain_under_feet(data, np.ones(len(st.t), bool))[0] if len(data.terrain) else None
 
     fig = plt.figure(figsize=(6.4, 4.8))
     # A terrain patch is drawn first and the robot over it: matplotlib's depth sort of whole
@@ -253,9 +248,8 @@ def animate(log, out, *, fps=20.0, start=None, end=None, every=0, config_path=No
             surface.append(ax.plot_surface(X, Y, Z, cmap="YlOrBr", vmin=-0.06, vmax=0.06, linewidth=0,
                                            antialiased=False, alpha=0.6, rstride=1, cstride=1, zorder=0))
             ax.set_zlim(min(0.0, float(Z.min())) - 0.02, max(0.0, float(Z.max())) + 0.4)
-        j = under_by_seq.get(int(st.seq[k])) if under_by_seq and "seq" in st.fields else None
-        if j is not None:
-            line3d(marks, np.column_stack([feet[k, :, :2], under.height[j]]))
+        if under is not None and np.all(np.isfinite(under[k])):
+            line3d(marks, np.column_stack([feet[k, :, :2], under[k]]))
         else:
             line3d(marks, np.zeros((0, 3)))
         slope = (f"    slope {config['terrain']['slope_pitch_deg']:g} / {config['terrain']['slope_roll_deg']:g} deg"

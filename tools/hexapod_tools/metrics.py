@@ -222,6 +222,16 @@ def contact_time(contact, t, a, b):
     return float(np.sum(overlap[c]))
 
 
+# Terrain kinds the simulator keeps as the plane z = 0 of the states' frame (a slope in its own
+# frame): no HEXAPOD_TERRAIN, and nothing to draw but the plane.
+PLANAR_TERRAIN_KINDS = ("flat", "slope")
+
+
+def terrain_kind(config) -> str:
+    """A config's terrain.kind (flat where the section is missing: an older run's config)."""
+    return (config.get("terrain") or {}).get("kind", "flat")
+
+
 def terrain_under_feet(data, mask):
     """(height (N, 6), clearance (N, 6), source) under the feet of the masked states: from
     HEXAPOD_TERRAIN, matched to the states by seq, where the log has it; else the plane z = 0 of

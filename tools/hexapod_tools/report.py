@@ -244,13 +244,10 @@ def figure_body(path, data, window, segments, stand_height):
     _save(fig, path)
 
 
-PLANAR_KINDS = ("flat", "slope")
-
-
 def terrain_profile(config, config_file, x, y):
     """The simulator's height function along (x, y) (the pybind11 module's terrain_height), 0 on
     planar terrain; None when the module is not built."""
-    if (config.get("terrain") or {}).get("kind", "flat") in PLANAR_KINDS:
+    if metrics.terrain_kind(config) in metrics.PLANAR_TERRAIN_KINDS:
         return np.zeros(np.shape(x))
     from . import rollout
     try:
