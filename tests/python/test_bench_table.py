@@ -104,19 +104,22 @@ def test_spread_and_labels():
     assert "VmHWM" in bench.MEMORY_SAMPLING and "50 ms" in bench.MEMORY_SAMPLING
 
 
-def seg(speed=0.2, duty=(0.5,) * 6, lags=(0, 180, 0, 180, 0, 180), per_cycle=(1.0,) * 6):
+def seg(speed=0.2, duty=(0.5,) * 6, lags=(0, 180, 0, 180, 0, 180), per_cycle=(1.0,) * 6, cot=0.6):
     return {"forward_speed_m_s": speed, "duty_factor": {"per_leg": list(duty)},
-            "phase_lag_deg": {"touchdown": list(lags)}, "touchdowns": {"per_cycle": list(per_cycle)}}
+            "phase_lag_deg": {"touchdown": list(lags)}, "touchdowns": {"per_cycle": list(per_cycle)},
+            "cost_of_transport": cot}
 
 
 def test_accuracy_checks_pass_within_the_bounds():
     ref = seg()
-    test = seg(speed=0.2 * 1.019, duty=(0.51, 0.49, 0.5, 0.5, 0.519, 0.5), lags=(0, 184.9, 359, 180, 0, 176))
+    test = seg(speed=0.2 * 1.019, duty=(0.51, 0.49, 0.5, 0.5, 0.519, 0.5), lags=(0, 184.9, 359, 180, 0, 176),
+               cot=0.6 * 0.951)
     checks = {c["name"]: c for c in bench.accuracy_checks(test, ref)}
     assert all(c["pass"] for c in checks.values()), checks
     assert checks["speed"]["value"] == pytest.approx(0.019)
     assert checks["lags"]["value"] == pytest.approx(4.9)        # circular: 359 vs 0 is 1 deg
     assert checks["duty"]["text"] == "leg 5: 0.519 vs 0.500"
+    assert checks["cot"]["value"] == pytest.approx(0.049)
 
 
 @pytest.mark.parametrize("name, test", [
@@ -124,6 +127,9 @@ def test_accuracy_checks_pass_within_the_bounds():
     ("duty", seg(duty=(0.5, 0.5, 0.5, 0.5, 0.5, 0.521))),
     ("lags", seg(lags=(0, 185.1, 0, 180, 0, 180))),
     ("touchdowns", seg(per_cycle=(1.0, 1.0, 1.0625, 1.0, 1.0, 1.0))),
+    # The default step's error in the work done, with speed and timing unchanged (as the
+    # explicit PD spring's at 5 ms: docs/simulator.md).
+    ("cot", seg(cot=0.6 * 1.051)),
 ])
 def test_accuracy_checks_fail_past_each_bound(name, test):
     checks = {c["name"]: c for c in bench.accuracy_checks(test, seg())}
@@ -145,7 +151,8 @@ def test_the_accuracy_table():
     assert lines[0].startswith("| gait | speed")
     assert lines[2].startswith("| tripod | 0.2000 vs 0.2000 m/s (+0.00 %) |") and lines[2].endswith("| met |")
     assert "**✗**" in lines[3] and lines[3].endswith("| **not met** |")
-    assert lines[4] == "| wave | no wave walk in the default log | | | | **not met** |"
+    assert lines[4] == "| wave | no wave walk in the default log | | | | | **not met** |"
+    assert lines[0].count("|") == lines[2].count("|") == lines[4].count("|") == 8
 
 
 def test_the_mujoco_search_table_marks_both_rules():

@@ -37,7 +37,11 @@ describe = "Run the benchmarks and write docs/benchmarks.md (figures beside thei
 GAITS = ("tripod", "ripple", "wave")
 # Issue 18, item 2: a default step counts only if, against the 1 ms tight-tolerance reference,
 # every gait keeps these.
-ACCURACY_BOUNDS = {"speed": 0.02, "duty": 0.02, "lags_deg": 5.0}
+# The cost of transport is what tools/hexapod learn minimises and reports against a 25 % goal
+# (issue 16); a step that moves it by more than the learning's own 5 % speed tolerance would let
+# the integrator's error pass for a learned saving. The explicit PD spring does work on the joints
+# that depends on the step (docs/simulator.md "Joint control"), which speed, duty and lags miss.
+ACCURACY_BOUNDS = {"speed": 0.02, "duty": 0.02, "lags_deg": 5.0, "cost_of_transport": 0.05}
 REFERENCE_EDITS = {"simulator.physics_dt_s": 0.001, "ground.cvode_rtol": 1.0e-6, "ground.cvode_atol_m": 1.0e-9}
 MUJOCO_RATIO_GOAL = 1.5
 NULL_SINK = "NullSink: the bytes are dropped, no LCM"
@@ -164,7 +168,7 @@ def accuracy_checks(test: dict, ref: dict) -> list:
     tight-tolerance reference (`ref`), both segments of metrics.gait_metrics. Returns
     [{"name", "what", "value", "bound", "pass", "text"}]: speed within 2 %, each leg's duty
     factor within 0.02, each leg's touchdown lag within 5 deg, each leg's touchdowns per cycle
-    unchanged."""
+    unchanged, and the mechanical cost of transport within 5 % (ACCURACY_BOUNDS)."""
     from .metrics import circ_diff_deg
     out = []
 
@@ -202,16 +206,25 @@ def accuracy_checks(test: dict, ref: dict) -> list:
         diffs = [abs(a - b) for a, b in zip(tpc, tpcr)]
         add("touchdowns", "touchdowns per cycle, per leg", max(diffs), 0.0, max(diffs) < 1e-9,
             " ".join(f"{a:.2f}" for a in tpc) + " vs " + " ".join(f"{b:.2f}" for b in tpcr))
+    c, cr = test.get("cost_of_transport"), ref.get("cost_of_transport")
+    bound = ACCURACY_BOUNDS["cost_of_transport"]
+    if c is None or not cr:
+        add("cot", "|cost of transport / reference - 1|", None, bound, False, "no cost of transport measured")
+    else:
+        e = abs(c / cr - 1.0)
+        add("cot", "|cost of transport / reference - 1|", e, bound, e <= bound,
+            f"{c:.3f} vs {cr:.3f} ({100 * (c / cr - 1):+.1f} %)")
     return out
 
 
 def accuracy_table(results: dict) -> list:
     """Markdown lines: per gait, each check's figure at the default step against the reference."""
-    lines = ["| gait | speed (default vs 1 ms) | duty, worst leg | touchdown lag, worst leg | touchdowns per cycle, legs 1-6 | verdict |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| gait | speed (default vs 1 ms) | duty, worst leg | touchdown lag, worst leg | touchdowns per cycle, legs 1-6 "
+             "| cost of transport | verdict |",
+             "|---|---|---|---|---|---|---|"]
     for gait, r in results.items():
         if r.get("error"):
-            lines.append(f"| {gait} | {r['error']} | | | | **not met** |")
+            lines.append(f"| {gait} | {r['error']} | | | | | **not met** |")
             continue
         by = {c["name"]: c for c in r["checks"]}
 
@@ -222,7 +235,7 @@ def accuracy_table(results: dict) -> list:
             return c["text"] + ("" if c["pass"] else " **✗**")
         ok = all(c["pass"] for c in r["checks"])
         lines.append(f"| {gait} | {cell('speed')} | {cell('duty')} | {cell('lags')} | {cell('touchdowns')} | "
-                     f"{verdict_text(ok)} |")
+                     f"{cell('cot')} | {verdict_text(ok)} |")
     return lines
 
 
@@ -567,7 +580,8 @@ class Bench:
                    if not c["pass"]] + [f"{g}: {r['error']}" for g, r in results.items() if r.get("error")]
         self.add("accuracy", f"accuracy of the default step ({1e3 * dt:g} ms) against 1 ms at rtol 1e-6 / atol "
                  "1e-9 m, tripod, ripple and wave (table below)",
-                 "speed within 2 %, duty within 0.02, touchdown lags within 5°, touchdowns per cycle unchanged",
+                 "speed within 2 %, duty within 0.02, touchdown lags within 5°, touchdowns per cycle unchanged, "
+                 "cost of transport within 5 %",
                  "all three gaits pass" if ok else "fails: " + "; ".join(failing), ok,
                  f"tools/hexapod run --mode lockstep --gait G --duration {duration:g} (and --config with "
                  f"simulator.physics_dt_s 0.001, ground.cvode_rtol 1e-6, ground.cvode_atol_m 1e-9); "
@@ -578,8 +592,9 @@ class Bench:
              f"rtol {base['ground']['cvode_rtol']:g}, atol {base['ground']['cvode_atol_m']:g} m) and at the "
              "reference (1 ms, rtol 1e-6, atol 1e-9 m); the project's metrics (`metrics.gait_metrics`, "
              f"settled from {settle:g} s) of both, side by side. Bounds: speed 2 %, duty 0.02 per leg, "
-             "touchdown lag 5° per leg, touchdowns per cycle equal per leg. The MuJoCo row counts only if "
-             "this passes.", ""] + accuracy_table(results))
+             "touchdown lag 5° per leg, touchdowns per cycle equal per leg, mechanical cost of transport 5 % "
+             "(what the learning minimises: docs/learning.md). The MuJoCo row counts only if this passes.",
+             ""] + accuracy_table(results))
 
     def mujoco(self):
         from . import mujoco_bench
