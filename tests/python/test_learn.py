@@ -162,3 +162,38 @@ def test_a_search_starts_from_the_refinement_of_the_libraries_it_is_given(module
     assert start["gait.foot_path.landing_speed_m_per_s"] == shipped["gait.foot_path.landing_speed_m_per_s"]
     assert learn.refinement(learn.start_point(args, base, "ripple")) == learn.refinement(
         learn.start_point(argparse.Namespace(start_from=None), base, "ripple"))
+
+
+class _RecordingBackend:
+    """Judges every task as the same clean walk; keeps the tasks (no rollout runs)."""
+
+    def __init__(self, cot_of):
+        self.tasks, self.cot_of = [], cot_of
+
+    def map(self, tasks):
+        self.tasks += tasks
+        return [{"ok": True, "pass_": True, "failed": [], "cot": self.cot_of(t), "speed": 0.2, "t_reached_s": 20.0}
+                for t in tasks]
+
+
+def test_the_final_check_walks_both_gaits_again_at_the_reference_physics_and_reports_it(tmp_path):
+    import yaml
+    from hexapod_tools import bench, learn_report
+
+    def cot_of(task):  # the learned gait saves 30 % at the config's step and nothing at the reference
+        dt = yaml.safe_load(open(task["config"]))["simulator"]["physics_dt_s"]
+        return 0.7 if task["refine"] and dt != 0.001 else 1.0
+
+    args = argparse.Namespace(config=paths.default_config(), check_count=2)
+    backend = _RecordingBackend(cot_of)
+    check = learn.final_check(args, backend, "ripple", {"gait.swing_height_b_m": 0.03}, tmp_path)
+    configs = [yaml.safe_load(open(t["config"])) for t in backend.tasks]
+    at_reference = [t for t, c in zip(backend.tasks, configs) if c["simulator"]["physics_dt_s"] == 0.001]
+    assert len(at_reference) == 2 and [bool(t["refine"]) for t in at_reference] == [False, True]
+    ref_config = yaml.safe_load(open(at_reference[0]["config"]))
+    assert ref_config["ground"]["cvode_rtol"] == bench.REFERENCE_EDITS["ground.cvode_rtol"]
+    assert ref_config["ground"]["cvode_atol_m"] == bench.REFERENCE_EDITS["ground.cvode_atol_m"]
+    assert check["learned"]["cot"] == 0.7 and check["envelope"]["count"] == 2
+    assert check["reference"]["learned"]["cot"] == 1.0
+    line = learn_report.check_line("ripple", {"method": "cma", "seed": 1}, check)
+    assert "30 % lower" in line and "at the 1 ms reference physics: cost of transport 1.000 against 1.000 (+0 %)" in line

@@ -379,20 +379,29 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
 
 def final_check(args, backend, gait: str, refine: dict, out: Path) -> dict:
     """The learned gait against the shipped one: 20 s at the base config (every walking bound,
-    cost of transport, speed) and, with --check-count, the seeded random envelope of the sweep
-    (sweep seed 1, not the envelope learned on)."""
+    cost of transport, speed); the same two at the benchmark's 1 ms tight-tolerance reference
+    physics (bench.REFERENCE_EDITS), since the search scores the cost of transport at the
+    config's step, where the explicit PD spring's work is in it (docs/simulator.md, "Joint
+    control"); and, with --check-count, the seeded random envelope of the sweep (sweep seed 1,
+    not the envelope learned on)."""
     import yaml
+    from . import sweep
+    from .bench import REFERENCE_EDITS
     base = yaml.safe_load(Path(args.config).read_text())
     configs = envelope_configs(base, args.check_count, 1, out / "check-configs")
+    reference = out / "check-configs" / "reference.yaml"
+    sweep.dump_config(sweep.make_config(base, REFERENCE_EDITS), reference)
     tasks = [{"config": path, "gait": gait, "duration": 20.0, "settle": 4.0, "refine": r}
-             for _, path in configs for r in ({}, refine)]
+             for path in [str(reference)] + [p for _, p in configs] for r in ({}, refine)]
     judged = backend.map(tasks)
+    at_reference, judged = judged[:2], judged[2:]
     shipped, learned = judged[0], judged[1]
     envelope = {"count": len(configs) - 1, "shipped_passed": sum(bool(j.get("pass_")) for j in judged[2::2]),
                 "learned_passed": sum(bool(j.get("pass_")) for j in judged[3::2]),
                 "learned_failed": {name: (j.get("failed") or j.get("reason"))
                                    for (name, _), j in zip(configs[1:], judged[3::2]) if not j.get("pass_")}}
-    return {"shipped": shipped, "learned": learned, "envelope": envelope}
+    return {"shipped": shipped, "learned": learned, "envelope": envelope,
+            "reference": {"edits": REFERENCE_EDITS, "shipped": at_reference[0], "learned": at_reference[1]}}
 
 
 # ------------------------------------------------------------------ the command
@@ -530,7 +539,8 @@ def run(args) -> int:
             best = min((r for k, r in results.items() if k[0] == gait), key=lambda r: r["best_cost"])
             # Kept with what it checked: a --resume that changes none of it reads it back.
             check_path = args.out / gait / "final_check.json"
-            checked = {"refine": best["best"], "count": args.check_count,
+            from .bench import REFERENCE_EDITS
+            checked = {"refine": best["best"], "count": args.check_count, "reference": REFERENCE_EDITS,
                        "config": Path(args.config).read_text(), "build": str(paths.build_dir())}
             saved = json.loads(check_path.read_text()) if args.resume and check_path.exists() else {}
             if saved.get("checked") == checked:

@@ -62,10 +62,24 @@ def check_line(gait, record, check) -> str:
             f"shipped {s['cot']:.3f} ({100 * (1 - l['cot'] / s['cot']):.0f} % lower), speed {l['speed']:.4f} against "
             f"{s['speed']:.4f} m/s ({100 * (l['speed'] / s['speed'] - 1):+.1f} %), walking bounds "
             f"{'all met' if l['pass_'] else 'missed: ' + ', '.join(l['failed'])}")
+    ref = check.get("reference")
+    if ref:
+        text += "; at the 1 ms reference physics: " + reference_text(ref)
     if env["count"]:
         text += (f"; envelope: {env['learned_passed']}/{env['count']} random configs pass "
                  f"(shipped {env['shipped_passed']}/{env['count']})")
     return text
+
+
+def reference_text(ref) -> str:
+    """The learned gait against the shipped one at the reference physics (final_check)."""
+    s, l = ref["shipped"], ref["learned"]
+    if not s.get("ok") or not l.get("ok"):
+        return "not judged (" + "; ".join(f"{who} {j.get('reason')}" for who, j in (("shipped", s), ("learned", l))
+                                          if not j.get("ok")) + ")"
+    return (f"cost of transport {l['cot']:.3f} against {s['cot']:.3f} ({100 * (l['cot'] / s['cot'] - 1):+.0f} %), "
+            f"speed {100 * (l['speed'] / s['speed'] - 1):+.1f} %, walking bounds "
+            + ("all met" if l["pass_"] else "missed: " + ", ".join(l["failed"])))
 
 
 def command_line(args) -> str:
@@ -107,10 +121,13 @@ def write_document(args, results, wall_s) -> None:
     lines += ["## The learned gaits against the shipped ones", "",
               "The best search of each gait, walked 20 s at the base config (judged over t >= 4 s, height and "
               "attitude over the whole run) and across the sweep's 60 seeded random envelope configs (seed 1, "
-              "which the learning never saw; a pass meets every walking bound without a fall).", "",
+              "which the learning never saw; a pass meets every walking bound without a fall). The last column "
+              "walks both again at the benchmark's 1 ms, rtol 1e-6 reference physics: the search scores the cost "
+              "of transport at the config's step, where the explicit PD spring's work is part of it "
+              "(docs/simulator.md, \"Joint control\").", "",
               "| gait | search | cost of transport: shipped | learned | change | speed: shipped | learned | "
-              "walking bounds (learned) | envelope passes: shipped | learned |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "walking bounds (learned) | envelope passes: shipped | learned | at the 1 ms reference physics |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for gait in ("tripod", "ripple", "wave"):
         rs = [r for r in records if r["gait"] == gait and r.get("final_check")]
         if not rs:
@@ -125,7 +142,8 @@ def write_document(args, results, wall_s) -> None:
             f"{change} | {_fmt(s.get('speed'), 4)} | "
             f"{_fmt(l.get('speed'), 4) if ok else '-'} | "
             f"{('all met' if l['pass_'] else 'missed: ' + ', '.join(l['failed'])) if ok else '-'} | "
-            f"{env['shipped_passed']} / {env['count']} | {env['learned_passed']} / {env['count']} |")
+            f"{env['shipped_passed']} / {env['count']} | {env['learned_passed']} / {env['count']} | "
+            f"{reference_text(c['reference']) if c.get('reference') else 'not checked'} |")
     import yaml
     from .learn import PARAMETERS, base_values
     config = yaml.safe_load(Path(args.config).read_text())
