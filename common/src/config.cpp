@@ -300,6 +300,10 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.joint_control.interpolation = s.choice("interpolation", {"hermite", "zero_velocity_cubic"}) == "hermite"
                                         ? Interpolation::Hermite
                                         : Interpolation::ZeroVelocityCubic;
+    const std::string spring = s.choice("pd_spring", {"explicit", "trapezoidal", "implicit"});
+    c.joint_control.pd_spring = spring == "explicit"      ? PdSpring::Explicit
+                                : spring == "trapezoidal" ? PdSpring::Trapezoidal
+                                                          : PdSpring::Implicit;
     s.done();
   }
   {

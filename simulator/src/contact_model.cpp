@@ -18,23 +18,24 @@ class FootForceModel : public ContactModel {
  public:
   explicit FootForceModel(const SimModel& model) : ContactModel(model) {}
 
-  bool commandAtStepEnd() const override { return model_.implicit_pd_spring; }
+  double commandTimeFraction() const override { return model_.pd_spring_theta; }
 
   void jointTorques(SimWorld& world, const PdStep& pd, double h, std::array<double, kNumJoints>& tau,
                     std::array<double, kNumJoints>& pd_mass) override {
-    // The PD law kp (q_cmd - q_new) + kd (qd_cmd - qd_new) at the step's end,
-    // with ODE's update qd_new = qd + h qdd, q_new = q + h qd_new:
-    //   tau = tau0 - (h kd + h^2 kp) qdd,  tau0 = kp (q_cmd - q - h qd) + kd (qd_cmd - qd),
-    // tau0 the PD at the step's end had the joint not accelerated. The qdd
-    // term is a mass on the joint's diagonal (pd_mass), which the mobility
-    // and the joint accelerations include. The explicit spring (the damper
-    // alone implicit): tau0 = kp (q_cmd - q) + kd (qd_cmd - qd), mass h kd.
-    const bool implicit_spring = model_.implicit_pd_spring;
+    // The PD law kp (q_cmd - q_theta) + kd (qd_cmd - qd_new): the damper at
+    // the step's end, the spring theta h into it (theta = pd_spring_theta,
+    // the command taken there too), with ODE's update qd_new = qd + h qdd and
+    // q_theta = q + theta h qd_new:
+    //   tau = tau0 - (h kd + theta h^2 kp) qdd,  tau0 = kp (q_cmd - q - theta h qd) + kd (qd_cmd - qd),
+    // tau0 the PD had the joint not accelerated. The qdd term is a mass on
+    // the joint's diagonal (pd_mass), which the mobility and the joint
+    // accelerations include. Theta 0 (explicit) leaves the damper's h kd.
+    const double theta = model_.pd_spring_theta;
     bool beyond = false;
     for (int j = 0; j < kNumJoints; ++j) {
-      const double q_end = implicit_spring ? pd.q[j] + h * pd.qd[j] : pd.q[j];
-      tau[j] = pd.kp[j] * (pd.q_cmd[j] - q_end) + pd.kd[j] * (pd.qd_cmd[j] - pd.qd[j]);
-      pd_mass[j] = h * pd.kd[j] + (implicit_spring ? h * h * pd.kp[j] : 0.0);
+      const double q_spring = pd.q[j] + theta * h * pd.qd[j];
+      tau[j] = pd.kp[j] * (pd.q_cmd[j] - q_spring) + pd.kd[j] * (pd.qd_cmd[j] - pd.qd[j]);
+      pd_mass[j] = h * pd.kd[j] + theta * h * h * pd.kp[j];
       beyond = beyond || std::abs(tau[j]) > pd.limit;
     }
     if (!beyond) return;
@@ -239,7 +240,7 @@ class OdeSoftContact final : public ContactModel {
  public:
   explicit OdeSoftContact(const SimModel& model) : ContactModel(model) {}
 
-  bool commandAtStepEnd() const override { return false; }
+  double commandTimeFraction() const override { return 0.0; }
 
   void jointTorques(SimWorld& world, const PdStep& pd, double, std::array<double, kNumJoints>& tau,
                     std::array<double, kNumJoints>&) override {

@@ -105,10 +105,9 @@ void Simulation::jointTorques(double t, double h) {
   PdStep& pd = pd_step_;
   world_->jointState(pd.q, pd.qd);
   pd.limit = model_.torque_limit_n_m;
-  // The command at the step's end for the implicit spring (backward Euler:
-  // the PD aims at where the segment is when the step ends), at its start for
-  // the explicit one.
-  const double t_cmd = contact_->commandAtStepEnd() ? t + h : t;
+  // The command where the spring is taken (SimModel::pd_spring_theta): the
+  // PD aims at where the segment is at that instant of the step.
+  const double t_cmd = t + contact_->commandTimeFraction() * h;
   for (int j = 0; j < kNumJoints; ++j) evaluate(segments_[j], t_cmd, pd.q_cmd[j], pd.qd_cmd[j]);
   // The joint gains, with a failed leg's: limp no torque, locked its angles held.
   pd.kp = model_.kp;

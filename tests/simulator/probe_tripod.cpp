@@ -4,7 +4,8 @@
 // [tripod|ripple|wave] (the gait walked, default tripod; the speed is the
 // body's whatever the gait). REF_CONFIG "none": the probed run alone.
 // HEXAPOD_PROBE_IMPLICIT_SPRING=1 in the environment: the probed run (not the
-// reference) with SimModel::implicit_pd_spring.
+// reference) with the implicit PD spring (SimModel::pd_spring_theta 1;
+// joint_control.pd_spring in CONFIG sets it too).
 #include <time.h>
 
 #include <chrono>

@@ -56,7 +56,7 @@ TEST(SimulatorAllocations, WalkingTripodStepsAllocateNothing) {
 TEST(SimulatorAllocations, HipSwingStepsAllocateNothingWithEitherSpring) {
   SimModel model = SimModel::fromConfig(loadConfig(defaultConfigPath()));
   expectNoAllocations(model, false);
-  model.implicit_pd_spring = true;
+  model.pd_spring_theta = 1.0;
   expectNoAllocations(model, false);
 }
 

@@ -318,7 +318,7 @@ TEST(JointControl, HipStepResponseMeetsTheSpec) {
 
 TEST(JointControl, ImplicitSpringMeetsTheSpecAtTheConfiguredStep) {
   SimModel model = SimModel::fromConfig(defaultConfig());
-  model.implicit_pd_spring = true;
+  model.pd_spring_theta = 1.0;
   expectPdSpec(hipStepResponse(model), "implicit spring");
 }
 
@@ -331,7 +331,7 @@ TEST(JointControl, ImplicitSpringMatchesTheExplicitOneAtASmallStep) {
     cfg.simulator.physics_dt_s = h;
     SimModel explicit_model = SimModel::fromConfig(cfg);
     SimModel implicit_model = explicit_model;
-    implicit_model.implicit_pd_spring = true;
+    implicit_model.pd_spring_theta = 1.0;
     const StepResponse a = hipStepResponse(explicit_model), b = hipStepResponse(implicit_model);
     double d = 0;
     for (std::size_t i = 0; i < a.q.size(); ++i) d = std::max(d, std::abs(a.q[i] - b.q[i]));
@@ -342,6 +342,64 @@ TEST(JointControl, ImplicitSpringMatchesTheExplicitOneAtASmallStep) {
   std::printf("hip step 0.3 rad, implicit against explicit spring: largest difference %.4f rad at 0.25 ms, "
               "%.4f rad at %.4g ms\n", small, at_configured, 1e3 * configured);
   EXPECT_LT(small, 0.01 * 0.3);
+}
+
+// Where the spring is taken (joint_control.pd_spring): the work the PD does
+// on the hip over a step response (sum |tau qd| h, what the cost of transport
+// sums; the figure the explicit spring's lag inflates in walking,
+// docs/simulator.md) is nearer a 0.25 ms reference with the trapezoidal
+// spring than with either end at the configured step, and its angle nearer
+// than the explicit one's (the implicit one follows the angle closer: the
+// command it aims at is the step's end).
+TEST(JointControl, TheTrapezoidalSpringDoesTheWorkOfAFineStepBetterThanEitherEnd) {
+  Config cfg = defaultConfig();
+  const double configured = cfg.simulator.physics_dt_s;
+  struct Run {
+    std::vector<double> t, q;
+    double work = 0;
+  };
+  auto run = [&](PdSpring spring, double h) {
+    cfg.simulator.physics_dt_s = h;
+    cfg.simulator.contact_event_step_s = h;  // a fixed base: no contact events anyway
+    cfg.joint_control.pd_spring = spring;
+    SimModel model = SimModel::fromConfig(cfg);
+    WorldOptions opt;
+    opt.fixed_base = true;
+    Simulation sim(model, opt);
+    sim.world().setPose(1.0, model.stand_q);
+    std::array<double, kNumJoints> target = model.stand_q, zero{};
+    target[hipIndex(0)] += 0.3;
+    sim.setTargets(target, zero);
+    Run r;
+    SimState state;
+    const int n = static_cast<int>(std::lround(0.3 / h));
+    for (int i = 1; i <= n; ++i) {
+      sim.step();
+      sim.snapshot(state);
+      r.t.push_back(sim.time());
+      r.q.push_back(state.q[hipIndex(0)]);
+      r.work += std::abs(state.tau[hipIndex(0)] * state.qd[hipIndex(0)]) * h;
+    }
+    return r;
+  };
+  const Run fine = run(PdSpring::Explicit, 0.00025);
+  auto errors = [&](const Run& r) {
+    double e = 0;
+    for (std::size_t i = 0; i < r.t.size(); ++i) {
+      const std::size_t k = static_cast<std::size_t>(std::lround(r.t[i] / 0.00025)) - 1;
+      e = std::max(e, std::abs(r.q[i] - fine.q[k]));
+    }
+    return std::pair<double, double>{e, std::abs(r.work / fine.work - 1.0)};
+  };
+  const auto [e_exp, w_exp] = errors(run(PdSpring::Explicit, configured));
+  const auto [e_trap, w_trap] = errors(run(PdSpring::Trapezoidal, configured));
+  const auto [e_imp, w_imp] = errors(run(PdSpring::Implicit, configured));
+  std::printf("hip step 0.3 rad at %.4g ms against 0.25 ms: largest angle error explicit %.4f, trapezoidal %.4f, "
+              "implicit %.4f rad; work error %.2f %%, %.2f %%, %.2f %%\n",
+              1e3 * configured, e_exp, e_trap, e_imp, 100 * w_exp, 100 * w_trap, 100 * w_imp);
+  EXPECT_LT(e_trap, e_exp);
+  EXPECT_LT(w_trap, w_exp);
+  EXPECT_LT(w_trap, w_imp);
 }
 
 // The explicit spring with the implicit damper is stable for
@@ -360,7 +418,7 @@ TEST(JointControl, ImplicitSpringIsStableWhereTheExplicitOneIsNot) {
   cfg.simulator.contact_event_step_s = cfg.simulator.physics_dt_s;
   SimModel model = SimModel::fromConfig(cfg);
   const StepResponse expl = hipStepResponse(model, 1.0);
-  model.implicit_pd_spring = true;
+  model.pd_spring_theta = 1.0;
   const StepResponse impl = hipStepResponse(model, 1.0);
   std::printf("kp 3000 at %.4g ms: knee's range over the last 0.1 s explicit %.3g rad, implicit %.3g rad; hip's %.3g, "
               "%.3g rad; implicit hip error %.4f rad\n", 1e3 * model.physics_dt_s, expl.knee_final_range,

@@ -30,12 +30,12 @@ inline const motion::GaitLibrary& tripodLibrary(const Config& config) {
 
 // Walks for `seconds`; speed and height are measured from `window_start_s`
 // (after the amplitude ramp-in and the first cycles) to the end.
-// implicit_pd_spring: SimModel::implicit_pd_spring (the PD spring at the
-// step's end).
+// implicit_pd_spring: the PD spring at the step's end (SimModel::
+// pd_spring_theta 1), whatever the config's joint_control.pd_spring.
 inline TripodRun walkTripod(const Config& config, double seconds, double window_start_s,
                             bool implicit_pd_spring = false) {
   SimModel model = SimModel::fromConfig(config);
-  model.implicit_pd_spring = implicit_pd_spring;
+  if (implicit_pd_spring) model.pd_spring_theta = 1.0;
   Simulation sim(model);
   motion::LocomotionController ctl(config, tripodLibrary(config));
   ctl.reset();

@@ -84,11 +84,21 @@ struct GroundParams {
 
 enum class Interpolation { ZeroVelocityCubic, Hermite };
 
+// Where in a physics step h the simulator's PD spring is taken (docs/simulator.md
+// "Joint control"): kp (q_cmd(t + theta h) - (q + theta h qd_new)), so theta
+// h^2 kp is a mass on the joint. Explicit (theta 0) is the step's start,
+// trapezoidal (1/2) its middle, implicit (1, backward Euler) its end.
+enum class PdSpring { Explicit, Trapezoidal, Implicit };
+constexpr double pdSpringTheta(PdSpring spring) {
+  return spring == PdSpring::Explicit ? 0.0 : spring == PdSpring::Trapezoidal ? 0.5 : 1.0;
+}
+
 struct JointControlParams {
   double hip_kp_n_m_per_rad = 0, hip_kd_n_m_s_per_rad = 0;
   double knee_kp_n_m_per_rad = 0, knee_kd_n_m_s_per_rad = 0;
   double torque_limit_n_m = 0;
   Interpolation interpolation = Interpolation::Hermite;
+  PdSpring pd_spring = PdSpring::Explicit;
 };
 
 struct SimulatorParams {

@@ -36,9 +36,9 @@ struct ContactModelState {
   GroundIntegratorState integrator;
 };
 
-// The PD law's inputs for one step: the joints' state, the command (at the
-// step's start, or its end where commandAtStepEnd()) and the gains, a failed
-// leg's already applied.
+// The PD law's inputs for one step: the joints' state, the command (at
+// commandTimeFraction() of the step) and the gains, a failed leg's already
+// applied.
 struct PdStep {
   std::array<double, kNumJoints> q{}, qd{}, q_cmd{}, qd_cmd{}, kp{}, kd{};
   double limit = 0;
@@ -50,9 +50,9 @@ class ContactModel {
   static std::unique_ptr<ContactModel> create(const SimModel& model);
   virtual ~ContactModel() = default;
 
-  // The PD aims at the command at the step's end (the implicit spring,
-  // backward Euler), else at its start.
-  virtual bool commandAtStepEnd() const = 0;
+  // The PD aims at the command this fraction of the step in: where its
+  // spring is taken (SimModel::pd_spring_theta), 0 for ODE's hinge motors.
+  virtual double commandTimeFraction() const = 0;
   // The joint torques for the step h (tau; pd_mass, the PD's implicit mass on
   // each joint's diagonal, where the model has one), or ODE's hinge motors.
   virtual void jointTorques(SimWorld& world, const PdStep& pd, double h, std::array<double, kNumJoints>& tau,

@@ -36,13 +36,11 @@ struct SimModel {
   std::array<double, kNumJoints> q_min{}, q_max{};  // rad, joint limits
   std::array<double, kNumJoints> kp{}, kd{};  // PD gains per joint
   double torque_limit_n_m = 0;
-  // The PD spring at the step's end (implicit, as the damper is), the command
-  // taken at the step's end: kp (q_cmd - q_new) with q_new = q + h qd_new.
-  // False (the default, fromConfig): the spring at the step's start. Measured
-  // (docs/simulator.md "Joint control"): it lets no larger step walk (at 10 ms
-  // the ripple falls) and at 5 ms it moves the tuned gaits' touchdown lags
-  // past the walking tests' 10 degrees, so it is not the default.
-  bool implicit_pd_spring = false;
+  // pdSpringTheta(joint_control.pd_spring): the PD spring and its command
+  // taken theta h into the step, kp (q_cmd(t + theta h) - (q + theta h qd_new)).
+  // 0 (explicit, shipped): the step's start; 1/2 (trapezoidal) its middle;
+  // 1 (implicit) its end. Measured in docs/simulator.md "Joint control".
+  double pd_spring_theta = 0;
   // CVODE's vector kernels (ground_force.hpp); the project's by default.
   VectorKernels vector_kernels = VectorKernels::Project;
   double total_mass_kg = 0;

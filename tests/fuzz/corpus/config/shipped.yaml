@@ -32,6 +32,7 @@ joint_control:               # section 4.1
   knee_kd_n_m_s_per_rad: 2.5
   torque_limit_n_m: 20.0
   interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
+  pd_spring: explicit        # explicit | trapezoidal | implicit: where in a physics step the simulator takes the PD spring (docs/simulator.md "Joint control")
 
 simulator:
   physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
