@@ -18,7 +18,7 @@ def test_device_interrupts_count_the_numbered_lines_per_cpu_only():
     assert run.device_interrupts_per_cpu("") == {}
 
 
-def test_the_simulator_gets_the_quietest_cpu_and_the_others_the_next():
+def test_the_simulator_and_the_controller_get_the_quietest_cpu_and_the_logger_the_next():
     irqs = run.device_interrupts_per_cpu(PROC_INTERRUPTS)
     assert run.lockstep_cpus({0, 1, 2}, irqs) == (2, 0)
     assert run.lockstep_cpus({1, 2}, irqs) == (2, 1)

@@ -124,11 +124,17 @@ def device_interrupts_per_cpu(text=None) -> dict:
 
 
 def lockstep_cpus(allowed, irqs):
-    """(the simulator's CPU, the CPU for the controller and the logger), or
-    None with fewer than two CPUs. The simulator's physics is most of a tick,
-    so it gets the CPU that serves the fewest device interrupts to itself; the
-    controller and the logger, which only wake for messages, share another.
-    (Lock-step tripod, 20 s: 31x unpinned, 41x so; logger on the simulator's
+    """(the CPU for the simulator and the controller, the logger's CPU), or
+    None with fewer than two CPUs. In lock-step the simulator and the
+    controller never run at once: each waits for the other's message. On one
+    CPU, the one that serves the fewest device interrupts, each hand-over wakes
+    a process on the CPU that is already awake; on two, every hand-over is a
+    wake-up across CPUs, which on a VM is an interrupt to a halted virtual CPU.
+    The logger, whom nobody waits for, takes its copies on the other CPU.
+    (Lock-step tripod, 20 s, the simulator's wall time, 3 runs each on the
+    AMD EPYC VM, 2026-12-24: 0.24-0.30 s so, 0.37-0.41 s with the simulator
+    alone on one CPU and the controller and logger on the other. Before, on
+    the Intel VM: 31x unpinned, 41x that split, logger on the simulator's
     CPU 39x.)"""
     allowed = sorted(allowed)
     if len(allowed) < 2:
@@ -488,7 +494,7 @@ class Run:
         self.processes = {}
         self.controller_options = []
         self.builds = {}
-        self.cpus = None  # lock-step: (the simulator's CPU, the controller's and the logger's)
+        self.cpus = None  # lock-step: (the simulator's and the controller's CPU, the logger's)
         self.mark_id = f"{os.getpid()}-{time.time_ns()}"
 
     def execute(self) -> int:
@@ -508,7 +514,7 @@ class Run:
 
         self.cpus = lockstep_cpus(os.sched_getaffinity(0), device_interrupts_per_cpu()) if args.mode == "lockstep" else None
         if self.cpus:
-            say(f"CPUs: simulator {self.cpus[0]}, controller and logger {self.cpus[1]}")
+            say(f"CPUs: simulator and controller {self.cpus[0]}, logger {self.cpus[1]}")
         progress = Progress(url, args.quiet)
         failed = []
         try:
@@ -516,7 +522,7 @@ class Run:
             common = ["--mode", args.mode, "--lcm-url", url, "--config", self.out / "config.yaml"]
             # Real time: the processes ask for their own priorities.
             prefix = LOCKSTEP_PREFIX if args.mode == "lockstep" else []
-            sim_cpu, ctl_cpu = self.cpus or (None, None)
+            sim_cpu = ctl_cpu = self.cpus[0] if self.cpus else None
             self.processes["simulator"] = Process(
                 "simulator", [*pin_prefix(sim_cpu), *prefix, simulator, *common, "--duration", self.duration, *self.fault_options()],
                 self.out)
