@@ -32,7 +32,7 @@ joint_control:               # section 4.1
   knee_kd_n_m_s_per_rad: 2.5
   torque_limit_n_m: 20.0
   interpolation: hermite     # hermite | zero_velocity_cubic (Eq 4.1-4.2)
-  pd_spring: explicit        # explicit | trapezoidal | implicit: where in a physics step the simulator takes the PD spring (docs/simulator.md "Joint control")
+  pd_spring: trapezoidal     # explicit | trapezoidal | implicit: where in a physics step the simulator takes the PD spring (docs/simulator.md "Joint control")
 
 simulator:
   physics_dt_s: 0.005         # 2 steps per control period: at 0.01 ripple and wave cannot meet issue 6 (docs/tuning.md); implicit joint damping + CVODE ground (docs/simulator.md)
@@ -88,7 +88,7 @@ gait:                        # section 4.2, Table 4.1
     surface_offset_fraction: 0.6        # the lift is timed on a surface this fraction of m g / (6 beta Ky) above the stance line
     lift_ramp_cycle_fraction: 0.2       # rise I_u(3, b) to B
     lift_shape_b: 8                     # b of I_u(3, b): quick off the ground, gently to rest
-    touchdown_ramp_cycle_fraction: 0.15 # descent from B to the surface
+    touchdown_ramp_cycle_fraction: 0.11 # descent from B to the surface (0.10-0.12 a plateau of the envelope, docs/tuning.md)
     landing_speed_m_per_s: 0.1          # through the surface at touchdown (at period_s)
     full_lift_swing_fraction: 0.25      # a shorter swing lifts B (1 - beta) / this (wave: 2/3 B)
     early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 0.5-2.0 mm, docs/tuning.md)

@@ -152,7 +152,7 @@ TEST(Config, FootPathFieldsAreReadWithTheirShippedValues) {
   EXPECT_EQ(f.surface_offset_fraction, 0.6);
   EXPECT_EQ(f.lift_ramp_cycle_fraction, 0.2);
   EXPECT_EQ(f.lift_shape_b, 8);
-  EXPECT_EQ(f.touchdown_ramp_cycle_fraction, 0.15);
+  EXPECT_EQ(f.touchdown_ramp_cycle_fraction, 0.11);
   EXPECT_EQ(f.landing_speed_m_per_s, 0.1);
   EXPECT_EQ(f.full_lift_swing_fraction, 0.25);
   EXPECT_EQ(f.early_stance_dip_m[0], 0.0);

@@ -190,7 +190,10 @@ TEST(GaitDemo, PeriodicDifferencesMatchTheAnalyticJointVelocityIncludingAcrossTh
   const Config& config = defaultConfig();
   const FootPathParams path = FootPathParams::fromConfig(config, Gait::Tripod);
   const LegGeometry leg = LegGeometry::fromConfig(config.robot);
-  const LegDemonstration demo = sampleDemonstration(path, leg, config.gait.period_s, 1000.0);
+  // 4000 samples a cycle: a central difference is second order in the
+  // spacing, and the shipped 0.11-cycle touchdown ramp bends the path more
+  // sharply than the 0.15 one that 1000 samples sufficed for.
+  const LegDemonstration demo = sampleDemonstration(path, leg, config.gait.period_s, 4000.0);
   const double rate = kTwoPi / config.gait.period_s;  // rad of phase per second
   for (Eigen::Index k : {Eigen::Index{0}, Eigen::Index{1}, demo.hip.q.size() / 3, demo.hip.q.size() - 1}) {
     const double p = demo.hip.phase[k], h = 1e-6;
@@ -230,7 +233,7 @@ TEST(GaitDemo, FootPathParametersFollowTheConfigByTheStatedFormulas) {
   EXPECT_EQ(tripod.surface_offset_m, 0.6 * 8.0 * 9.81 / (6.0 * 0.5 * 3910.0));
   EXPECT_EQ(tripod.landing_m_per_rad, 0.1 / kTwoPi);
   EXPECT_EQ(tripod.lift_ramp_rad, kTwoPi * 0.2);
-  EXPECT_EQ(tripod.touchdown_ramp_rad, kTwoPi * 0.15);
+  EXPECT_EQ(tripod.touchdown_ramp_rad, kTwoPi * 0.11);  // docs/tuning.md, 2026-12-24
   EXPECT_EQ(tripod.lift_shape, 8);
   EXPECT_EQ(tripod.swing_height_b_m, 0.05);
   EXPECT_EQ(tripod.landing_dip_m, 0.0);

@@ -114,7 +114,7 @@ def leaves(node, prefix=""):
 
 OTHER_CHOICE = {"constant_speed": "ellipse", "von_mises": "bell", "cvode": "explicit", "hermite": "zero_velocity_cubic",
                 "step": "quickstep", "tripod": "ripple", "open_loop": "tegotae", "flat": "slope",
-                "blocks": "stairs", "explicit": "trapezoidal"}
+                "blocks": "stairs", "trapezoidal": "explicit"}
 # Fields valid only with another set with them: a slope's angles need kind slope.
 COMPANIONS = {"terrain.slope_pitch_deg": {"terrain.kind": "slope"}, "terrain.slope_roll_deg": {"terrain.kind": "slope"}}
 

@@ -76,12 +76,16 @@ TEST_P(ContactEvents, EachLegTouchesDownOncePerCycle) {
   EXPECT_LE(e.retaken_steps, 2 * kNumLegs * (kSeconds / config.gait.period_s + 2));
 }
 
-// The case the test exists for, built to fail: without the substeps the
-// wave's hind legs land, are released and land again (the test above would
-// fail on it).
+// The case the test exists for, built to fail: without the substeps, on the
+// explicit PD spring, the wave's hind legs land, are released and land again
+// (the test above would fail on it).
 TEST(ContactEventsWithoutSubsteps, TheWavesHindLegsTouchDownMoreThanOncePerCycle) {
   Config config = shippedConfig();
   config.simulator.contact_event_step_s = config.simulator.physics_dt_s;
+  // On the explicit PD spring, where the defect was found: the shipped
+  // trapezoidal spring lands the wave once a cycle even without the substeps
+  // (11 touchdowns in 11 cycles, measured 2026-12-24).
+  config.joint_control.pd_spring = PdSpring::Explicit;
   ASSERT_EQ(SimModel::fromConfig(config).contact_event_substeps, 1);
   const Events e = walk(config, Gait::Wave);
   EXPECT_EQ(e.retaken_steps, 0);

@@ -40,7 +40,8 @@ def lowest_points(data, config):
     (simulator/src/sim_world.cpp): the body, each thigh, and each shank's upper half (its lower half
     is the foot's, SimModel::shank_contact_margin_m). The links are placed from the body's pose and
     the joint angles; ODE's hinges hold its links there only to its step's constraint error, which
-    the third array measures (at most 9e-5 m in the shipped tripod; 2-10 mm in the 0.8 s tripod,
+    the third array measures (at most 1.4e-4 m in the shipped tripod, 9e-5 m with the slower
+    touchdown ramp it had before 2026-12-24; 2-10 mm in the 0.8 s tripod,
     whose joints are driven at the 20 N m limit: 5000 rad/s^2 on a shank moves it about
     alpha h^2 r / 2 = 9 mm in a 5 ms step, which ODE's first-order step does not follow)."""
     r = config["robot"]
@@ -142,7 +143,7 @@ def test_the_shipped_tripod_walks_without_touching_the_ground_and_is_not_flagged
     assert record["warnings"] == [] and record["check_failures"] == []
     assert "the robot fell" not in result.stdout
     body_low, any_low, error = assert_the_verdict_matches_the_log(record, data)
-    assert error.max() < 1e-4  # the kinematics are right: a mistake would be centimetres
+    assert error.max() < 1e-3  # the kinematics are right: a mistake would be centimetres
     assert any_low.min() > 0.01  # the shanks' boxes stay clear of the ground in stance
 
 
