@@ -588,9 +588,10 @@ class Bench:
                  f"metrics.gait_metrics settle {settle:g} s")
         self.sections["accuracy"] = (
             "Accuracy of the default step, per gait",
-            [f"Each gait walked {duration:g} s in lock-step at the shipped config (step {1e3 * dt:g} ms, CVODE "
+            [f"Each gait walked {duration:g} s in lock-step at the shipped config (step {1e3 * dt:g} ms, the "
+             f"{base['joint_control']['pd_spring']} PD spring, CVODE "
              f"rtol {base['ground']['cvode_rtol']:g}, atol {base['ground']['cvode_atol_m']:g} m) and at the "
-             "reference (1 ms, rtol 1e-6, atol 1e-9 m); the project's metrics (`metrics.gait_metrics`, "
+             "reference (1 ms, rtol 1e-6, atol 1e-9 m, the same spring); the project's metrics (`metrics.gait_metrics`, "
              f"settled from {settle:g} s) of both, side by side. Bounds: speed 2 %, duty 0.02 per leg, "
              "touchdown lag 5° per leg, touchdowns per cycle equal per leg, mechanical cost of transport 5 % "
              "(what the learning minimises: docs/learning.md). The MuJoCo row counts only if this passes.",

@@ -381,9 +381,9 @@ def final_check(args, backend, gait: str, refine: dict, out: Path) -> dict:
     """The learned gait against the shipped one: 20 s at the base config (every walking bound,
     cost of transport, speed); the same two at the benchmark's 1 ms tight-tolerance reference
     physics (bench.REFERENCE_EDITS), since the search scores the cost of transport at the
-    config's step, where the explicit PD spring's work is in it (docs/simulator.md, "Joint
-    control"); and, with --check-count, the seeded random envelope of the sweep (sweep seed 1,
-    not the envelope learned on)."""
+    config's step, whose error is in it (the explicit PD spring's work added 38 % to the
+    ripple's at 5 ms: docs/simulator.md, "Joint control"); and, with --check-count, the seeded
+    random envelope of the sweep (sweep seed 1, not the envelope learned on)."""
     import yaml
     from . import sweep
     from .bench import REFERENCE_EDITS

@@ -123,8 +123,8 @@ def write_document(args, results, wall_s) -> None:
               "attitude over the whole run) and across the sweep's 60 seeded random envelope configs (seed 1, "
               "which the learning never saw; a pass meets every walking bound without a fall). The last column "
               "walks both again at the benchmark's 1 ms, rtol 1e-6 reference physics: the search scores the cost "
-              "of transport at the config's step, where the explicit PD spring's work is part of it "
-              "(docs/simulator.md, \"Joint control\").", "",
+              "of transport at the config's step, where the step's error is part of it (the explicit PD spring "
+              "added 38 % to the ripple's at 5 ms: docs/simulator.md, \"Joint control\").", "",
               "| gait | search | cost of transport: shipped | learned | change | speed: shipped | learned | "
               "walking bounds (learned) | envelope passes: shipped | learned | at the 1 ms reference physics |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -38,7 +38,7 @@ struct SimModel {
   double torque_limit_n_m = 0;
   // pdSpringTheta(joint_control.pd_spring): the PD spring and its command
   // taken theta h into the step, kp (q_cmd(t + theta h) - (q + theta h qd_new)).
-  // 0 (explicit, shipped): the step's start; 1/2 (trapezoidal) its middle;
+  // 0 (explicit): the step's start; 1/2 (trapezoidal, shipped) its middle;
   // 1 (implicit) its end. Measured in docs/simulator.md "Joint control".
   double pd_spring_theta = 0;
   // CVODE's vector kernels (ground_force.hpp); the project's by default.
