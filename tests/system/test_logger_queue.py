@@ -95,8 +95,22 @@ def test_a_starved_logger_with_the_deep_queue_loses_nothing():
     assert not losses(out), losses(out)
 
 
+# Whether a pause overflows LCM's queue of 30 depends on how the logger's two threads are
+# scheduled when it resumes: on the faster stack of 2026-12-24 about one control run in three
+# lost nothing. The control has to show that the pauses can starve that queue, so it is the
+# same run up to CONTROL_ATTEMPTS times, and one that loses is enough; the deep-queue run above
+# is held to every run losing nothing.
+CONTROL_ATTEMPTS = 3
+
+
 def test_the_control_with_lcms_queue_of_30_does_lose_messages():
-    out = OUT / "logger_queue_lcm_default"
-    result = starved_run(out, queue=0)
-    assert result.returncode != 0 and losses(out), \
-        "the pauses did not make LCM's own queue overflow: the deep-queue test shows nothing\n" + result.stdout
+    outputs = []
+    for attempt in range(CONTROL_ATTEMPTS):
+        out = OUT / f"logger_queue_lcm_default_{attempt}"
+        result = starved_run(out, queue=0)
+        if result.returncode != 0 and losses(out):
+            print(f"the control lost messages in attempt {attempt + 1} of {CONTROL_ATTEMPTS}: {losses(out)}")
+            return
+        outputs.append(result.stdout)
+    raise AssertionError(f"the pauses did not make LCM's own queue overflow in {CONTROL_ATTEMPTS} runs: the "
+                         "deep-queue test shows nothing\n" + outputs[-1])
