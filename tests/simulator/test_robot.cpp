@@ -252,6 +252,7 @@ struct StepResponse {
   double final_range = 0;    // rad, the hip's range over the last 0.1 s
   double knee_final_range = 0;  // rad, the same leg's knee's
   int limit_reversals = 0;      // steps whose torque is at the limit opposite to the step before's
+  double work = 0;              // J, sum |tau qd| h of the stepped joint (what the cost of transport sums)
 };
 
 StepResponse jointStepResponse(SimModel model, int joint, double step, double seconds) {
@@ -276,6 +277,7 @@ StepResponse jointStepResponse(SimModel model, int joint, double step, double se
     const double limit = model.torque_limit_n_m, tau = state.tau[joint];
     if (std::abs(tau) >= limit && std::abs(last_tau) >= limit && tau * last_tau < 0) ++r.limit_reversals;
     last_tau = tau;
+    r.work += std::abs(tau * state.qd[joint]) * model.physics_dt_s;
     const double y = (q[joint] - q0) / step, t = sim.time();
     r.t.push_back(t);
     r.q.push_back(q[joint]);
@@ -354,36 +356,14 @@ TEST(JointControl, ImplicitSpringMatchesTheExplicitOneAtASmallStep) {
 TEST(JointControl, TheTrapezoidalSpringDoesTheWorkOfAFineStepBetterThanEitherEnd) {
   Config cfg = defaultConfig();
   const double configured = cfg.simulator.physics_dt_s;
-  struct Run {
-    std::vector<double> t, q;
-    double work = 0;
-  };
   auto run = [&](PdSpring spring, double h) {
     cfg.simulator.physics_dt_s = h;
     cfg.simulator.contact_event_step_s = h;  // a fixed base: no contact events anyway
     cfg.joint_control.pd_spring = spring;
-    SimModel model = SimModel::fromConfig(cfg);
-    WorldOptions opt;
-    opt.fixed_base = true;
-    Simulation sim(model, opt);
-    sim.world().setPose(1.0, model.stand_q);
-    std::array<double, kNumJoints> target = model.stand_q, zero{};
-    target[hipIndex(0)] += 0.3;
-    sim.setTargets(target, zero);
-    Run r;
-    SimState state;
-    const int n = static_cast<int>(std::lround(0.3 / h));
-    for (int i = 1; i <= n; ++i) {
-      sim.step();
-      sim.snapshot(state);
-      r.t.push_back(sim.time());
-      r.q.push_back(state.q[hipIndex(0)]);
-      r.work += std::abs(state.tau[hipIndex(0)] * state.qd[hipIndex(0)]) * h;
-    }
-    return r;
+    return jointStepResponse(SimModel::fromConfig(cfg), hipIndex(0), 0.3, 0.3);
   };
-  const Run fine = run(PdSpring::Explicit, 0.00025);
-  auto errors = [&](const Run& r) {
+  const StepResponse fine = run(PdSpring::Explicit, 0.00025);
+  auto errors = [&](const StepResponse& r) {
     double e = 0;
     for (std::size_t i = 0; i < r.t.size(); ++i) {
       const std::size_t k = static_cast<std::size_t>(std::lround(r.t[i] / 0.00025)) - 1;
@@ -447,9 +427,11 @@ TEST(JointControl, AStiffDamperAtTheTorqueLimitKeepsItsDamper) {
                 "to the other, overshoot %.2f %%, range over the last 0.1 s %.3g rad, error %.4f rad\n",
                 1e3 * model.physics_dt_s, cfg.joint_control.torque_limit_n_m, model.pd_spring_theta,
                 r.limit_reversals, 100 * r.overshoot, r.final_range, r.steady_error);
-    // The chaos this guards against reversed every step; one reversal is
-    // the brake at the end of the move (the trapezoidal spring's, measured).
-    EXPECT_LE(r.limit_reversals, 1);
+    // The chaos this guards against reversed every step. The trapezoidal
+    // spring brakes once from one limit to the other as the knee closes on
+    // its target (at 15 ms, two thirds of the way; measured); the explicit
+    // and the implicit springs never do.
+    EXPECT_LE(r.limit_reversals, spring == PdSpring::Trapezoidal ? 1 : 0);
     EXPECT_LT(r.final_range, 1e-3);
     EXPECT_LT(r.steady_error, 0.02);
     EXPECT_LT(r.overshoot, 0.15);
