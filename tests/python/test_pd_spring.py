@@ -2,6 +2,8 @@
 trapezoidal spring walks nearer the 1 ms tight-tolerance reference than either end, in the cost
 of transport (what tools/hexapod learn minimises, and what the explicit spring's work inflates)
 and in speed. In-process rollouts: deterministic, the states of a lock-step run."""
+import functools
+
 import pytest
 import yaml
 
@@ -10,6 +12,7 @@ from hexapod_tools import bench, metrics, paths, rollout, sweep
 SPRINGS = ("explicit", "trapezoidal", "implicit")
 
 
+@functools.lru_cache(maxsize=None)  # the wave's reference and springs serve two parameters
 def walk(config_path, gait, duration_s=12.0):
     data, _, config = rollout.run(config=config_path, gait=gait, duration_s=duration_s)
     _, settled, _ = metrics.judge_gait(data, config, gait, 4.0)
