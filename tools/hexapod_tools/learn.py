@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import constants, metrics, paths
+from .bench import REFERENCE_EDITS
 from .cli import add_progress_argument, command_main, progress_bar, progress_enabled
 
 describe = ("Improve a gait's foot path by policy search over in-process rollouts (CMA-ES or PI^BB), "
@@ -386,7 +387,6 @@ def final_check(args, backend, gait: str, refine: dict, out: Path) -> dict:
     random envelope of the sweep (sweep seed 1, not the envelope learned on)."""
     import yaml
     from . import sweep
-    from .bench import REFERENCE_EDITS
     base = yaml.safe_load(Path(args.config).read_text())
     configs = envelope_configs(base, args.check_count, 1, out / "check-configs")
     reference = out / "check-configs" / "reference.yaml"
@@ -539,7 +539,6 @@ def run(args) -> int:
             best = min((r for k, r in results.items() if k[0] == gait), key=lambda r: r["best_cost"])
             # Kept with what it checked: a --resume that changes none of it reads it back.
             check_path = args.out / gait / "final_check.json"
-            from .bench import REFERENCE_EDITS
             checked = {"refine": best["best"], "count": args.check_count, "reference": REFERENCE_EDITS,
                        "config": Path(args.config).read_text(), "build": str(paths.build_dir())}
             saved = json.loads(check_path.read_text()) if args.resume and check_path.exists() else {}
