@@ -53,6 +53,13 @@ int main(int argc, char** argv) {
   }
   const double wall = (monotonicNs() - t0) * 1e-9;
   const auto& c = node.counters();
+  if (lockstep && node.firstTargetNs() > 0) {
+    // The figure the benchmark takes: from the first target, without the
+    // start-up wait for the controller.
+    const double stepping = (monotonicNs() - node.firstTargetNs()) * 1e-9;
+    std::printf("hexapod-simulator: lock-step from the first target: %.3f s wall (%.1fx)\n", stepping,
+                stepping > 0 ? node.simulation().time() / stepping : 0.0);
+  }
   std::printf("hexapod-simulator: simulated %.3f s in %.3f s wall (%.1fx), %lld targets accepted, %lld rejected, "
               "%lld wrong type, %lld dropped (fault injection), %lld states published, %lld controller session(s)\n",
               node.simulation().time(), wall, wall > 0 ? node.simulation().time() / wall : 0.0,

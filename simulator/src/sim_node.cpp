@@ -278,6 +278,7 @@ void SimulatorNode::runLockstep(double duration_s, const std::atomic<bool>& stop
     }
     if (pending_ || lost_tick_) {
       const int64_t t0 = monotonicNs();
+      if (first_target_ns_ == 0) first_target_ns_ = t0;
       if (pending_) {
         sim_.setTargets(pending_q_, pending_qd_);
         watchdog_.targetAccepted(sim_.time());

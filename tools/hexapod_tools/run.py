@@ -445,8 +445,10 @@ class Progress:
         if not quiet:
             self.lcm.subscribe(constants.STATE, self.on_state)
         self.stop_flag = False
-        self.thread = threading.Thread(target=self.loop, daemon=True)
-        self.thread.start()
+        self.thread = None
+        if not quiet:
+            self.thread = threading.Thread(target=self.loop, daemon=True)
+            self.thread.start()
 
     def on_state(self, channel, data):
         try:
@@ -470,7 +472,8 @@ class Progress:
 
     def close(self):
         self.stop_flag = True
-        self.thread.join(timeout=1.0)
+        if self.thread is not None:
+            self.thread.join(timeout=1.0)
 
 
 def log_contains(path: Path, needle: bytes) -> bool:

@@ -101,6 +101,11 @@ class SimulatorNode {
   const Simulation& simulation() const { return sim_; }
   WatchdogState watchdogState() const { return watchdog_.state(); }
   double lockstepRepublishS() const { return 0.1; }
+  // Lock-step: monotonicNs() when the first target was taken, 0 before. The
+  // wait before it (the controller starting and subscribing, up to one
+  // republish interval) is start-up, not the round trip of a tick, so the
+  // lock-step real-time factor is timed from here (bench.py, docs/benchmarks.md).
+  int64_t firstTargetNs() const { return first_target_ns_; }
 
  private:
   void onTargets(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -144,6 +149,7 @@ class SimulatorNode {
   WatchdogState reported_watchdog_ = WatchdogState::Waiting;
   std::array<double, kNumJoints> pending_q_{}, pending_qd_{};
   double realtime_now_s_ = 0;  // real time: wall seconds since the loop started
+  int64_t first_target_ns_ = 0;
   int64_t state_seq_ = 0, stats_seq_ = 0;
   SimState state_{};
   robot_state_t state_msg_{};
