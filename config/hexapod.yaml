@@ -9,7 +9,7 @@ robot:                       # Table 2.1
   hip_x_m: [0.25, 0.0, -0.25]   # front, middle, back, in the body frame
   hip_y_m: 0.15                 # left legs at +y, right legs at -y
   hip_z_m: 0.0
-  hip_limits_rad: [-1.2, 1.2]
+  hip_limits_rad: [-1.4, 1.4]  # admits the largest path of the envelope, A = B = 0.06 m (1.241 rad); docs/config.md
   knee_limits_rad: [-2.8, 0.0]  # knee-forward branch: the knee angle is <= 0
   stand_height_m: 0.24          # hip above ground in the standing pose
 
@@ -96,7 +96,7 @@ gait:                        # section 4.2, Table 4.1
     backward:                           # walking backwards, the mirrored path (docs/steering.md "Walking backwards")
       surface_offset_fraction: 0.24     # its landing hind feet carry far less than a forward step's fore feet
       lift_ramp_cycle_fraction: 0.3     # a gentler lift-off hands the load on to them more slowly
-      stance_shift_m: 0.015             # towards the centre of mass ahead of the hips (the hip limit allows about 0.019)
+      stance_shift_m: 0.015             # towards the centre of mass ahead of the hips (a 1.2 rad hip limit allowed about 0.019)
   initial_gait: tripod
 
 dmp:                         # Eq 3.3-3.6

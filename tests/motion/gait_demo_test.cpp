@@ -143,6 +143,7 @@ TEST(GaitDemo, TheBackwardShiftGivesWayWhereTheMirroredPathWouldPassTheHipLimit)
   }
   Config high = defaultConfig();
   high.gait.swing_height_b_m = 0.06;
+  high.robot.hip_max_rad = 1.2;  // a narrower hip than the shipped one, where the configured shift would not fit
   const FootPathParams fitted = FootPathParams::fromConfig(high, Gait::Tripod, WalkDirection::Backward);
   EXPECT_GT(fitted.backward_shift_m, 0.0);
   EXPECT_LT(fitted.backward_shift_m, configured);
