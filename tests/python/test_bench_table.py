@@ -243,3 +243,15 @@ def test_targets_from_a_lock_step_log():
     data.targets.t = np.array([0.0, 0.02, 0.03, 0.04, 0.05])
     with pytest.raises(ValueError, match="not a lock-step run"):
         mujoco_bench.targets_from_log(data, 0.01)
+
+
+def test_the_lockstep_factor_is_timed_from_the_first_target_not_from_the_start_up_wait():
+    # A run whose first state was lost: 0.1 s of its 0.3 s went to waiting for the controller.
+    log = ("hexapod-simulator: mode lockstep, lcm 'memq://', physics 200 Hz, control 100 Hz\n"
+           "hexapod-simulator: lock-step from the first target: 0.200 s wall (100.0x)\n"
+           "hexapod-simulator: simulated 20.000 s in 0.300 s wall (66.7x), 2000 targets accepted, 0 rejected\n")
+    assert bench.lockstep_factor(log) == pytest.approx(100.0)
+    # A simulator that never took a target, or an older one without the line, gives no figure
+    # rather than the whole loop's.
+    assert bench.lockstep_factor(log.replace("from the first target", "from elsewhere")) is None
+    assert bench.lockstep_factor("hexapod-simulator: simulated 0.000 s in 0.300 s wall (0.0x)\n") is None

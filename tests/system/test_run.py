@@ -1,6 +1,7 @@
 """`tools/hexapod run` end to end: logger, simulator and controller as real
 processes over LCM, each test in a network namespace of its own."""
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -12,7 +13,7 @@ import pytest
 from system_support import OUT, ROOT, config_with, load_log, namespace_or_skip, run, run_command, run_summary
 
 import hexapod  # the build's generated LCM types (system_support puts them on the path)
-from hexapod_tools import constants, logread, metrics, netns
+from hexapod_tools import bench, constants, logread, metrics, netns
 
 # Start-up (the controller's amplitude ramp-in, 1 s, and the first steps) is left
 # out of the speed and height checks, as in test_walking.py.
@@ -64,6 +65,13 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
     assert np.array_equal(np.unique(answered), ticks[:-1]) or np.array_equal(np.unique(answered), ticks), \
         f"targets for {len(np.unique(answered))} of {len(ticks)} state times"
     assert len(answered) == len(np.unique(answered)), "one target per tick"
+    # The benchmark's lock-step factor is timed from the first target: inside the whole loop's
+    # time and over the whole simulated time.
+    sim_log = (out / "simulator.log").read_text()
+    whole = re.search(r"simulated ([\d.]+) s in ([\d.]+) s wall", sim_log)
+    assert whole and float(whole.group(1)) == pytest.approx(10.0, abs=0.02), sim_log
+    from_first = bench.lockstep_factor(sim_log)
+    assert from_first is not None and from_first >= float(whole.group(1)) / float(whole.group(2)), sim_log
     # Forward, by half the design speed at least (TestEachGait holds it within 15 %).
     ratio = m["forward_speed_m_s"] / m["design_speed_m_s"]
     assert ratio > 0.5, f"forward speed {m['forward_speed_m_s']:.3f} m/s, design {m['design_speed_m_s']:.3f} m/s"

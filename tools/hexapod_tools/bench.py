@@ -301,6 +301,21 @@ def exit_code(rows, failed_steps=()) -> int:
 
 
 # ------------------------------------------------------------------------------ the measurements
+
+def lockstep_factor(simulator_log: str):
+    """The lock-step real-time factor of a hexapod-simulator log, timed from its first target.
+
+    As hexapod-sim-replay is timed around its loop: before the first target the simulator waits
+    for the controller to come up and subscribe, and a state sent before then is re-sent 0.1 s
+    later, up to half of a 20 s run's wall time. None if the log lacks either line.
+    """
+    simulated = re.search(r"simulated ([\d.]+) s in ([\d.]+) s wall", simulator_log)
+    stepping = re.search(r"lock-step from the first target: ([\d.]+) s wall", simulator_log)
+    if not simulated or not stepping or float(stepping.group(1)) <= 0:
+        return None
+    return float(simulated.group(1)) / float(stepping.group(1))
+
+
 class Bench:
     def __init__(self, args):
         self.quick = args.quick
@@ -506,16 +521,9 @@ class Bench:
             out = self.tmp / f"stack-{i}"
             if self.lockstep_run("tripod", duration, paths.default_config(), out) != 0:
                 continue
-            text = (out / "simulator.log").read_text()
-            m = re.search(r"simulated ([\d.]+) s in ([\d.]+) s wall", text)
-            stepping = re.search(r"lock-step from the first target: ([\d.]+) s wall", text)
-            if m and stepping:
-                # Timed from the first target, as hexapod-sim-replay is timed
-                # around its loop: the wait for the controller to come up is
-                # start-up, up to one 0.1 s republish, half a 20 s run's time.
-                factors.append(float(m.group(1)) / float(stepping.group(1)))
-            else:
-                m = None
+            factor = lockstep_factor((out / "simulator.log").read_text())
+            if factor is not None:
+                factors.append(factor)
             summary = json.loads((out / "run.json").read_text())
             for name in rss:
                 kb = summary["processes"][name]["peak_rss_kb"]
@@ -533,7 +541,7 @@ class Bench:
                 mujoco_bench.write_targets(stream, targets)
                 r = mujoco_bench.sim_replay(targets, out / "config.yaml", cpu, repeat=1)
                 alone.append(r["rtf_wall"][0])
-                if m:
+                if factor is not None:
                     period = 1.0 / float(config["controller"]["rate_hz"])
                     overhead_us.append(1e6 * period * (1.0 / factors[-1] - 1.0 / alone[-1]))
             except (OSError, ValueError, subprocess.CalledProcessError) as err:
