@@ -292,6 +292,15 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
   }
 }
 
+bool SimWorld::jointOnStop(int joint) const {
+  // ODE's limit row is active at the stop or past it. The stop is one-sided:
+  // a joint it holds moves off it as soon as it turns back, and the next
+  // step's mobility frees it again.
+  const dJointID hinge = hinge_[joint];
+  const double q = dJointGetHingeAngle(hinge);
+  return q <= dJointGetHingeParam(hinge, dParamLoStop) || q >= dJointGetHingeParam(hinge, dParamHiStop);
+}
+
 void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const {
   footMobility(tau, std::array<double, kNumJoints>{}, problem);
 }
@@ -364,9 +373,11 @@ void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, const std
     // angular a), so M_ll and M_lb are a few dot products, not J^T W J.
     const Vec3 vth = ah.cross(t.c - oh), vsh = ah.cross(s.c - oh), vsk = ak.cross(s.c - ok);
     const Vec3 Ith = t.times(ah), Ish = s.times(ah), Isk = s.times(ak);
-    const double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + pd_mass[hip];
+    double m00 = t.m * vth.squaredNorm() + ah.dot(Ith) + s.m * vsh.squaredNorm() + ah.dot(Ish) + pd_mass[hip];
     const double m10 = s.m * vsh.dot(vsk) + ak.dot(Ish);
-    const double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + pd_mass[knee];
+    double m11 = s.m * vsk.squaredNorm() + ak.dot(Isk) + pd_mass[knee];
+    if (jointOnStop(hip)) m00 *= 1.0 + kStopLockFactor;
+    if (jointOnStop(knee)) m11 *= 1.0 + kStopLockFactor;
     // Joint rows of M's base coupling, linear then angular; its linear part
     // is also the joint's lever on gravity.
     const Vec3 hip_lin = t.m * vth + s.m * vsh, knee_lin = s.m * vsk;

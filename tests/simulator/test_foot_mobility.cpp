@@ -105,6 +105,9 @@ Reference dense(const SimWorld& w, const SimModel& model, bool fixed_base, const
     M.topLeftCorner<6, 6>().setIdentity();
   }
   for (int j = 0; j < kNumJoints; ++j) M(6 + j, 6 + j) += damping_h[j];
+  // The same model: a joint on its stop is locked by its diagonal (SimWorld::footMobility).
+  for (int j = 0; j < kNumJoints; ++j)
+    if (w.jointOnStop(j)) M(6 + j, 6 + j) *= 1.0 + SimWorld::kStopLockFactor;
   const Eigen::LLT<MatN> llt(M);
   const MatN MiJt = llt.solve(J.transpose());
   Reference r;
@@ -231,6 +234,57 @@ void checkAgainstDense(bool fixed_base) {
 TEST(FootMobility, MatchesTheDenseComputationOnAFreeRobot) { checkAgainstDense(false); }
 
 TEST(FootMobility, MatchesTheDenseComputationWithTheBaseWelded) { checkAgainstDense(true); }
+
+// The lock against ODE itself: a foot pushed so that its leg's hip presses on
+// its stop moves, over a short step, as the mobility says, which leaves the
+// hip out; the free tree's mobility would have the hip swing on.
+TEST(FootMobility, AJointPressedOnItsStopLendsTheFootNoneOfItsMobility) {
+  const SimModel model = SimModel::fromConfig(loadConfig(defaultConfigPath()));
+  WorldOptions opt;
+  opt.fixed_base = true;
+  SimWorld w(model, opt);
+  constexpr int kLeg = 0;
+  const int hip = hipIndex(kLeg), knee = kneeIndex(kLeg);
+  std::array<double, kNumJoints> q = model.stand_q;
+  q[hip] = model.config.robot.hip_max_rad + 1e-9;  // on it after the pose's rounding; ODE's correction of 1e-9 rad is nothing
+  w.setPose(0.5, q);
+  ASSERT_TRUE(w.jointOnStop(hip));
+  ASSERT_FALSE(w.jointOnStop(knee));
+  // 40 N at the foot along its path as the hip turns further on (about 8 N m
+  // into the stop, against the leg's weight's 1 N m the other way).
+  dVector3 av, ov;
+  dJointGetHingeAxis(w.hingeJoint(hip), av);
+  dJointGetHingeAnchor(w.hingeJoint(hip), ov);
+  FootPointState before;
+  w.footState(kLeg, before);
+  const Vec3 onward = vec(av).cross(vec(before.p) - vec(ov)).normalized();
+  std::array<double, 3 * kMaxFeet> F{};
+  for (int a = 0; a < 3; ++a) F[3 * kLeg + a] = 40.0 * onward[a];
+
+  GroundProblem p;
+  w.footMobility(std::array<double, kNumJoints>{}, p);
+  Vec3 predicted;
+  for (int a = 0; a < 3; ++a) {
+    const int i = 3 * kLeg + a;
+    predicted[a] = p.accel_ext[i];
+    for (int b = 0; b < 3; ++b) predicted[a] += p.A(i, 3 * kLeg + b) * F[3 * kLeg + b];
+  }
+  // The free tree's mobility (the hip not held, kStopLockFactor 0) predicts
+  // (184.5, 0, 38.3) m/s^2 here against ODE's (188.9, 0, 21.4): 17 m/s^2 off,
+  // against a bound of 3.8.
+  const double h = 1e-4;
+  w.addFootForce(kLeg, &F[3 * kLeg]);
+  w.step(h);
+  FootPointState after;
+  w.footState(kLeg, after);
+  const Vec3 measured = (vec(after.v) - vec(before.v)) / h;
+  std::printf("foot acceleration: ODE %.3f %.3f %.3f m/s^2, the mobility %.3f %.3f %.3f; along the hip's path "
+              "%.4f against %.4f\n",
+              measured.x(), measured.y(), measured.z(), predicted.x(), predicted.y(), predicted.z(),
+              measured.dot(onward), predicted.dot(onward));
+  EXPECT_LT((measured - predicted).norm(), 0.02 * predicted.norm());
+  EXPECT_TRUE(w.jointOnStop(hip)) << "ODE held the hip on its stop";
+}
 
 }  // namespace
 }  // namespace hexapod::sim

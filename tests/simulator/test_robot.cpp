@@ -115,7 +115,13 @@ TEST(RobotModel, MobilityOfAFreeFootIsTheInverseOfItsMass) {
   WorldOptions opt;
   opt.fixed_base = true;
   SimWorld world(model, opt);
-  world.setPose(1.0, {});
+  // The knee 1e-10 rad off its stop at 0, which would hold it
+  // (SimWorld::jointOnStop): its x-z coupling, linear in that angle, stays
+  // under the 1e-9 below.
+  std::array<double, kNumJoints> q{};
+  for (int leg = 0; leg < kNumLegs; ++leg) q[kneeIndex(leg)] = cfg.robot.knee_max_rad - 1e-10;
+  world.setPose(1.0, q);
+  for (int j = 0; j < kNumJoints; ++j) ASSERT_FALSE(world.jointOnStop(j)) << "joint " << j;
   GroundProblem p;
   world.footMobility({}, p);
 

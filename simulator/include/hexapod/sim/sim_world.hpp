@@ -62,6 +62,12 @@ class SimWorld {
   // foot, J M^-1 J^T, from the rigid-body mass matrix of the tree in its
   // current configuration; and the feet's free acceleration under gravity and
   // the joint torques tau, J M^-1 Q (velocity-product terms neglected).
+  // A joint on one of its stops (jointOnStop) is held there by ODE's limit
+  // row, a hard constraint, so its diagonal of M is multiplied by
+  // 1 + kStopLockFactor: the foot keeps 1e-6 of that joint's mobility.
+  // Without it a leg folded against its stops was taken to give way: in a
+  // collapse on the ±1.4 rad hip range the hind feet sat 20 mm in the ground
+  // carrying 5.8 N, against their springs' 79 N (Falls.RobotThatCannot...).
   void footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const;
   // The same with the implicit PD: pd_mass[j] is added to joint j's diagonal
   // of M. The damper kd (qd_cmd - qd_new) with qd_new = qd + h qdd is
@@ -70,6 +76,8 @@ class SimWorld {
   // Keeps the factorisation for jointAccelerations().
   void footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& pd_mass,
                     GroundProblem& problem) const;
+  static constexpr double kStopLockFactor = 1e6;
+  bool jointOnStop(int joint) const;
   // After footMobility: the joint accelerations under tau, the implicit PD
   // and the given constant force on each foot (3 per leg, world):
   // (M + diag(pd_mass)) qdd = Q + J^T F.
