@@ -76,8 +76,10 @@ class SimWorld {
   // Keeps the factorisation for jointAccelerations().
   void footMobility(const std::array<double, kNumJoints>& tau, const std::array<double, kNumJoints>& pd_mass,
                     GroundProblem& problem) const;
-  static constexpr double kStopLockFactor = 1e6;
+  // Whether ODE's limit row holds the joint: at or past one of its stops.
   bool jointOnStop(int joint) const;
+  // What footMobility multiplies a joint's diagonal by, less 1, while it is on a stop.
+  static constexpr double kStopLockFactor = 1e6;
   // After footMobility: the joint accelerations under tau, the implicit PD
   // and the given constant force on each foot (3 per leg, world):
   // (M + diag(pd_mass)) qdd = Q + J^T F.
