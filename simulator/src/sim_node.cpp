@@ -149,14 +149,17 @@ void SimulatorNode::onTargets(const lcm::ReceiveBuffer* rbuf, const std::string&
     q[j] = msg.q[j];
     qd[j] = msg.qd[j];
   }
-  if (mode_ == Mode::Lockstep) {
-    pending_ = true;
-    pending_q_ = q;
-    pending_qd_ = qd;
-  } else {
-    sim_.setTargets(q, qd);
-    watchdog_.targetAccepted(realtime_now_s_);
-  }
+  // Both modes start the target's segment at the simulator's next control
+  // period boundary (runLockstep, runRealtime). In real time it used to start
+  // at the physics step after the arrival, so a run whose targets came in the
+  // second half of the period had its segments half a period off the grid
+  // the states are sampled on, and the log's torques, sampled once a period,
+  // gave the ripple a cost of transport 6-9 % lower than the same walk in
+  // lock-step (docs/simulator.md "Real time").
+  pending_ = true;
+  pending_q_ = q;
+  pending_qd_ = qd;
+  if (mode_ == Mode::Realtime) watchdog_.targetAccepted(realtime_now_s_);
 }
 
 void toStateMessage(const SimState& s, robot_state_t& m) {
@@ -325,6 +328,10 @@ void SimulatorNode::runRealtime(double duration_s, const std::atomic<bool>& stop
     while (lcm_.handleTimeout(0) > 0) {
     }
     applyWatchdog(realtime_now_s_);
+    if (pending_ && sim_.steps() % model_.steps_per_control == 0) {
+      sim_.setTargets(pending_q_, pending_qd_);
+      pending_ = false;
+    }
     if (commandHeld()) ++counters_.held_steps;
     sim_.step();
     if (sim_.steps() % model_.steps_per_control == 0) {
