@@ -77,6 +77,36 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
     assert ratio > 0.5, f"forward speed {m['forward_speed_m_s']:.3f} m/s, design {m['design_speed_m_s']:.3f} m/s"
 
 
+
+@pytest.mark.parametrize("gait", ["tripod", "ripple"])
+def test_a_learned_library_walks_in_real_time_at_the_cost_of_transport_the_learning_found(gait):
+    """Issue 16: `run --gait-library FILE` in real time completes with nothing lost, and its log's
+    cost of transport is within 5 % of the learning's figure (a 20 s lock-step rollout of the same
+    library, judged from 4 s, as learn's final check).
+
+    It can fail. Until 2026-12-24 a real-time target's segment started at the physics step after
+    its arrival. In a run whose targets arrived in the second half of the simulator's control
+    period (the phase between the two processes' clocks, fixed at their start), every segment sat
+    half a period off the grid the logged torques are sampled on. The learned ripple then read
+    0.939 against 1.033, 9 % off (docs/simulator.md "Real time"). A run whose targets came in the
+    first half agreed even then, so this catches that regression in about half the runs."""
+    library = ROOT / "config" / "learned" / f"{gait}_gait_library.txt"
+    out = OUT / f"realtime_learned_{gait}"
+    result = run(out, "--mode", "realtime", "--gait", gait, "--duration", 30, "--gait-library", library, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert_complete(out)
+    config = logread.load_config(out / "hexapod.lcmlog")
+    _, settled, verdict = metrics.judge_gait(load_log(out), config, gait, 10.0)  # its last 20 s
+    assert verdict is not None and verdict["pass"], verdict
+
+    from hexapod_tools import paths, rollout
+    reference = paths.rollout_module().rollout(config=str(paths.default_config()), gait=gait, duration_s=20.0,
+                                               gait_library=str(library))
+    _, learned, _ = metrics.judge_gait(rollout.log_data(reference), config, gait, 4.0)
+    ratio = settled["cost_of_transport"] / learned["cost_of_transport"]
+    assert abs(ratio - 1) <= 0.05, (f"real time {settled['cost_of_transport']:.4f} against the learning's "
+                                    f"{learned['cost_of_transport']:.4f}")
+
 # Missed cycles (deadlines a process skipped after waking late) may be at most
 # 1 % of each process's cycles. A skipped deadline is not made up: the process's
 # own clock (the controller's CPG time, the simulation time) falls that far

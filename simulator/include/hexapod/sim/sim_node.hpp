@@ -143,7 +143,7 @@ class SimulatorNode {
   TargetHistory history_;
   NodeCounters counters_;
   Mode mode_ = Mode::Lockstep;
-  bool pending_ = false;  // lock-step: a target for the current time arrived
+  bool pending_ = false;  // a target waits for the next control-period boundary (lock-step: the one for the current time)
   bool lost_tick_ = false;  // lock-step: the current time's target was dropped (fault injection)
   FaultInjection faults_;
   WatchdogState reported_watchdog_ = WatchdogState::Waiting;
