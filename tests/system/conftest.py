@@ -150,6 +150,7 @@ def report(*_):
           flush=True)
     sys.exit(0)
 signal.signal(signal.SIGTERM, report)
+print("ready", flush=True)
 last = time.monotonic()
 while True:
     time.sleep(tick)
@@ -173,6 +174,10 @@ def start_stall_observers():
         prefix = ["taskset", "-c", str(cpu), "chrt", "-f", str(constants.STALL_OBSERVER_FIFO_PRIORITY)]
         proc = subprocess.Popen(prefix + [sys.executable, "-c", STALL_OBSERVER], stdout=subprocess.PIPE, text=True)
         observers.append((cpu, proc))
+    # Each observes from its "ready" on: an interpreter's start-up (0.13 s on a loaded 2-core VM)
+    # is not part of the time it watched, and a SIGTERM before its handler would leave no report.
+    for _, proc in observers:
+        proc.stdout.readline()
     return observers
 
 
