@@ -141,14 +141,14 @@ SimWorld::SimWorld(const SimModel& model, WorldOptions options)
     dJointAttach(hip, thigh_[leg], body_);
     dJointSetHingeAnchor(hip, hx, hy, hz);
     dJointSetHingeAxis(hip, 0, -1, 0);
-    dJointSetHingeParam(hip, dParamLoStop, r.hip_min_rad);
-    dJointSetHingeParam(hip, dParamHiStop, r.hip_max_rad);
+    dJointSetHingeParam(hip, dParamLoStop, model.q_min[hipIndex(leg)]);
+    dJointSetHingeParam(hip, dParamHiStop, model.q_max[hipIndex(leg)]);
     dJointID knee = dJointCreateHinge(world_, nullptr);
     dJointAttach(knee, shank_[leg], thigh_[leg]);
     dJointSetHingeAnchor(knee, hx, hy, hz - r.thigh.length_m);
     dJointSetHingeAxis(knee, 0, -1, 0);
-    dJointSetHingeParam(knee, dParamLoStop, r.knee_min_rad);
-    dJointSetHingeParam(knee, dParamHiStop, r.knee_max_rad);
+    dJointSetHingeParam(knee, dParamLoStop, model.q_min[kneeIndex(leg)]);
+    dJointSetHingeParam(knee, dParamHiStop, model.q_max[kneeIndex(leg)]);
     hinge_[hipIndex(leg)] = hip;
     hinge_[kneeIndex(leg)] = knee;
   }
@@ -293,12 +293,12 @@ void SimWorld::addSoftContacts(double ky, double by, double h) {
 }
 
 bool SimWorld::jointOnStop(int joint) const {
-  // ODE's limit row is active at the stop or past it. The stop is one-sided:
-  // a joint it holds moves off it as soon as it turns back, and the next
-  // step's mobility frees it again.
-  const dJointID hinge = hinge_[joint];
-  const double q = dJointGetHingeAngle(hinge);
-  return q <= dJointGetHingeParam(hinge, dParamLoStop) || q >= dJointGetHingeParam(hinge, dParamHiStop);
+  // ODE's limit row is active at the stop or past it; the stops are the
+  // model's limits (the constructor sets them). The stop is one-sided: a
+  // joint it holds moves off it as soon as it turns back, and the next step's
+  // mobility frees it again.
+  const double q = dJointGetHingeAngle(hinge_[joint]);
+  return q <= model_.q_min[joint] || q >= model_.q_max[joint];
 }
 
 void SimWorld::footMobility(const std::array<double, kNumJoints>& tau, GroundProblem& problem) const {
