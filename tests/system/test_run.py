@@ -77,7 +77,6 @@ def test_lockstep_tripod_walks_forward_with_a_complete_log():
     assert ratio > 0.5, f"forward speed {m['forward_speed_m_s']:.3f} m/s, design {m['design_speed_m_s']:.3f} m/s"
 
 
-
 @pytest.mark.parametrize("gait", ["tripod", "ripple"])
 def test_a_learned_library_walks_in_real_time_at_the_cost_of_transport_the_learning_found(gait):
     """Issue 16: `run --gait-library FILE` in real time completes with nothing lost, and its log's
@@ -99,13 +98,13 @@ def test_a_learned_library_walks_in_real_time_at_the_cost_of_transport_the_learn
     _, settled, verdict = metrics.judge_gait(load_log(out), config, gait, 10.0)  # its last 20 s
     assert verdict is not None and verdict["pass"], verdict
 
-    from hexapod_tools import paths, rollout
-    reference = paths.rollout_module().rollout(config=str(paths.default_config()), gait=gait, duration_s=20.0,
-                                               gait_library=str(library))
-    _, learned, _ = metrics.judge_gait(rollout.log_data(reference), config, gait, 4.0)
+    from hexapod_tools import rollout
+    reference, _, _ = rollout.run(gait=gait, duration_s=20.0, gait_library=library)
+    _, learned, _ = metrics.judge_gait(reference, config, gait, 4.0)
     ratio = settled["cost_of_transport"] / learned["cost_of_transport"]
     assert abs(ratio - 1) <= 0.05, (f"real time {settled['cost_of_transport']:.4f} against the learning's "
                                     f"{learned['cost_of_transport']:.4f}")
+
 
 # Missed cycles (deadlines a process skipped after waking late) may be at most
 # 1 % of each process's cycles. A skipped deadline is not made up: the process's
