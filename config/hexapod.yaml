@@ -91,6 +91,7 @@ gait:                        # section 4.2, Table 4.1
     touchdown_ramp_cycle_fraction: 0.11 # descent from B to the surface (0.10-0.12 a plateau of the envelope, docs/tuning.md)
     landing_speed_m_per_s: 0.1          # through the surface at touchdown (at period_s)
     full_lift_swing_fraction: 0.25      # a shorter swing lifts B (1 - beta) / this (wave: 2/3 B)
+    ramp_floor_period_s: 1.0            # a faster gait keeps the ramps' durations and lift speeds of this period (docs/motion.md)
     early_stance_dip_m: {tripod: 0.0, ripple: 0.0, wave: 0.0018}   # wave's hind feet stay down (works at 0.5-2.0 mm, docs/tuning.md)
     early_stance_dip_cycle_fraction: 0.2
     backward:                           # walking backwards, the mirrored path (docs/steering.md "Walking backwards")

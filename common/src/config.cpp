@@ -413,6 +413,7 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
       shape.touchdown_ramp_cycle_fraction = f.number("touchdown_ramp_cycle_fraction", 0.0, 1.0, true);
       shape.landing_speed_m_per_s = f.number("landing_speed_m_per_s", 0.0, 10.0, true);
       shape.full_lift_swing_fraction = f.number("full_lift_swing_fraction", 0.0, 1.0, true);
+      shape.ramp_floor_period_s = f.number("ramp_floor_period_s", 0.0, 100.0);
       {
         Section dip = f.child("early_stance_dip_m");
         shape.early_stance_dip_m[0] = dip.number("tripod", 0.0, 0.1);

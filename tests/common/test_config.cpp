@@ -155,6 +155,7 @@ TEST(Config, FootPathFieldsAreReadWithTheirShippedValues) {
   EXPECT_EQ(f.touchdown_ramp_cycle_fraction, 0.11);
   EXPECT_EQ(f.landing_speed_m_per_s, 0.1);
   EXPECT_EQ(f.full_lift_swing_fraction, 0.25);
+  EXPECT_EQ(f.ramp_floor_period_s, 1.0);
   EXPECT_EQ(f.early_stance_dip_m[0], 0.0);
   EXPECT_EQ(f.early_stance_dip_m[1], 0.0);
   EXPECT_EQ(f.early_stance_dip_m[2], 0.0018);
@@ -169,6 +170,8 @@ TEST(Config, BadFootPathFieldsAreRefusedNamingTheField) {
   EXPECT_NE(msg.find("gait.foot_path.landing_speed_m_per_s"), std::string::npos) << msg;
   msg = refusal(withLine("    full_lift_swing_fraction: [0-9.]+", "    full_lift_swing_fraction: 0"));
   EXPECT_NE(msg.find("gait.foot_path.full_lift_swing_fraction"), std::string::npos) << msg;
+  msg = refusal(withLine("    ramp_floor_period_s: [0-9.]+", "    ramp_floor_period_s: -1"));
+  EXPECT_NE(msg.find("gait.foot_path.ramp_floor_period_s"), std::string::npos) << msg;
   msg = refusal(withLine("wave: 0\\.0018\\}", "wave: -0.001}"));
   EXPECT_NE(msg.find("gait.foot_path.early_stance_dip_m.wave"), std::string::npos) << msg;
   msg = refusal(withLine(", wave: 0\\.0018\\}", "}"));

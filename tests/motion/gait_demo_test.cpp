@@ -244,6 +244,42 @@ TEST(GaitDemo, FootPathParametersFollowTheConfigByTheStatedFormulas) {
   EXPECT_EQ(wave.swing_height_b_m, 0.05 * std::min(1.0, (1.0 - config.gait.duty_factor[2]) / 0.25));
 }
 
+// Below gait.foot_path.ramp_floor_period_s the lift and touchdown ramps last
+// as many seconds as at the floor period; at and above it they are their
+// cycle fractions. The swing's height and the landing speed do not move.
+TEST(GaitDemo, BelowTheRampFloorPeriodTheRampsKeepTheirDurationsInSeconds) {
+  const FootPathShapeParams& shape = defaultConfig().gait.foot_path;
+  const double floor_s = shape.ramp_floor_period_s;
+  ASSERT_GT(floor_s, 0.0);
+  auto seconds = [](double rad, double period_s) { return rad / kTwoPi * period_s; };
+  for (const double period_s : {0.3, 0.7, 0.95}) {
+    Config fast = defaultConfig();
+    fast.gait.period_s = period_s;
+    ASSERT_LT(period_s, floor_s);
+    for (Gait gait : kWalkingGaits) {
+      const FootPathParams p = FootPathParams::fromConfig(fast, gait);
+      EXPECT_NEAR(seconds(p.touchdown_ramp_rad, period_s), shape.touchdown_ramp_cycle_fraction * floor_s, 1e-15);
+      EXPECT_NEAR(seconds(p.lift_ramp_rad, period_s), shape.lift_ramp_cycle_fraction * floor_s, 1e-15);
+      const FootPathParams back = FootPathParams::fromConfig(fast, gait, WalkDirection::Backward);
+      EXPECT_NEAR(seconds(back.lift_ramp_rad, period_s), shape.backward.lift_ramp_cycle_fraction * floor_s, 1e-15);
+      EXPECT_EQ(p.swing_height_b_m, FootPathParams::fromConfig(defaultConfig(), gait).swing_height_b_m);
+    }
+  }
+  for (const double period_s : {floor_s, 1.5, 5.0}) {
+    Config slow = defaultConfig();
+    slow.gait.period_s = period_s;
+    const FootPathParams p = FootPathParams::fromConfig(slow, Gait::Tripod);
+    EXPECT_EQ(p.touchdown_ramp_rad, kTwoPi * shape.touchdown_ramp_cycle_fraction);
+    EXPECT_EQ(p.lift_ramp_rad, kTwoPi * shape.lift_ramp_cycle_fraction);
+  }
+  // 0 turns the floor off: the fractions at every period.
+  Config off = defaultConfig();
+  off.gait.period_s = 0.7;
+  off.gait.foot_path.ramp_floor_period_s = 0.0;
+  EXPECT_EQ(FootPathParams::fromConfig(off, Gait::Tripod).touchdown_ramp_rad,
+            kTwoPi * shape.touchdown_ramp_cycle_fraction);
+}
+
 // The ground and the mass move the lift timing: half the Ky, twice the sinkage.
 TEST(GaitDemo, TheSurfaceOffsetFollowsTheGroundStiffnessAndTheMass) {
   const double shipped = FootPathParams::fromConfig(defaultConfig(), Gait::Tripod).surface_offset_m;

@@ -220,7 +220,7 @@ TEST(GaitLibrary, AVersionOneLibraryIsRefusedSayingToRetrain) {
   const std::string path = tempPath("version_one_edited");
   writeAll(path, old);
   const std::string error = loadError(path, defaultConfig());
-  EXPECT_NE(error.find(path + ": line 1: format version 1 is not supported (this build reads 2 to 3)"),
+  EXPECT_NE(error.find(path + ": line 1: format version 1 is not supported (this build reads 2 to 4)"),
             std::string::npos)
       << error;
   EXPECT_NE(error.find("older hexapod-train"), std::string::npos) << error;
@@ -230,23 +230,26 @@ TEST(GaitLibrary, AVersionOneLibraryIsRefusedSayingToRetrain) {
 
 // A version 2 file (before the backward DMPs) records every input and
 // refinement that shaped it: it loads, its forward DMPs are the file's, and its
-// backward DMPs are trained from those inputs, the same bits a version 3 file
-// of the same training holds. (config/learned/ holds version 2 libraries.)
+// backward DMPs are trained from those inputs, the same bits a version 4 file
+// of the same training holds.
 TEST(GaitLibrary, AVersionTwoLibraryLoadsWithItsBackwardDmpsTrainedFromItsInputs) {
   GaitRefinements refinements;
   refinements[static_cast<std::size_t>(Gait::Tripod)].fields = {{"gait.swing_height_b_m", 0.04}};
   const GaitLibrary refined = GaitLibrary::train(defaultConfig(), refinements);
-  const std::string v3 = savedText(refined, "version_two_source");
-  ASSERT_EQ(v3.rfind("hexapod-gait-library 3\n", 0), 0u);
+  const std::string v4 = savedText(refined, "version_two_source");
+  ASSERT_EQ(v4.rfind("hexapod-gait-library 4\n", 0), 0u);
   // The version 2 form: the same file without the backward joints.
-  std::istringstream in(v3);
+  std::istringstream in(v4);
   std::string line, v2;
   bool skipping = false;
   while (std::getline(in, line)) {
     if (line.rfind("joint ", 0) == 0) skipping = line.find("_backward") != std::string::npos;
     if (line.rfind("gait ", 0) == 0 || line == "end") skipping = false;
-    // Nor the backward walk's recorded inputs, which version 2 did not have.
-    if (!skipping && line.rfind("gait.foot_path.backward.", 0) != 0) v2 += line + "\n";
+    // Nor the backward walk's recorded inputs and the ramp floor, which version 2 did not have.
+    if (!skipping && line.rfind("gait.foot_path.backward.", 0) != 0 &&
+        line.rfind("gait.foot_path.ramp_floor_period_s ", 0) != 0) {
+      v2 += line + "\n";
+    }
   }
   v2.replace(0, v2.find('\n'), "hexapod-gait-library 2");
   ASSERT_EQ(v2.find("_backward"), std::string::npos);
@@ -254,12 +257,38 @@ TEST(GaitLibrary, AVersionTwoLibraryLoadsWithItsBackwardDmpsTrainedFromItsInputs
   writeAll(path, v2);
   const GaitLibrary loaded = GaitLibrary::load(path, defaultConfig());
   std::remove(path.c_str());
-  EXPECT_EQ(savedText(loaded, "version_two_resaved"), v3);
+  EXPECT_EQ(savedText(loaded, "version_two_resaved"), v4);
   // The refinement shaped the backward training too (else the check above proves little).
   std::ostringstream unrefined, trained_at_load;
   defaultLibrary().dmps(Gait::Tripod).joint(kKnee, WalkDirection::Backward).forcingTerm().write(unrefined);
   loaded.dmps(Gait::Tripod).joint(kKnee, WalkDirection::Backward).forcingTerm().write(trained_at_load);
   EXPECT_NE(unrefined.str(), trained_at_load.str());
+}
+
+// A version 3 file was trained before the ramp floor (gait.foot_path.
+// ramp_floor_period_s): it loads while the config's floor leaves the ramps
+// their cycle fractions (at or below the period), and is refused, naming the
+// field, when the floor would have stretched them.
+TEST(GaitLibrary, AVersionThreeLibraryLoadsOnlyWhereTheRampFloorLeavesItsRampsAsTrained) {
+  const std::string v4 = savedText(defaultLibrary(), "version_three_source");
+  std::istringstream in(v4);
+  std::string line, v3;
+  while (std::getline(in, line)) {
+    if (line.rfind("gait.foot_path.ramp_floor_period_s ", 0) != 0) v3 += line + "\n";
+  }
+  ASSERT_NE(v3.size(), v4.size());
+  v3.replace(0, v3.find('\n'), "hexapod-gait-library 3");
+  const std::string path = tempPath("version_three");
+  writeAll(path, v3);
+  Config config = defaultConfig();
+  ASSERT_LE(config.gait.foot_path.ramp_floor_period_s, config.gait.period_s);
+  EXPECT_EQ(savedText(GaitLibrary::load(path, config), "version_three_resaved"), v4);
+  config.gait.foot_path.ramp_floor_period_s = 1.5 * config.gait.period_s;
+  const std::string error = loadError(path, config);
+  std::remove(path.c_str());
+  EXPECT_NE(error.find("gait.foot_path.ramp_floor_period_s: library format 3, trained without it"),
+            std::string::npos)
+      << error;
 }
 
 // A library whose every recorded input matches walks as the one trained at

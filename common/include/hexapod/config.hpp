@@ -188,6 +188,9 @@ struct FootPathShapeParams {
   double touchdown_ramp_cycle_fraction = 0;  // the descent from B to the surface
   double landing_speed_m_per_s = 0;          // through the surface at touchdown, at period_s
   double full_lift_swing_fraction = 0;       // a shorter swing lifts B x (1 - beta) / this
+  // Below this period the lift and touchdown ramps last as long in seconds as
+  // at it, instead of their cycle fractions (0: always the fractions).
+  double ramp_floor_period_s = 0;
   std::array<double, kNumWalkingGaits> early_stance_dip_m{};  // tripod, ripple, wave; 0: none
   double early_stance_dip_cycle_fraction = 0;                 // the dip's length
   // Walking backwards (the mirrored path, docs/steering.md): its own values of

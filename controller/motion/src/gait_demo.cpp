@@ -66,11 +66,23 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
   const int g = static_cast<int>(gait);
   FootPathParams p;
   p.stride_a_m = config.gait.stride_a_m;
+  // Below ramp_floor_period_s the ramps keep the durations they have at that
+  // period (they are cycle fractions, stretched here in phase). The joint
+  // servos lag a fixed time, not a fixed phase (~9 ms at the shipped PD): at
+  // 0.7 s the fractions' faster descent met the ground harder, the impact
+  // threw the body up and the tripod's fore feet touched down twice a cycle
+  // (docs/motion.md "Faster gaits"). A longer period keeps the fractions: a
+  // ramp held to its seconds there would be sharper in phase than the DMP
+  // reproduces, and the tripod bounced at 1.5 and 2 s.
+  const double stretch =
+      shape.ramp_floor_period_s > config.gait.period_s ? shape.ramp_floor_period_s / config.gait.period_s : 1.0;
   // A swing shorter than full_lift_swing_fraction of the cycle lifts
   // proportionally less, so the short swing's vertical speeds and
   // accelerations are no larger than the longer swings' (wave: 1/6 of the
   // cycle against 0.25, B x 2/3; at the full B its hind feet were thrown in
-  // late and left early, docs/tuning.md).
+  // late and left early, docs/tuning.md). It stays a fraction of the cycle:
+  // held in seconds below ramp_floor_period_s as well, it cost the ripple its
+  // lag bound at 0.85 s.
   p.swing_height_b_m =
       config.gait.swing_height_b_m * std::min(1.0, (1.0 - config.gait.duty_factor[g]) / shape.full_lift_swing_fraction);
   p.stance_depth_b2_m = config.gait.stance_depth_b2_m;
@@ -89,8 +101,9 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
       backward ? shape.backward.surface_offset_fraction : shape.surface_offset_fraction;
   p.surface_offset_m = offset_fraction * mass_kg * config.simulator.gravity_m_per_s2 /
                        (6.0 * p.duty_factor * config.ground.ky_n_per_m);
-  p.lift_ramp_rad = kTwoPi * (backward ? shape.backward.lift_ramp_cycle_fraction : shape.lift_ramp_cycle_fraction);
-  p.touchdown_ramp_rad = kTwoPi * shape.touchdown_ramp_cycle_fraction;
+  p.lift_ramp_rad =
+      kTwoPi * stretch * (backward ? shape.backward.lift_ramp_cycle_fraction : shape.lift_ramp_cycle_fraction);
+  p.touchdown_ramp_rad = kTwoPi * stretch * shape.touchdown_ramp_cycle_fraction;
   p.lift_shape = shape.lift_shape_b;
   // m/s at the trained period to m per rad of phase: the phase runs at
   // 2 pi / period_s rad/s (tau phidot = 1, Eq 3.5, tau = period / 2 pi).

@@ -250,7 +250,8 @@ RecordedInput word(std::string field, std::string v) {
 // tests/python/test_gait_library_inputs.py changes every config field in turn
 // and fails if one that changes the trained library is not recorded here.
 // `version`: the inputs a file of that version records (2 lacks the backward
-// walk's gait.foot_path.backward fields, which only the backward DMPs read).
+// walk's gait.foot_path.backward fields, which only the backward DMPs read; 2
+// and 3 lack gait.foot_path.ramp_floor_period_s, which load() checks itself).
 std::vector<RecordedInput> trainingInputs(const Config& c, int version = GaitLibrary::kFormatVersion) {
   const char* gaits[] = {"tripod", "ripple", "wave"};
   std::vector<RecordedInput> in = {
@@ -283,6 +284,7 @@ std::vector<RecordedInput> trainingInputs(const Config& c, int version = GaitLib
   in.push_back(number("gait.foot_path.touchdown_ramp_cycle_fraction", f.touchdown_ramp_cycle_fraction));
   in.push_back(number("gait.foot_path.landing_speed_m_per_s", f.landing_speed_m_per_s));
   in.push_back(number("gait.foot_path.full_lift_swing_fraction", f.full_lift_swing_fraction));
+  if (version >= 4) in.push_back(number("gait.foot_path.ramp_floor_period_s", f.ramp_floor_period_s));
   for (int g = 0; g < kNumWalkingGaits; ++g) {
     in.push_back(number(std::string("gait.foot_path.early_stance_dip_m.") + gaits[g], f.early_stance_dip_m[g]));
   }
@@ -424,6 +426,15 @@ GaitLibrary GaitLibrary::load(const std::string& path, const Config& config) {
   auto mismatch = [&](const std::string& field, const std::string& in_file, const std::string& in_config) {
     reader.fail(field + ": library " + in_file + ", config " + in_config + "; " + retrainWith(config));
   };
+  // Trained before the ramp floor, an older file holds the ramps of their
+  // cycle fractions, which a floor above the period would have stretched.
+  if (version < 4 && config.gait.foot_path.ramp_floor_period_s > config.gait.period_s) {
+    std::ostringstream floor;
+    floor << config.gait.foot_path.ramp_floor_period_s << " (above gait.period_s " << config.gait.period_s
+          << ": its ramps are stretched)";
+    mismatch("gait.foot_path.ramp_floor_period_s", "format " + std::to_string(version) + ", trained without it",
+             floor.str());
+  }
 
   // The recorded inputs, in the order written, up to the first gait.
   const std::vector<RecordedInput> expected = trainingInputs(config, version);

@@ -104,14 +104,17 @@ inline constexpr GaitSelection kEveryWalkingGait{true, true, true};
 
 class GaitLibrary {
  public:
-  // 3: each gait holds its backward DMPs too (joint hip_backward and
-  // knee_backward after hip and knee), and the gait.foot_path.backward fields
-  // are recorded. 2: the file records every config value the training read
-  // (by config path) and load() checks them all; 1 recorded only some.
-  // load() reads 3, and 2 by training the backward DMPs from the recorded
+  // 4: gait.foot_path.ramp_floor_period_s is recorded. 3: each gait holds
+  // its backward DMPs too (joint hip_backward and knee_backward after hip and
+  // knee), and the gait.foot_path.backward fields are recorded. 2: the file
+  // records every config value the training read (by config path) and load()
+  // checks them all; 1 recorded only some.
+  // load() reads 4; 3 and 2, trained before the ramp floor, only against a
+  // config whose floor leaves the ramps as they were (at or below
+  // gait.period_s), and 2 by training the backward DMPs from the recorded
   // inputs and refinements (in full in a version 2 file) and the config's
   // gait.foot_path.backward: the ones a retrain would give. It refuses 1.
-  static constexpr int kFormatVersion = 3;
+  static constexpr int kFormatVersion = 4;
   static constexpr int kOldestReadableVersion = 2;
 
   // Trains all three walking gaits (ELANFIS forcing terms) from the config,
