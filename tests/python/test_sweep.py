@@ -42,10 +42,14 @@ def test_single_mode_is_the_base_config_then_each_value_alone_at_its_ends_and_mi
         for c in mine:
             value = c.values[f.key]
             # Only this factor's fields (and what goes with it) change.
-            assert set(c.edits) == set(f.fields) | {p for p, _ in f.extra}, c.edits
+            assert set(c.edits) == set(f.fields) | {p for p, _ in f.extra} | {kd for kd, _ in f.damping}, c.edits
             for path in f.fields:
                 expected = sweep.get_path(base, path) * value if f.scale else value
                 assert c.edits[path] == pytest.approx(expected, rel=1e-6), (path, c.edits[path])
+            # kd follows kp so that the damping ratio kd / sqrt(kp) stays the base config's.
+            for kd, kp in f.damping:
+                ratio = c.edits[kd] / c.edits[kp] ** 0.5
+                assert ratio == pytest.approx(sweep.get_path(base, kd) / sweep.get_path(base, kp) ** 0.5, rel=1e-5)
 
 
 def test_the_envelope_is_issue_14s():
@@ -58,6 +62,9 @@ def test_the_envelope_is_issue_14s():
     assert set(sweep.FACTOR_BY_KEY["damp"].fields) == {"ground.by_n_s_per_m", "ground.bx_n_s_per_m"}
     assert set(sweep.FACTOR_BY_KEY["kp"].fields) == {"joint_control.hip_kp_n_m_per_rad",
                                                       "joint_control.knee_kp_n_m_per_rad"}
+    assert dict(sweep.FACTOR_BY_KEY["kp"].damping) == {
+        "joint_control.hip_kd_n_m_s_per_rad": "joint_control.hip_kp_n_m_per_rad",
+        "joint_control.knee_kd_n_m_s_per_rad": "joint_control.knee_kp_n_m_per_rad"}
 
 
 def test_random_cases_are_seeded_inside_the_envelope_and_take_every_value_at_once():

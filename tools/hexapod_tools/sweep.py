@@ -47,7 +47,9 @@ HOST_BASE_PORT = 7870      # on the host (no namespace can be made here): the sa
 class Factor:
     """One value of the envelope. `fields` are the config paths it sets: to the value itself, or,
     with scale=True, to the base config's value times it (each field its own base). `extra` are
-    edits that go with it. `mid` overrides the middle value of --mode single; `choices`, when
+    edits that go with it. `damping` pairs (kd path, kp path): each kd is set to its base value
+    times sqrt(kp / base kp), so the joint's damping ratio kd / (2 sqrt(kp I)) stays the base
+    config's as the factor changes kp. `mid` overrides the middle value of --mode single; `choices`, when
     given, are the only values random sampling may take."""
     key: str
     what: str
@@ -60,6 +62,7 @@ class Factor:
     mid: float = None
     choices: tuple = ()
     extra: tuple = ()           # ((path, value), ...)
+    damping: tuple = ()         # ((kd path, kp path), ...)
 
     def middle(self):
         if self.mid is not None:
@@ -94,7 +97,9 @@ FACTORS = (
     Factor("damp", "ground dampers", ("ground.by_n_s_per_m", "ground.bx_n_s_per_m"), 0.5, 2.0, scale=True),
     Factor("mu", "Coulomb mu", ("ground.mu",), 0.5, 1.0, extra=(("ground.clamp_normal", True),)),
     Factor("kp", "PD kp", ("joint_control.hip_kp_n_m_per_rad", "joint_control.knee_kp_n_m_per_rad"),
-           100.0, 300.0, unit="N m/rad"),
+           100.0, 300.0, unit="N m/rad",
+           damping=(("joint_control.hip_kd_n_m_s_per_rad", "joint_control.hip_kp_n_m_per_rad"),
+                    ("joint_control.knee_kd_n_m_s_per_rad", "joint_control.knee_kp_n_m_per_rad"))),
     Factor("period", "gait period", ("gait.period_s",), 0.7, 2.0, unit="s"),
     Factor("stride", "stride A", ("gait.stride_a_m",), 0.03, 0.06, unit="m"),
     Factor("swing", "swing height B", ("gait.swing_height_b_m",), 0.03, 0.06, unit="m"),
@@ -128,6 +133,8 @@ def factor_edits(base: dict, values: dict) -> dict:
             edits[path] = int(v) if f.integer else float(v)
         for path, v in f.extra:
             edits[path] = v
+        for kd_path, kp_path in f.damping:
+            edits[kd_path] = float(f"{get_path(base, kd_path) * math.sqrt(edits[kp_path] / get_path(base, kp_path)):.6g}")
     return edits
 
 
@@ -631,6 +638,10 @@ def write_document(args, cases, results, meta, interrupted) -> list:
         f"t >= {args.settle:g} s (height and attitude over the whole run) by `metrics.judge_walk` "
         f"(docs/tools.md); a run that errors, times out ({args.run_timeout:g} s of wall time) or falls is a fail",
     ]
+    for f in FACTORS:
+        if f.damping:
+            lines.append(f"- {f.what} sets " + " and ".join(f"`{kd}`" for kd, _ in f.damping)
+                         + " too, to the base config's x sqrt(kp / its kp): the base config's damping ratio")
     if args.config_field:
         lines.append(f"- every run also sets: {', '.join(f'`{f}`' for f in args.config_field)}")
     for gait, fields in sorted(getattr(args, "refinements", {}).items()):
@@ -866,7 +877,8 @@ The envelope (issue 14), with the config fields each value sets:
   ground Kx x0.5-x2              ground.kx_n_per_m
   ground dampers x0.5-x2         ground.by_n_s_per_m and ground.bx_n_s_per_m together
   Coulomb mu 0.5-1.0             ground.mu, with ground.clamp_normal: true
-  PD kp 100-300 N m/rad          joint_control.hip_kp_n_m_per_rad and knee_kp (kd stays the config's)
+  PD kp 100-300 N m/rad          joint_control.hip_kp_n_m_per_rad and knee_kp; hip and knee kd x sqrt(kp / the
+                                 config's kp), the config's damping ratio
   gait period 0.7-2.0 s          gait.period_s
   stride A 0.03-0.06 m           gait.stride_a_m
   swing height B 0.03-0.06 m     gait.swing_height_b_m
