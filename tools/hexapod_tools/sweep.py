@@ -49,8 +49,8 @@ class Factor:
     with scale=True, to the base config's value times it (each field its own base). `extra` are
     edits that go with it. `damping` pairs (kd path, kp path): each kd is set to its base value
     times sqrt(kp / base kp), so the joint's damping ratio kd / (2 sqrt(kp I)) stays the base
-    config's as the factor changes kp. `mid` overrides the middle value of --mode single; `choices`, when
-    given, are the only values random sampling may take."""
+    config's as the factor changes kp. `mid` overrides the middle value of --mode single;
+    `choices`, when given, are the only values random sampling may take."""
     key: str
     what: str
     fields: tuple
@@ -134,7 +134,8 @@ def factor_edits(base: dict, values: dict) -> dict:
         for path, v in f.extra:
             edits[path] = v
         for kd_path, kp_path in f.damping:
-            edits[kd_path] = float(f"{get_path(base, kd_path) * math.sqrt(edits[kp_path] / get_path(base, kp_path)):.6g}")
+            kd = get_path(base, kd_path) * math.sqrt(edits[kp_path] / get_path(base, kp_path))
+            edits[kd_path] = float(f"{kd:.6g}")
     return edits
 
 
