@@ -13,7 +13,7 @@ import pytest
 from system_support import OUT, ROOT, config_with, load_log, namespace_or_skip, run, run_command, run_summary
 
 import hexapod  # the build's generated LCM types (system_support puts them on the path)
-from hexapod_tools import bench, constants, logread, metrics, netns
+from hexapod_tools import bench, constants, logread, metrics, netns, rollout
 
 # Start-up (the controller's amplitude ramp-in, 1 s, and the first steps) is left
 # out of the speed and height checks, as in test_walking.py.
@@ -98,7 +98,6 @@ def test_a_learned_library_walks_in_real_time_at_the_cost_of_transport_the_learn
     _, settled, verdict = metrics.judge_gait(load_log(out), config, gait, 10.0)  # its last 20 s
     assert verdict is not None and verdict["pass"], verdict
 
-    from hexapod_tools import rollout
     reference, _, _ = rollout.run(gait=gait, duration_s=20.0, gait_library=library)
     _, learned, _ = metrics.judge_gait(reference, config, gait, 4.0)
     ratio = settled["cost_of_transport"] / learned["cost_of_transport"]
