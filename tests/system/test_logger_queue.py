@@ -84,6 +84,9 @@ def starved_run(out: Path, queue=None):
                 os.environ["HEXAPOD_LOGGER_QUEUE"] = env_before
 
 
+FALLBACK_NOTICE = "LCM's receive queue of 30 messages"
+
+
 def losses(out: Path) -> list:
     return run_summary(out)["losses"]
 
@@ -93,6 +96,24 @@ def test_a_starved_logger_with_the_deep_queue_loses_nothing():
     result = starved_run(out)
     assert result.returncode == 0, result.stdout + result.stderr
     assert not losses(out), losses(out)
+    assert FALLBACK_NOTICE not in result.stdout
+
+
+def test_run_says_when_the_logger_keeps_lcms_queue_of_30():
+    """A build without the queue library (or HEXAPOD_LOGGER_QUEUE=0) still runs,
+    but says so: a wrapper build that lacked lib/ once lost 13 messages a
+    channel in CI with nothing in the output to say why."""
+    out = OUT / "logger_queue_notice"
+    env_before = os.environ.get("HEXAPOD_LOGGER_QUEUE")
+    os.environ["HEXAPOD_LOGGER_QUEUE"] = "0"
+    try:
+        result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 1, "--quiet")
+    finally:
+        if env_before is None:
+            os.environ.pop("HEXAPOD_LOGGER_QUEUE")
+        else:
+            os.environ["HEXAPOD_LOGGER_QUEUE"] = env_before
+    assert FALLBACK_NOTICE in result.stdout, result.stdout
 
 
 # Whether a pause overflows LCM's queue of 30 depends on how the logger's two threads are

@@ -175,8 +175,11 @@ def _build_dir_with_random_phases(tmp, seed):
         link = tmp / "bin" / name
         if not link.exists():
             link.symlink_to(real / "bin" / name)
-    if not (tmp / "lcmtypes").exists():
-        (tmp / "lcmtypes").symlink_to(real / "lcmtypes")
+    # lib/ holds the logger's deep receive queue (tools/logger_queue): without it
+    # the logger keeps LCM's queue of 30 and a busy machine drops messages.
+    for name in ("lcmtypes", "lib"):
+        if not (tmp / name).exists():
+            (tmp / name).symlink_to(real / name)
     wrapper = tmp / "bin" / "hexapod-controller"
     wrapper.write_text(f'#!/bin/sh\nexec "{real / "bin" / "hexapod-controller"}" "$@" --random-phases {seed}\n')
     wrapper.chmod(wrapper.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)

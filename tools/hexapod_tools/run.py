@@ -560,7 +560,11 @@ class Run:
         prefix = LOCKSTEP_LOGGER_PREFIX if self.args.mode == "lockstep" else LOGGER_PREFIX
         if self.cpus:
             prefix = [*pin_prefix(self.cpus[1]), *prefix]
-        prefix = [*prefix, *logger_queue_prefix()]
+        queue = logger_queue_prefix()
+        if not queue:
+            say("logger: LCM's receive queue of 30 messages (no deep queue: "
+                f"{paths.build_dir() / 'lib' / 'liblcm_logger_queue.so'} is missing or HEXAPOD_LOGGER_QUEUE=0)")
+        prefix = [*prefix, *queue]
         logger = Process("logger", [*prefix, "lcm-logger", "--lcm-url", url, "-f", self.log_path], self.out)
         self.processes["logger"] = logger
         deadline = time.monotonic() + 15.0
