@@ -67,9 +67,11 @@ controller:
   state_timeout_s: 10.0      # lock-step, started by hand: stop when states stop for this long
   gait_command_min_interval_s: 0.1
   feedback:                  # sensory feedback into the CPG (docs/motion.md "Sensory feedback")
-    law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown)
+    law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown) | surface (swings land on the measured ground)
     tegotae_sigma_rad_per_s: 0.75  # tegotae: sigma at the mean stance load m g / (6 beta); 3.0 chatters more (docs/motion.md)
     phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
+    surface_gain: 0.5        # surface: fraction of each touchdown's measured ground height taken into the leg's estimate
+    surface_release_stance_fraction: 0.15  # surface: the offset eases off over this much of the stance after touchdown (docs/motion.md)
   steering:                  # skid-steering by the left and right strides (docs/steering.md), when a turn rate or heading is commanded
     heading_gain_per_rad: 4.0   # stride differential per radian of heading error from the reference
     max_differential: 0.8       # d's bound: the right legs walk stride scale s + d, the left s - d (the outer one at most max(1, |s|))

@@ -366,12 +366,15 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
     c.controller.gait_command_min_interval_s = s.number("gait_command_min_interval_s", 0.0, 60.0);
     {
       Section f = s.child("feedback");
-      const std::string law = f.choice("law", {"open_loop", "tegotae", "phase_reset"});
+      const std::string law = f.choice("law", {"open_loop", "tegotae", "phase_reset", "surface"});
       c.controller.feedback.law = law == "tegotae"       ? FeedbackLaw::Tegotae
                                   : law == "phase_reset" ? FeedbackLaw::PhaseReset
+                                  : law == "surface"     ? FeedbackLaw::Surface
                                                          : FeedbackLaw::OpenLoop;
       c.controller.feedback.tegotae_sigma_rad_per_s = f.number("tegotae_sigma_rad_per_s", 0.0, 100.0);
       c.controller.feedback.phase_reset_gain = f.number("phase_reset_gain", 0.0, 1.0);
+      c.controller.feedback.surface_gain = f.number("surface_gain", 0.0, 1.0);
+      c.controller.feedback.surface_release_stance_fraction = f.number("surface_release_stance_fraction", 0.01, 0.5);
       f.done();
     }
     {

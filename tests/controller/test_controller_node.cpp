@@ -304,8 +304,39 @@ TEST_F(ControllerNodeTest, TheStatesContactAndLoadReachTheFeedbackDeterministica
   }
 }
 
+// The surface law reads the state's joint angles (its touchdown heights):
+// they reach it through the node, and twice the same states give the same targets.
+TEST_F(ControllerNodeTest, TheStatesJointAnglesReachTheSurfaceLawDeterministically) {
+  auto states = touchdownStates(600, dt());
+  for (auto& b : states) {  // every foot 0.27 m below its hip when it lands, the plan is 0.236 m
+    robot_state_t s{};
+    s.decode(b.data(), 0, static_cast<int>(b.size()));
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      s.q[hipIndex(leg)] = 0.0;
+      s.q[kneeIndex(leg)] = -0.6;
+    }
+    b = bytesOf(s);
+  }
+  auto targetsWith = [&](FeedbackLaw law) {
+    config.controller.feedback.law = law;
+    auto node = makeNode(true);
+    std::vector<double> q;
+    for (const auto& b : states) {
+      node->onState(b.data(), static_cast<uint32_t>(b.size()));
+      q.insert(q.end(), sink.last_targets.q, sink.last_targets.q + kNumJoints);
+    }
+    return q;
+  };
+  const auto open = targetsWith(FeedbackLaw::OpenLoop);
+  const auto first = targetsWith(FeedbackLaw::Surface), second = targetsWith(FeedbackLaw::Surface);
+  EXPECT_EQ(first, second);
+  double largest = 0;
+  for (std::size_t i = 0; i < open.size(); ++i) largest = std::max(largest, std::abs(first[i] - open[i]));
+  EXPECT_GT(largest, 0.005);  // rad: the swings move by the plan's d (4 mm) at most
+}
+
 TEST_F(ControllerNodeTest, TheControlLoopWithFeedbackAllocatesNothing) {
-  for (FeedbackLaw law : {FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset}) {
+  for (FeedbackLaw law : {FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset, FeedbackLaw::Surface}) {
     config.controller.feedback.law = law;
     auto lockstep = makeNode(true);
     auto realtime = makeNode(false);

@@ -130,12 +130,14 @@ TEST_P(ControllerCheckpoint, AStateFromElsewhereInTheRunContinuesDifferently) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EachFeedbackLaw, ControllerCheckpoint,
-                         ::testing::Values(FeedbackLaw::OpenLoop, FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset),
+                         ::testing::Values(FeedbackLaw::OpenLoop, FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset,
+                                           FeedbackLaw::Surface),
                          [](const ::testing::TestParamInfo<FeedbackLaw>& info) {
                            switch (info.param) {
                              case FeedbackLaw::OpenLoop: return "OpenLoop";
                              case FeedbackLaw::Tegotae: return "Tegotae";
                              case FeedbackLaw::PhaseReset: return "PhaseReset";
+                             case FeedbackLaw::Surface: return "Surface";
                            }
                            return "Unknown";
                          });

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "hexapod/kinematics.hpp"
+#include "hexapod/motion/gait_demo.hpp"
 #include "test_support.hpp"
 
 namespace hexapod::motion::test {
@@ -345,6 +346,73 @@ TEST(LocomotionController, FeedbackWithoutAStateIsOpenLoop) {
   LocomotionController tegotae(configWithFeedback(FeedbackLaw::Tegotae), defaultLibrary());
   const Recorder a = runFor(open, 2.0), b = runFor(tegotae, 2.0);
   for (std::size_t k = 0; k < a.targets.size(); ++k) ASSERT_EQ(a.targets[k].q, b.targets[k].q);
+}
+
+// The surface law (sensory_feedback.hpp): a ground every touchdown finds
+// `ground_above_plan_m` above the path's planned touchdown height. Against
+// the same controller open loop (the CPG and DMPs are the same; the law only
+// offsets the targets), returns leg 0's largest target-foot offset in late
+// swing (dz, and the dx that comes with it) and the largest target change in
+// the rest of stance, where the trained path must stay as it was.
+struct SurfaceEffect {
+  double late_swing_dz_min = 1e9, late_swing_dz_max = -1e9, late_swing_dx = 0, rest_of_stance_dq = 0;
+};
+
+SurfaceEffect surfaceEffect(double ground_above_plan_m) {
+  Config surface_config = configWithFeedback(FeedbackLaw::Surface);
+  LocomotionController open(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
+  LocomotionController surface(surface_config, defaultLibrary());
+  const LegGeometry leg = LegGeometry::fromConfig(surface_config.robot);
+  const FootPathParams path = FootPathParams::fromConfig(surface_config, Gait::Tripod);
+  const double beta = path.duty_factor;
+  const double release = surface_config.controller.feedback.surface_release_stance_fraction * kTwoPi * beta;
+  LegAngles on_ground;
+  EXPECT_EQ(inverseKinematics(leg, {0.0, footPosition(path, 0.0).z + ground_above_plan_m}, on_ground), IkStatus::Ok);
+  JointTargets a, b;
+  CpgOutput ca, cb;
+  SurfaceEffect effect;
+  for (int k = 0; k < 600; ++k) {
+    SensedState sensed;
+    sensed.valid = true;
+    for (int i = 0; i < kNumLegs; ++i) {
+      sensed.contact[i] = k > 0 && wrapPhase(cb.phase[i]) < kTwoPi * beta;  // down in the path's stance
+      sensed.q[hipIndex(i)] = on_ground.hip;
+      sensed.q[kneeIndex(i)] = on_ground.knee;
+    }
+    surface.setSensedState(sensed);
+    open.step(a, ca);
+    surface.step(b, cb);
+    EXPECT_EQ(ca.phase, cb.phase);
+    if (k * open.dt() < 3.0) continue;  // the amplitude ramp-in, and the first measured steps
+    const double phase = wrapPhase(cb.phase[0]);
+    const FootPoint fa = forwardKinematics(leg, {a.q[0], a.q[1]}), fb = forwardKinematics(leg, {b.q[0], b.q[1]});
+    if (phase > kTwoPi - 0.3) {
+      effect.late_swing_dz_min = std::min(effect.late_swing_dz_min, fb.z - fa.z);
+      effect.late_swing_dz_max = std::max(effect.late_swing_dz_max, fb.z - fa.z);
+      effect.late_swing_dx = std::max(effect.late_swing_dx, std::abs(fb.x - fa.x));
+    } else if (phase > release && phase < kTwoPi * beta) {
+      effect.rest_of_stance_dq =
+          std::max({effect.rest_of_stance_dq, std::abs(a.q[0] - b.q[0]), std::abs(a.q[1] - b.q[1])});
+    }
+  }
+  return effect;
+}
+
+TEST(LocomotionController, TheSurfaceLawLandsTheSwingOnTheMeasuredGround) {
+  const FootPathParams path = FootPathParams::fromConfig(configWithFeedback(FeedbackLaw::Surface), Gait::Tripod);
+  const double d = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+  ASSERT_GT(d, 0.003);
+  for (double ground : {0.002, -0.002}) {
+    const SurfaceEffect e = surfaceEffect(ground);
+    // Linearised through the Jacobian: a few micrometres of the 2 mm.
+    EXPECT_NEAR(e.late_swing_dz_min, ground, 5e-5) << ground;
+    EXPECT_NEAR(e.late_swing_dz_max, ground, 5e-5) << ground;
+    EXPECT_LT(e.late_swing_dx, 5e-5) << ground;
+    EXPECT_EQ(e.rest_of_stance_dq, 0.0) << ground;  // late stance and lift-off: the trained path, bit for bit
+  }
+  // A ground far from the plan moves the swing by the plan's own d at most.
+  const SurfaceEffect far = surfaceEffect(0.02);
+  EXPECT_NEAR(far.late_swing_dz_max, d, 1e-4);
 }
 
 }  // namespace

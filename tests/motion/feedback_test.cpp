@@ -1,6 +1,7 @@
 // The sensory-feedback laws (sensory_feedback.hpp, docs/motion.md "Sensory
 // feedback"): Owaki 2013's Tegotae load term in this project's phase
-// convention, and phase resetting at touchdown.
+// convention, phase resetting at touchdown, and the surface law's estimate
+// and weight (its effect on the targets is in controller_test.cpp).
 #include "hexapod/motion/sensory_feedback.hpp"
 
 #include <gtest/gtest.h>
@@ -135,6 +136,86 @@ TEST(SensoryFeedback, TegotaeLoadSaturatesAndScalesWithStrength) {
   EXPECT_NEAR(extra[1], 0.5 * 3.0, 1e-5);                       // the mean stance load m g / 3
   EXPECT_NEAR(extra[2], 0.5 * 3.0 * kMaxNormalisedLoad, 1e-5);  // an impact saturates
   EXPECT_EQ(extra[3], 0.0);                                     // a pull is no load
+}
+
+// The surface law's weight: 1 through late swing and touchdown, 0 from the
+// end of the release through lift-off (the trained lift), continuous, and its
+// slope is the derivative of it.
+TEST(SensoryFeedback, TheSurfaceWeightHoldsTouchdownAndLeavesLiftOffAsTrained) {
+  for (double beta : {0.5, 0.75, 5.0 / 6.0}) {
+    const double release = 0.15 * kTwoPi * beta, lift = kTwoPi * beta;
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(0.0, beta, release), 1.0);                  // touchdown
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(kTwoPi - 0.3, beta, release), 1.0);         // late swing
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(release, beta, release), 0.0);              // released
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(lift - 1e-6, beta, release), 0.0);          // lift-off: the trained path
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(lift, beta, release), 0.0);                 // eases in from 0
+    EXPECT_DOUBLE_EQ(surfaceOffsetWeight(lift + 0.5 * (kTwoPi - lift), beta, release), 1.0);  // mid-swing
+    double previous = surfaceOffsetWeight(0.0, beta, release);
+    for (int k = 1; k <= 4000; ++k) {
+      const double phase = kTwoPi * k / 4000.0, h = 1e-6;
+      const double w = surfaceOffsetWeight(phase, beta, release);
+      ASSERT_LE(std::abs(w - previous), 0.01) << "a jump at phase " << phase;
+      ASSERT_GE(w, 0.0);
+      ASSERT_LE(w, 1.0);
+      previous = w;
+      if (phase + h < kTwoPi) {
+        const double numeric =
+            (surfaceOffsetWeight(phase + h, beta, release) - surfaceOffsetWeight(phase - h, beta, release)) / (2 * h);
+        ASSERT_NEAR(surfaceOffsetWeightSlope(phase, beta, release), numeric, 1e-4) << "at phase " << phase;
+      }
+    }
+  }
+}
+
+SensedState standingOn(double foot_z_m, const LegGeometry& leg, bool contact) {
+  SensedState sensed;
+  sensed.valid = true;
+  LegAngles q;
+  EXPECT_EQ(inverseKinematics(leg, {0.0, foot_z_m}, q), IkStatus::Ok);
+  for (int i = 0; i < kNumLegs; ++i) {
+    sensed.q[hipIndex(i)] = q.hip;
+    sensed.q[kneeIndex(i)] = q.knee;
+    sensed.contact[i] = contact;
+  }
+  return sensed;
+}
+
+// At a touchdown the estimate takes surface_gain of the foot's measured height
+// (forward kinematics of the measured angles); a bounce in the same step, or a
+// contact in late stance, measures nothing; the CPG is left to Eq 4.10.
+TEST(SensoryFeedback, TheSurfaceLawMeasuresEachStepsFirstTouchdownOnly) {
+  const LegGeometry leg{0.15, 0.15};
+  FeedbackParams p = params(FeedbackLaw::Surface);
+  p.surface_gain = 0.5;
+  SensoryFeedback feedback(p, kWeight, leg);
+  FeedbackMemory memory;
+  CpgState state;
+  state.phase.fill(kTwoPi - 0.05);  // just before touchdown
+  state.phase[5] = kPi * 0.6;       // past mid-stance of a tripod leg: not a touchdown of the path
+  LegArray extra{};
+  const CpgState before = state;
+  EXPECT_FALSE(feedback.apply(standingOn(-0.230, leg, false), 0.5, 1.0, memory, state, extra));
+  EXPECT_FALSE(feedback.apply(standingOn(-0.230, leg, true), 0.5, 1.0, memory, state, extra));
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(memory.have_surface[i]);
+    EXPECT_NEAR(memory.surface_z_m[i], -0.230, 1e-9);  // the first touchdown sets it
+  }
+  EXPECT_FALSE(memory.have_surface[5]);
+  EXPECT_EQ(state.phase, before.phase);  // the CPG is not this law's
+  // A bounce: off and on again in the same step, 4 mm lower. Not measured.
+  feedback.apply(standingOn(-0.234, leg, false), 0.5, 1.0, memory, state, extra);
+  feedback.apply(standingOn(-0.234, leg, true), 0.5, 1.0, memory, state, extra);
+  EXPECT_NEAR(memory.surface_z_m[0], -0.230, 1e-9);
+  // The next step (the controller clears the flag once the step is released): half the way.
+  memory.surface_measured.fill(false);
+  feedback.apply(standingOn(-0.234, leg, false), 0.5, 1.0, memory, state, extra);
+  feedback.apply(standingOn(-0.234, leg, true), 0.5, 1.0, memory, state, extra);
+  EXPECT_NEAR(memory.surface_z_m[0], -0.232, 1e-9);
+  // No walking amplitude (standing): no measurement.
+  memory.surface_measured.fill(false);
+  feedback.apply(standingOn(-0.240, leg, false), 0.5, 0.0, memory, state, extra);
+  feedback.apply(standingOn(-0.240, leg, true), 0.5, 0.0, memory, state, extra);
+  EXPECT_NEAR(memory.surface_z_m[0], -0.232, 1e-9);
 }
 
 }  // namespace

@@ -75,10 +75,12 @@ BENCHMARK(BM_ControllerStepDuringTransition)->Arg(30);
 
 // One step with sensory feedback (controller.feedback; sensory_feedback.hpp),
 // a new sensed state each tick as the controller node gives it: the arg picks
-// the law (1 tegotae, 2 phase_reset) at 30 rules.
+// the law (1 tegotae, 2 phase_reset, 3 surface) at 30 rules.
 void BM_ControllerStepWithFeedback(benchmark::State& state) {
   Config config = withRules(30);
-  config.controller.feedback.law = state.range(0) == 1 ? FeedbackLaw::Tegotae : FeedbackLaw::PhaseReset;
+  config.controller.feedback.law = state.range(0) == 1   ? FeedbackLaw::Tegotae
+                                   : state.range(0) == 2 ? FeedbackLaw::PhaseReset
+                                                         : FeedbackLaw::Surface;
   const GaitLibrary library = GaitLibrary::train(config);
   LocomotionController controller(config, library);
   JointTargets out;
@@ -104,7 +106,7 @@ void BM_ControllerStepWithFeedback(benchmark::State& state) {
     benchmark::DoNotOptimize(out);
   }
 }
-BENCHMARK(BM_ControllerStepWithFeedback)->Arg(1)->Arg(2);
+BENCHMARK(BM_ControllerStepWithFeedback)->Arg(1)->Arg(2)->Arg(3);
 
 // One forcing-term evaluation (the inner loop of the step: 12 per tick).
 void BM_ElanfisPredictRealTime(benchmark::State& state) {

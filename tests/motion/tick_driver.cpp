@@ -49,7 +49,8 @@ int hashOutputs() {
   const Gait sequence[] = {Gait::Ripple, Gait::Wave, Gait::Tripod, Gait::Stand, Gait::Wave, Gait::Ripple};
   for (int rules : {10, 29, 30, 31, 50}) {
     for (const char* membership : {"von_mises", "bell"}) {
-      for (FeedbackLaw law : {FeedbackLaw::OpenLoop, FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset}) {
+      for (FeedbackLaw law :
+           {FeedbackLaw::OpenLoop, FeedbackLaw::Tegotae, FeedbackLaw::PhaseReset, FeedbackLaw::Surface}) {
         for (double period_s : {0.0, 0.35}) {
           Config config = base;
           config.elanfis.rules = rules;

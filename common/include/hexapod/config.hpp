@@ -218,12 +218,15 @@ struct GaitParams {
 };
 
 // Sensory feedback into the CPG (docs/motion.md "Sensory feedback"): open
-// loop is the thesis; the others read contact and load from HEXAPOD_STATE.
-enum class FeedbackLaw { OpenLoop, Tegotae, PhaseReset };
+// loop is the thesis; the others read contact and load from HEXAPOD_STATE
+// (surface: contact and joint angles, into the DMPs' targets, not the CPG).
+enum class FeedbackLaw { OpenLoop, Tegotae, PhaseReset, Surface };
 struct FeedbackParams {
   FeedbackLaw law = FeedbackLaw::OpenLoop;
   double tegotae_sigma_rad_per_s = 0;  // Owaki 2013's sigma, at the mean stance load
   double phase_reset_gain = 0;         // 1: phase to touchdown at each touchdown
+  double surface_gain = 0;             // 1: each touchdown's measured ground height replaces the estimate
+  double surface_release_stance_fraction = 0;  // the offset eases off over this fraction of the stance
 };
 
 // Skid-steering by the left and right strides (docs/steering.md): a

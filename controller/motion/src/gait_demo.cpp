@@ -133,7 +133,7 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
     // The landing sinks from the surface to the stance line over 2 d / w of
     // phase (liftAboveStanceLine); it must end within the stance.
     const double d = std::min(p.surface_offset_m, 0.5 * p.swing_height_b_m);
-    const double sink_rad = 2.0 * d / p.landing_m_per_rad;
+    const double sink_rad = landingSinkPhase(p);
     if (sink_rad >= std::min(kPi, kTwoPi * p.duty_factor)) {
       std::ostringstream msg;
       msg << config.source << ": gait.foot_path.landing_speed_m_per_s " << shape.landing_speed_m_per_s << ": the "
@@ -201,6 +201,15 @@ double betaRiseInverse(double level, int b) {
 //    acceleration, then on into the ground at that speed, slowing to rest on
 //    the stance line (a quintic Hermite over 2 d / w): the load comes on
 //    gradually instead of in an impact on the stiff, heavily damped ground.
+}  // namespace
+
+double landingSinkPhase(const FootPathParams& path) {
+  const double d = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+  return path.swing_height_b_m > 0.0 && path.landing_m_per_rad > 0.0 ? 2.0 * d / path.landing_m_per_rad : 0.0;
+}
+
+namespace {
+
 double liftAboveStanceLine(const FootPathParams& path, double phi) {
   const double B = path.swing_height_b_m;
   if (B <= 0.0) return 0.0;
@@ -219,7 +228,7 @@ double liftAboveStanceLine(const FootPathParams& path, double phi) {
   // Phase after lift-off's ramp start, and phase to go to touchdown (negative after it).
   const double v = wrapPhase(phi - (kTwoPi * path.duty_factor - lead_up));
   const double to_touchdown = wrappedDifference(0.0, phi);
-  const double sink = w > 0.0 ? 2.0 * d / w : 0.0;  // phase from the surface to the stance line
+  const double sink = landingSinkPhase(path);
   if (to_touchdown <= 0.0 && -to_touchdown < sink) {
     const double s = -to_touchdown / sink;  // quintic Hermite: d, slope -w -> 0, 0
     const double h0 = 1.0 - s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);

@@ -7,6 +7,7 @@
 
 #include "hexapod/kinematics.hpp"
 #include "hexapod/motion/elanfis.hpp"
+#include "hexapod/motion/gait_demo.hpp"
 
 namespace hexapod::motion {
 
@@ -35,7 +36,10 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       duty_factor_(config.gait.duty_factor),
       feedback_(config.controller.feedback,
                 (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
-                    config.simulator.gravity_m_per_s2),
+                    config.simulator.gravity_m_per_s2,
+                LegGeometry::fromConfig(config.robot)),
+      leg_(LegGeometry::fromConfig(config.robot)),
+      surface_release_stance_fraction_(config.controller.feedback.surface_release_stance_fraction),
       steering_(config.controller.steering) {
   cpg_params_.coupling_k = config.gait.coupling_k;
   const LegAngles stand = standingPose(config.robot);
@@ -57,8 +61,13 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       for (int joint : {kHip, kKnee}) dmps_.push_back(source.joint(joint, direction));
       const auto* hip = dynamic_cast<const Elanfis*>(&source.joint(kHip, direction).forcingTerm());
       const auto* knee = dynamic_cast<const Elanfis*>(&source.joint(kKnee, direction).forcingTerm());
-      shared_premise_[static_cast<int>(g) + kNumWalkingGaits * static_cast<int>(direction)] =
-          hip && knee && hip->sharesPremiseWith(*knee);
+      const int set = static_cast<int>(g) + kNumWalkingGaits * static_cast<int>(direction);
+      shared_premise_[set] = hip && knee && hip->sharesPremiseWith(*knee);
+      if (config.controller.feedback.law == FeedbackLaw::Surface) {
+        const FootPathParams path = FootPathParams::fromConfig(config, g, direction);
+        touchdown_z_m_[set] = footPosition(path, 0.0).z;
+        surface_offset_m_[set] = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+      }
     }
   }
   // Every gait's DMPs were trained at gait.period_s (GaitLibrary checks tau_s).
@@ -281,11 +290,57 @@ void LocomotionController::step(JointTargets& out, CpgOutput& cpg) {
     out.q[j] = clamped;
     out.qd[j] = clamped == y ? dmpVelocity(s_.dmp[j], tau) : 0.0;
   }
+  if (feedback_.law() == FeedbackLaw::Surface) offsetSwings(knee_amplitude, direction, out);
   cpg.phase = s_.cpg.phase;
   cpg.alpha = s_.current.alpha;
   cpg.omega = s_.phase_rate;
   cpg.gait = s_.gait;
   cpg.duty_factor = s_.current.duty_factor;
+}
+
+void LocomotionController::offsetSwings(const LegArray& lift_amplitude, WalkDirection direction, JointTargets& out) {
+  // The plan the path was trained to land on, and its surface offset d, blended as the forcing terms are.
+  double plan_z = 0.0, cap = 0.0;
+  for (int g = 0; g < kNumWalkingGaits; ++g) {
+    const int set = g + kNumWalkingGaits * static_cast<int>(direction);
+    plan_z += s_.current.forcing_weight[g] * touchdown_z_m_[set];
+    cap += s_.current.forcing_weight[g] * surface_offset_m_[set];
+  }
+  const double beta = s_.current.duty_factor;
+  const double release_rad = surface_release_stance_fraction_ * kTwoPi * beta;
+  FeedbackMemory& memory = s_.feedback;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const double phase = s_.cpg.phase[leg];
+    const double w = surfaceOffsetWeight(phase, beta, release_rad);
+    if (w == 0.0) {
+      // Latched here, after the landing, so that a touchdown's measurement
+      // reaches the target only through the next swing's ease-in. The
+      // correction is at most the plan's own d: larger ones (the wave's, up to
+      // 10 mm at the fore feet) made the sweep's wave bounce more
+      // (docs/motion.md "The surface law").
+      memory.swing_offset_m[leg] =
+          memory.have_surface[leg] ? std::clamp(memory.surface_z_m[leg] - plan_z, -cap, cap) : 0.0;
+      memory.surface_measured[leg] = false;
+      continue;
+    }
+    // A leg that does not lift (stride scale 0, or standing) lands nowhere new.
+    const double offset = std::min(1.0, lift_amplitude[leg]) * memory.swing_offset_m[leg];
+    if (offset == 0.0) continue;
+    const int hip = hipIndex(leg), knee = kneeIndex(leg);
+    const LegJacobian J = legJacobian(leg_, {out.q[hip], out.q[knee]});
+    const double det = J.dx_dhip * J.dz_dknee - J.dx_dknee * J.dz_dhip;
+    if (std::abs(det) < 1e-6) continue;  // a straight leg cannot move its foot vertically
+    // (dhip, dknee) = J^-1 (0, dz): the foot moves up by dz and not along x.
+    const double dz = w * offset;
+    const double dz_rate = surfaceOffsetWeightSlope(phase, beta, release_rad) * s_.phase_rate[leg] * offset;
+    const auto move = [&](int j, int joint, double per_m) {
+      const double y = out.q[j] + per_m * dz;
+      out.q[j] = std::clamp(y, min_[joint], max_[joint]);
+      out.qd[j] = out.q[j] == y ? out.qd[j] + per_m * dz_rate : 0.0;
+    };
+    move(hip, kHip, -J.dx_dknee / det);
+    move(knee, kKnee, J.dx_dhip / det);
+  }
 }
 
 }  // namespace hexapod::motion

@@ -19,17 +19,52 @@ double tegotaeRate(double sigma_rad_per_s, double normalised_load, double phase,
   return sigma_rad_per_s * normalised_load * std::cos(stanceSwingPhase(phase, duty_factor));
 }
 
-double resetPhaseAtTouchdown(double phase, double gain, double duty_factor) {
-  // Signed distance to touchdown (0): negative in late swing (early contact),
-  // positive in early stance (late contact).
-  const double error = wrappedDifference(phase, 0.0);
-  const double half_swing = kPi * (1.0 - duty_factor);
-  if (std::abs(error) > half_swing) return phase;  // not near a touchdown of the path
-  return wrapPhase(phase - gain * error);
+bool nearTouchdown(double phase, double duty_factor) {
+  return std::abs(wrappedDifference(phase, 0.0)) <= kPi * (1.0 - duty_factor);
 }
 
-SensoryFeedback::SensoryFeedback(const FeedbackParams& params, double robot_weight_n)
-    : params_(params), weight_n_(robot_weight_n) {}
+double resetPhaseAtTouchdown(double phase, double gain, double duty_factor) {
+  if (!nearTouchdown(phase, duty_factor)) return phase;
+  // Signed distance to touchdown (0): negative in late swing (early contact),
+  // positive in early stance (late contact).
+  return wrapPhase(phase - gain * wrappedDifference(phase, 0.0));
+}
+
+namespace {
+
+// The quintic smoothstep on [0, 1] and its derivative.
+double smoothstep5(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
+double smoothstep5Slope(double u) { return 30.0 * u * u * (1.0 - u) * (1.0 - u); }
+
+}  // namespace
+
+bool surfaceMeasurable(double phase, double duty_factor) {
+  const double psi = stanceSwingPhase(phase, duty_factor);
+  return psi < 0.5 * kPi || psi >= 1.5 * kPi;
+}
+
+double surfaceOffsetWeight(double phase, double duty_factor, double release_rad) {
+  const double p = wrapPhase(phase);
+  const double lift = kTwoPi * duty_factor;
+  const double ease_in = 0.5 * (kTwoPi - lift);  // the first half of the swing
+  if (p < release_rad) return 1.0 - smoothstep5(p / release_rad);  // after touchdown: eases off
+  if (p < lift) return 0.0;                                          // stance, lift-off: the trained path
+  if (p < lift + ease_in) return smoothstep5((p - lift) / ease_in);  // early swing: eases in
+  return 1.0;                                                        // late swing, touchdown
+}
+
+double surfaceOffsetWeightSlope(double phase, double duty_factor, double release_rad) {
+  const double p = wrapPhase(phase);
+  const double lift = kTwoPi * duty_factor;
+  const double ease_in = 0.5 * (kTwoPi - lift);
+  if (p < release_rad) return -smoothstep5Slope(p / release_rad) / release_rad;
+  if (p < lift) return 0.0;
+  if (p < lift + ease_in) return smoothstep5Slope((p - lift) / ease_in) / ease_in;
+  return 0.0;
+}
+
+SensoryFeedback::SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg)
+    : params_(params), weight_n_(robot_weight_n), leg_(leg) {}
 
 void SensoryFeedback::reset() { memory_ = FeedbackMemory{}; }
 
@@ -48,16 +83,27 @@ bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, doubl
       const double n = std::clamp(sensed.normal_force_n[i] / mean_stance_load, 0.0, kMaxNormalisedLoad);
       extra_rate[i] = strength * tegotaeRate(params_.tegotae_sigma_rad_per_s, n, state.phase[i], duty_factor);
     }
-  } else {  // PhaseReset: on the rising edges only, so the first state sets the edges' baseline
+  } else if (params_.law == FeedbackLaw::PhaseReset) {  // rising edges only: the first state sets the baseline
     for (int i = 0; i < kNumLegs; ++i) {
       if (memory.have_last && sensed.contact[i] && !memory.last_contact[i]) {
         state.phase[i] = resetPhaseAtTouchdown(state.phase[i], strength * params_.phase_reset_gain, duty_factor);
       }
     }
+  } else {  // Surface: a touchdown's foot height in the hip frame is where this leg meets the ground
+    for (int i = 0; i < kNumLegs; ++i) {
+      if (strength > 0.0 && memory.have_last && sensed.contact[i] && !memory.last_contact[i] &&
+          !memory.surface_measured[i] && surfaceMeasurable(state.phase[i], duty_factor)) {
+        const double z = forwardKinematics(leg_, {sensed.q[hipIndex(i)], sensed.q[kneeIndex(i)]}).z;
+        memory.surface_z_m[i] =
+            memory.have_surface[i] ? memory.surface_z_m[i] + params_.surface_gain * (z - memory.surface_z_m[i]) : z;
+        memory.have_surface[i] = true;
+        memory.surface_measured[i] = true;
+      }
+    }
   }
   memory.last_contact = sensed.contact;
   memory.have_last = true;
-  return true;
+  return params_.law != FeedbackLaw::Surface;
 }
 
 }  // namespace hexapod::motion

@@ -170,6 +170,9 @@ class LocomotionController {
   // from the forward or the backward DMPs.
   std::array<double, 2> blendedForcing(double phase, WalkDirection direction) const;
   void startTransition(const GaitBlend& target, double duration_s);
+  // The surface law's term on the targets (sensory_feedback.hpp): each leg's
+  // foot moved vertically by its latched swing offset times w(psi).
+  void offsetSwings(const LegArray& lift_amplitude, WalkDirection direction, JointTargets& out);
 
   // Model: fixed at construction.
   double dt_;
@@ -189,6 +192,13 @@ class LocomotionController {
   std::array<bool, kNumWalkingGaits * kNumWalkDirections> shared_premise_{};
   double trained_step_ = 0;  // phase step the forcing terms were trained for (trainedStep)
   SensoryFeedback feedback_;  // its law and gains; its memory is in s_.feedback
+  LegGeometry leg_;
+  // Each set's planned touchdown height in the hip frame, footPosition(path, 0).z
+  // (the surface law's plan), indexed as shared_premise_.
+  std::array<double, kNumWalkingGaits * kNumWalkDirections> touchdown_z_m_{};
+  // Its surface offset d = min(surface_offset_m, B / 2), which also bounds the law's correction.
+  std::array<double, kNumWalkingGaits * kNumWalkDirections> surface_offset_m_{};
+  double surface_release_stance_fraction_ = 0;
   SteeringParams steering_;
 
   LocomotionState s_;

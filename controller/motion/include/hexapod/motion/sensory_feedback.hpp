@@ -20,6 +20,29 @@
 //                phase_reset_gain of the way to 0, the touchdown phase of the
 //                foot path, if it is within half a swing of it (a bounce in mid
 //                stance is not a touchdown of the path and resets nothing).
+//   surface      the swing lands on the ground the leg last touched, a term on
+//                the DMPs' targets (the CPG runs open loop). At each touchdown
+//                (a rising edge from mid-swing to mid-stance) the foot's
+//                height in the hip frame, by forward kinematics of the measured
+//                joint angles, is where this leg meets the ground; an estimate
+//                per leg takes surface_gain of each measurement. The path was
+//                planned to meet it at -h + d (gait_demo.hpp: the stance line
+//                and the surface offset d, which assumes one ground, one mass
+//                and a level body). The difference moves the foot target
+//                vertically by w (estimate - plan), mapped to the joints by
+//                the inverse of the leg's Jacobian at the target: w is 1 from
+//                mid-swing through touchdown, eases to 0 over the first
+//                surface_release_stance_fraction of the stance and back to 1
+//                over the first half of the swing (quintic smoothstep, so
+//                targets stay twice differentiable), and is 0 through the rest
+//                of stance and at lift-off, which keep the trained path. The
+//                correction is bounded by the plan's d. Only a step's first
+//                touchdown is measured: a bounce is not a new ground. The offset is latched while w is 0, so a new
+//                measurement never moves a target at once. It is the
+//                proprioceptive ground estimate legged robots take from their
+//                feet's contact points, in its simplest form (one height per
+//                leg, which also takes the body's steady pitch), not a law
+//                copied from one paper.
 //
 // n_i is the measured normal force over the mean stance load m g / (6 beta)
 // (the load a stance foot carries when 6 beta feet share the weight), so
@@ -30,6 +53,7 @@
 #include <array>
 
 #include "hexapod/config.hpp"
+#include "hexapod/kinematics.hpp"
 #include "hexapod/motion/cpg.hpp"
 
 namespace hexapod::motion {
@@ -41,6 +65,7 @@ struct SensedState {
   std::array<bool, kNumLegs> contact{};  // touchdown to lift-off (robot_state_t.contact)
   LegArray normal_force_n{};           // world z of robot_state_t.grf, N
   std::array<double, 4> body_quat{1.0, 0.0, 0.0, 0.0};  // w, x, y, z, body to world
+  std::array<double, kNumJoints> q{};  // measured joint angles, rad (robot_state_t.q)
 };
 
 // What the controller senses of a state: robot_state_t as the controller
@@ -54,6 +79,7 @@ void senseState(const State& state, SensedState& sensed) {
     sensed.normal_force_n[leg] = state.grf[leg][2];
   }
   for (int k = 0; k < 4; ++k) sensed.body_quat[k] = state.body_quat[k];
+  for (int j = 0; j < kNumJoints; ++j) sensed.q[j] = state.q[j];
 }
 
 // The foot path's stance/swing phase psi (gait_demo.hpp, docs/motion.md):
@@ -66,6 +92,22 @@ double tegotaeRate(double sigma_rad_per_s, double normalised_load, double phase,
 // The phase after a touchdown with reset gain `gain` (1: to 0 exactly).
 double resetPhaseAtTouchdown(double phase, double gain, double duty_factor);
 
+// A contact rising edge at this phase is a touchdown of the path: within half
+// a swing of phase 0 (a bounce in mid-stance is not).
+bool nearTouchdown(double phase, double duty_factor);
+
+// The surface law takes a contact rising edge for a touchdown from mid-swing
+// to mid-stance (psi in [3 pi / 2, 2 pi) or [0, pi / 2)): wider than
+// nearTouchdown, so that a foot whose offset made it land late still measures
+// the ground it found (or its estimate could never recover).
+bool surfaceMeasurable(double phase, double duty_factor);
+
+// The surface law's weight w(psi) on a leg's swing offset (header), and its
+// derivative in the leg's phase (per rad).
+// release_rad: the phase after touchdown over which the offset eases off.
+double surfaceOffsetWeight(double phase, double duty_factor, double release_rad);
+double surfaceOffsetWeightSlope(double phase, double duty_factor, double release_rad);
+
 // The loads the laws see saturate here (impacts on the stiff ground spike well
 // above the weight; the law is about who carries the body, not the impact).
 constexpr double kMaxNormalisedLoad = 2.0;
@@ -76,18 +118,30 @@ constexpr double kMaxNormalisedLoad = 2.0;
 struct FeedbackMemory {
   std::array<bool, kNumLegs> last_contact{};
   bool have_last = false;
+  // surface: each leg's estimate of its touchdown height in the hip frame (m,
+  // z up), valid once it has touched down, and the swing offset in use
+  // (latched while the weight is 0).
+  LegArray surface_z_m{};
+  std::array<bool, kNumLegs> have_surface{};
+  // This step's first touchdown has been measured: a bounce after it is not a
+  // new ground (cleared at the latch, once the step is over).
+  std::array<bool, kNumLegs> surface_measured{};
+  LegArray swing_offset_m{};
 };
 
 class SensoryFeedback {
  public:
-  SensoryFeedback(const FeedbackParams& params, double robot_weight_n);
+  // `leg` is for the surface law's forward kinematics.
+  SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg = {});
 
   FeedbackLaw law() const { return params_.law; }
   void reset();
   // Applies the law for one tick: phase_reset moves `state`'s phases now,
   // tegotae fills `extra_rate` (rad/s, added to Eq 4.10's phidot). `strength`
   // in [0, 1] scales both (the walking amplitude: no feedback while standing).
-  // Open loop, or no valid state: returns false and touches nothing.
+  // Open loop, or no valid state: returns false and touches nothing. The
+  // surface law updates its estimates in the memory and returns false (it
+  // leaves the CPG to Eq 4.10; offsetSwing applies it to the targets).
   bool apply(const SensedState& sensed, double duty_factor, double strength, CpgState& state,
              LegArray& extra_rate);
   // The same with the memory held by the caller (the controller keeps it in
@@ -98,6 +152,7 @@ class SensoryFeedback {
  private:
   FeedbackParams params_;
   double weight_n_;
+  LegGeometry leg_;
   FeedbackMemory memory_;
 };
 
