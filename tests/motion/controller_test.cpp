@@ -358,7 +358,8 @@ struct SurfaceEffect {
   double late_swing_dz_min = 1e9, late_swing_dz_max = -1e9, late_swing_dx = 0, rest_of_stance_dq = 0;
 };
 
-SurfaceEffect surfaceEffect(double ground_above_plan_m) {
+// From 6 s on (`ground_later_m`) the ground moves: each new step measures it again.
+SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = NAN) {
   Config surface_config = configWithFeedback(FeedbackLaw::Surface);
   LocomotionController open(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
   LocomotionController surface(surface_config, defaultLibrary());
@@ -366,24 +367,30 @@ SurfaceEffect surfaceEffect(double ground_above_plan_m) {
   const FootPathParams path = FootPathParams::fromConfig(surface_config, Gait::Tripod);
   const double beta = path.duty_factor;
   const double release = surface_config.controller.feedback.surface_release_stance_fraction * kTwoPi * beta;
-  LegAngles on_ground;
+  const bool moves = !std::isnan(ground_later_m);
+  LegAngles on_ground, on_later_ground;
   EXPECT_EQ(inverseKinematics(leg, {0.0, footPosition(path, 0.0).z + ground_above_plan_m}, on_ground), IkStatus::Ok);
+  if (moves) {
+    EXPECT_EQ(inverseKinematics(leg, {0.0, footPosition(path, 0.0).z + ground_later_m}, on_later_ground), IkStatus::Ok);
+  }
   JointTargets a, b;
   CpgOutput ca, cb;
   SurfaceEffect effect;
-  for (int k = 0; k < 600; ++k) {
+  const double switch_s = 6.0, judged_from_s = moves ? switch_s + 6.0 : 3.0;
+  for (int k = 0; k < (moves ? 1400 : 600); ++k) {
     SensedState sensed;
     sensed.valid = true;
+    const LegAngles& q = moves && k * open.dt() >= switch_s ? on_later_ground : on_ground;
     for (int i = 0; i < kNumLegs; ++i) {
       sensed.contact[i] = k > 0 && wrapPhase(cb.phase[i]) < kTwoPi * beta;  // down in the path's stance
-      sensed.q[hipIndex(i)] = on_ground.hip;
-      sensed.q[kneeIndex(i)] = on_ground.knee;
+      sensed.q[hipIndex(i)] = q.hip;
+      sensed.q[kneeIndex(i)] = q.knee;
     }
     surface.setSensedState(sensed);
     open.step(a, ca);
     surface.step(b, cb);
     EXPECT_EQ(ca.phase, cb.phase);
-    if (k * open.dt() < 3.0) continue;  // the amplitude ramp-in, and the first measured steps
+    if (k * open.dt() < judged_from_s) continue;  // the amplitude ramp-in, and the first measured steps
     const double phase = wrapPhase(cb.phase[0]);
     const FootPoint fa = forwardKinematics(leg, {a.q[0], a.q[1]}), fb = forwardKinematics(leg, {b.q[0], b.q[1]});
     if (phase > kTwoPi - 0.3) {
@@ -413,6 +420,10 @@ TEST(LocomotionController, TheSurfaceLawLandsTheSwingOnTheMeasuredGround) {
   // A ground far from the plan moves the swing by the plan's own d at most.
   const SurfaceEffect far = surfaceEffect(0.02);
   EXPECT_NEAR(far.late_swing_dz_max, d, 1e-4);
+  // A ground that drops by 3 mm: the estimate follows it (gain 0.5 a step: 1/64 left after 6 steps).
+  const SurfaceEffect moved = surfaceEffect(0.002, -0.001);
+  EXPECT_NEAR(moved.late_swing_dz_min, -0.001, 1e-4);
+  EXPECT_NEAR(moved.late_swing_dz_max, -0.001, 1e-4);
 }
 
 }  // namespace

@@ -99,20 +99,12 @@ def test_a_starved_logger_with_the_deep_queue_loses_nothing():
     assert FALLBACK_NOTICE not in result.stdout
 
 
-def test_run_says_when_the_logger_keeps_lcms_queue_of_30():
+def test_run_says_when_the_logger_keeps_lcms_queue_of_30(monkeypatch):
     """A build without the queue library (or HEXAPOD_LOGGER_QUEUE=0) still runs,
     but says so: a wrapper build that lacked lib/ once lost 13 messages a
     channel in CI with nothing in the output to say why."""
-    out = OUT / "logger_queue_notice"
-    env_before = os.environ.get("HEXAPOD_LOGGER_QUEUE")
-    os.environ["HEXAPOD_LOGGER_QUEUE"] = "0"
-    try:
-        result = run(out, "--mode", "lockstep", "--gait", "tripod", "--duration", 1, "--quiet")
-    finally:
-        if env_before is None:
-            os.environ.pop("HEXAPOD_LOGGER_QUEUE")
-        else:
-            os.environ["HEXAPOD_LOGGER_QUEUE"] = env_before
+    monkeypatch.setenv("HEXAPOD_LOGGER_QUEUE", "0")
+    result = run(OUT / "logger_queue_notice", "--mode", "lockstep", "--gait", "tripod", "--duration", 1, "--quiet")
     assert FALLBACK_NOTICE in result.stdout, result.stdout
 
 

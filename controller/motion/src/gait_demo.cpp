@@ -191,6 +191,15 @@ double betaRiseInverse(double level, int b) {
   return cached_u;
 }
 
+}  // namespace
+
+double landingSinkPhase(const FootPathParams& path) {
+  const double d = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+  return path.swing_height_b_m > 0.0 && path.landing_m_per_rad > 0.0 ? 2.0 * d / path.landing_m_per_rad : 0.0;
+}
+
+namespace {
+
 // Height of the constant-speed path's lift above the stance line (docs/motion.md).
 //  - Lift-off: a rise I_u(3, lift_shape) to B over lift_ramp_rad, quick at
 //    first and coming to rest gently, started early by the phase it takes to
@@ -201,15 +210,6 @@ double betaRiseInverse(double level, int b) {
 //    acceleration, then on into the ground at that speed, slowing to rest on
 //    the stance line (a quintic Hermite over 2 d / w): the load comes on
 //    gradually instead of in an impact on the stiff, heavily damped ground.
-}  // namespace
-
-double landingSinkPhase(const FootPathParams& path) {
-  const double d = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
-  return path.swing_height_b_m > 0.0 && path.landing_m_per_rad > 0.0 ? 2.0 * d / path.landing_m_per_rad : 0.0;
-}
-
-namespace {
-
 double liftAboveStanceLine(const FootPathParams& path, double phi) {
   const double B = path.swing_height_b_m;
   if (B <= 0.0) return 0.0;

@@ -320,7 +320,7 @@ void LocomotionController::offsetSwings(const LegArray& lift_amplitude, WalkDire
       // (docs/motion.md "The surface law").
       memory.swing_offset_m[leg] =
           memory.have_surface[leg] ? std::clamp(memory.surface_z_m[leg] - plan_z, -cap, cap) : 0.0;
-      memory.surface_measured[leg] = false;
+      if (!surfaceMeasurable(phase, beta)) memory.surface_measured[leg] = false;  // the step is over
       continue;
     }
     // A leg that does not lift (stride scale 0, or standing) lands nowhere new.

@@ -37,8 +37,9 @@
 //                targets stay twice differentiable), and is 0 through the rest
 //                of stance and at lift-off, which keep the trained path. The
 //                correction is bounded by the plan's d. Only a step's first
-//                touchdown is measured: a bounce is not a new ground. The offset is latched while w is 0, so a new
-//                measurement never moves a target at once. It is the
+//                touchdown is measured: a bounce is not a new ground. The
+//                offset is latched while w is 0, so a new measurement never
+//                moves a target at once. It is the
 //                proprioceptive ground estimate legged robots take from their
 //                feet's contact points, in its simplest form (one height per
 //                leg, which also takes the body's steady pitch), not a law
@@ -124,7 +125,7 @@ struct FeedbackMemory {
   LegArray surface_z_m{};
   std::array<bool, kNumLegs> have_surface{};
   // This step's first touchdown has been measured: a bounce after it is not a
-  // new ground (cleared at the latch, once the step is over).
+  // new ground (cleared in late stance, past the window surfaceMeasurable gives).
   std::array<bool, kNumLegs> surface_measured{};
   LegArray swing_offset_m{};
 };
@@ -141,7 +142,8 @@ class SensoryFeedback {
   // in [0, 1] scales both (the walking amplitude: no feedback while standing).
   // Open loop, or no valid state: returns false and touches nothing. The
   // surface law updates its estimates in the memory and returns false (it
-  // leaves the CPG to Eq 4.10; offsetSwing applies it to the targets).
+  // leaves the CPG to Eq 4.10; LocomotionController::offsetSwings applies it
+  // to the targets).
   bool apply(const SensedState& sensed, double duty_factor, double strength, CpgState& state,
              LegArray& extra_rate);
   // The same with the memory held by the caller (the controller keeps it in
