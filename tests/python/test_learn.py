@@ -82,6 +82,23 @@ def test_the_cost_rewards_a_lower_cost_of_transport_and_punishes_every_bound():
     assert learn.cost({"ok": False, "t_reached_s": 3.0}, reference, 12) == pytest.approx(learn.FAIL_COST + 0.75)
 
 
+def test_the_bounds_envelope_cost_takes_the_cost_of_transport_from_the_base_alone():
+    names = ["base", "r1", "r2"]
+    references = {"base": {"cot": 0.6, "speed": 0.2}, "r1": {"cot": 0.3, "speed": 0.2}, "r2": {"cot": 0.6, "speed": 0.2}}
+    clean = _judged(touchdowns=0.5)
+    cheap_base = [dict(clean, cot=0.45), dict(clean, cot=0.6), clean]  # r1 costs twice its shipped gait
+    # all: the mean of the three ratios (0.75, 2, 1); bounds: the base's 0.75 and no penalties.
+    assert learn.candidate_cost(cheap_base, names, references, 12) == pytest.approx((0.75 + 2.0 + 1.0) / 3)
+    assert learn.candidate_cost(cheap_base, names, references, 12, "bounds") == pytest.approx(0.75)
+    # A bound broken in one envelope config counts in both, as its share of the mean.
+    broken = [cheap_base[0], dict(clean, ratios=dict(clean["ratios"], lags=1.1)), clean]
+    penalty = learn.hinge(1.1)
+    assert learn.candidate_cost(broken, names, references, 12, "bounds") == pytest.approx(0.75 + penalty / 3)
+    # A base rollout that fails costs its failure, not a cost of transport.
+    failed = [{"ok": False, "t_reached_s": 6.0}, clean, clean]
+    assert learn.candidate_cost(failed, names, references, 12, "bounds") == pytest.approx((learn.FAIL_COST + 0.5) / 3)
+
+
 def test_pibb_finds_the_minimum_of_a_quadratic_in_the_box():
     target = np.array([0.2, 0.7, 0.55])
     search = learn.PiBB([0.5, 0.5, 0.5], 0.2, 12, seed=3)
@@ -94,7 +111,8 @@ def test_pibb_finds_the_minimum_of_a_quadratic_in_the_box():
 
 def _args(tmp_path, backend, **kw):
     args = argparse.Namespace(config=paths.default_config(), generations=2, population=4, sigma=0.15,
-                              duration=4.0, settle=1.0, envelope=0, envelope_seed=7, resume=False, start_from=None,
+                              duration=4.0, settle=1.0, envelope=0, envelope_seed=7, envelope_cost="all",
+                              resume=False, start_from=None,
                               backend=backend, jobs=2, ray_address=None)
     for k, v in kw.items():
         setattr(args, k, v)

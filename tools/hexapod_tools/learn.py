@@ -127,17 +127,30 @@ def evaluate(task: dict) -> dict:
     return out
 
 
-def cost(judged: dict, reference: dict, duration: float) -> float:
-    """The cost of one rollout against the shipped gait's in the same config (module docstring)."""
+def cost(judged: dict, reference: dict, duration: float, transport: bool = True) -> float:
+    """The cost of one rollout against the shipped gait's in the same config (module docstring);
+    without `transport`, its penalties alone (--envelope-cost bounds, on an envelope config)."""
     if not judged["ok"]:
         return FAIL_COST + (1.0 - min(1.0, judged["t_reached_s"] / duration))
-    total = judged["cot"] / reference["cot"]
+    total = judged["cot"] / reference["cot"] if transport else 0.0
     for name in PENALISED:
         ratio = judged["ratios"].get(name)
         total += FAIL_COST if ratio is None else hinge(ratio)
     speed_error = abs(judged["speed"] / reference["speed"] - 1.0)
     total += hinge(speed_error / SPEED_BOUND, SPEED_MARGIN / SPEED_BOUND)
     return float(total)
+
+
+def candidate_cost(judged: list, names: list, references: dict, duration: float, envelope_cost="all") -> float:
+    """A candidate's cost from its rollouts in the configs `names` (the base first): "all", the
+    mean of their costs; "bounds", the base's cost of transport ratio plus the mean of every
+    config's penalties (module docstring, --envelope-cost)."""
+    if envelope_cost == "bounds":
+        base = judged[0]
+        transport = base["cot"] / references[names[0]]["cot"] if base["ok"] else 0.0
+        return transport + float(np.mean([cost(j, references[n], duration, transport=False)
+                                          for j, n in zip(judged, names)]))
+    return float(np.mean([cost(j, references[n], duration) for j, n in zip(judged, names)]))
 
 
 # ------------------------------------------------------------------ backends
@@ -325,6 +338,7 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
     # made with other values.
     settings = {"method": method, "seed": seed, "gait": gait, "population": args.population, "sigma": args.sigma,
                 "duration": args.duration, "settle": args.settle, "configs": [Path(c).read_text() for _, c in configs],
+                "envelope_cost": args.envelope_cost,
                 "start": [round(x, 12) for x in x0]}
     if args.resume and checkpoint.exists():
         state = pickle.loads(checkpoint.read_bytes())
@@ -345,8 +359,8 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
         costs = []
         for i in range(len(xs)):
             per_config = judged[i * len(configs):(i + 1) * len(configs)]
-            costs.append(float(np.mean([cost(j, references[name], args.duration)
-                                        for j, (name, _) in zip(per_config, configs)])))
+            costs.append(candidate_cost(per_config, [name for name, _ in configs], references, args.duration,
+                                        args.envelope_cost))
         optimiser.tell(xs, costs)
         best_cost, best_x = optimiser.best
         history.append({"generation": generation + 1, "costs": costs, "best_cost": best_cost,
@@ -369,7 +383,8 @@ def search(args, backend, out: Path, method: str, seed: int, gait: str, configs:
               "start_from": [str(p) for p in args.start_from or []],
               "best": refinement(best_x), "best_cost": best_cost, "population": args.population,
               "generations": args.generations, "sigma0": args.sigma, "duration_s": args.duration,
-              "settle_s": args.settle, "envelope": {"count": args.envelope, "seed": args.envelope_seed},
+              "settle_s": args.settle,
+              "envelope": {"count": args.envelope, "seed": args.envelope_seed, "cost": args.envelope_cost},
               "configs": [name for name, _ in configs], "references": references, "shipped_cost": shipped_cost,
               "history": history}
     (out / "record.json").write_text(json.dumps(record, indent=1))
@@ -421,6 +436,9 @@ The cost of a candidate: the mean over the base config and --envelope random env
     bound, 1 at the bound, +5 per bound beyond it
   + for |speed / the shipped gait's - 1|: 0 up to 3 %, 1 at 5 %, +5 per 5 % beyond
 and 10 (+ the share of the run not reached) for a rollout that errors, stops or falls.
+With --envelope-cost bounds: the base config's cost of transport ratio plus the mean over all
+the configs of the rest (the penalties), so the envelope holds the bounds and the base alone
+sets the cost, as the learning's must-show judges it.
 
 Methods: cma (CMA-ES, the `cma` package) and pibb (PI^BB, Stulp & Sigaud 2012).
 Backends: pool (a local process pool, --jobs workers) and ray (Ray remote functions: a local
@@ -452,6 +470,10 @@ def add_arguments(parser):
                         help="random envelope configs each candidate is also scored on (default 0: the base only)")
     parser.add_argument("--envelope-seed", type=int, default=7,
                         help="their seed (default 7; the final check uses the sweep's seed 1)")
+    parser.add_argument("--envelope-cost", choices=("all", "bounds"), default="all",
+                        help="all: the mean over the configs of cost of transport and penalties (default); "
+                             "bounds: the base config's cost of transport plus the mean of every config's "
+                             "penalties (the envelope keeps the bounds, the base sets the cost)")
     parser.add_argument("--check-count", type=int, default=60,
                         help="random envelope configs of the final check (sweep seed 1; default 60, 0: none)")
     parser.add_argument("--config", type=Path, default=paths.default_config(), help="base config")
