@@ -7,6 +7,22 @@
 
 namespace hexapod::motion {
 
+double liftSurfaceOffset(const FootPathParams& path) {
+  return std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+}
+
+namespace {
+
+// ConstantSpeed: the phase the landing takes to sink from the surface to the
+// stance line, 2 d / w (0 without a lift or a landing speed).
+double landingSinkPhase(const FootPathParams& path) {
+  return path.swing_height_b_m > 0.0 && path.landing_m_per_rad > 0.0
+             ? 2.0 * liftSurfaceOffset(path) / path.landing_m_per_rad
+             : 0.0;
+}
+
+}  // namespace
+
 double wrapPhase(double phase) {
   double wrapped = std::fmod(phase, kTwoPi);
   if (wrapped < 0) wrapped += kTwoPi;
@@ -132,7 +148,7 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
   if (p.profile == StanceProfile::ConstantSpeed && p.swing_height_b_m > 0.0) {
     // The landing sinks from the surface to the stance line over 2 d / w of
     // phase (liftAboveStanceLine); it must end within the stance.
-    const double d = std::min(p.surface_offset_m, 0.5 * p.swing_height_b_m);
+    const double d = liftSurfaceOffset(p);
     const double sink_rad = landingSinkPhase(p);
     if (sink_rad >= std::min(kPi, kTwoPi * p.duty_factor)) {
       std::ostringstream msg;
@@ -191,15 +207,6 @@ double betaRiseInverse(double level, int b) {
   return cached_u;
 }
 
-}  // namespace
-
-double landingSinkPhase(const FootPathParams& path) {
-  const double d = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
-  return path.swing_height_b_m > 0.0 && path.landing_m_per_rad > 0.0 ? 2.0 * d / path.landing_m_per_rad : 0.0;
-}
-
-namespace {
-
 // Height of the constant-speed path's lift above the stance line (docs/motion.md).
 //  - Lift-off: a rise I_u(3, lift_shape) to B over lift_ramp_rad, quick at
 //    first and coming to rest gently, started early by the phase it takes to
@@ -213,7 +220,7 @@ namespace {
 double liftAboveStanceLine(const FootPathParams& path, double phi) {
   const double B = path.swing_height_b_m;
   if (B <= 0.0) return 0.0;
-  const double d = std::min(path.surface_offset_m, 0.5 * B);
+  const double d = liftSurfaceOffset(path);
   const double swing = kTwoPi * (1.0 - path.duty_factor);
   const double w = path.landing_m_per_rad;
   double up = path.lift_ramp_rad, down = path.touchdown_ramp_rad;

@@ -66,7 +66,7 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       if (config.controller.feedback.law == FeedbackLaw::Surface) {
         const FootPathParams path = FootPathParams::fromConfig(config, g, direction);
         touchdown_z_m_[set] = footPosition(path, 0.0).z;
-        surface_offset_m_[set] = std::min(path.surface_offset_m, 0.5 * path.swing_height_b_m);
+        surface_offset_m_[set] = liftSurfaceOffset(path);
       }
     }
   }

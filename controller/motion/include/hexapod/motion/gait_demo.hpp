@@ -108,9 +108,9 @@ struct FootPathParams {
 //     stance below the stance line. The path is twice continuously
 //     differentiable.
 FootPoint footPosition(const FootPathParams& path, double phase);
-// ConstantSpeed: the phase the landing takes to sink from the surface to the
-// stance line, 2 d / w (0 without a lift or a landing speed).
-double landingSinkPhase(const FootPathParams& path);
+// The surface the lift and the landing are timed on, d = min(surface_offset_m,
+// B / 2), above the stance line (the cap keeps it below the lift's top).
+double liftSurfaceOffset(const FootPathParams& path);
 bool inStance(const FootPathParams& path, double phase);
 
 // Hip and knee angles at a phase. Throws std::runtime_error if the path leaves

@@ -196,7 +196,7 @@ class LocomotionController {
   // Each set's planned touchdown height in the hip frame, footPosition(path, 0).z
   // (the surface law's plan), indexed as shared_premise_.
   std::array<double, kNumWalkingGaits * kNumWalkDirections> touchdown_z_m_{};
-  // Its surface offset d = min(surface_offset_m, B / 2), which also bounds the law's correction.
+  // Its lift surface d (liftSurfaceOffset), which also bounds the law's correction.
   std::array<double, kNumWalkingGaits * kNumWalkDirections> surface_offset_m_{};
   double surface_release_stance_fraction_ = 0;
   SteeringParams steering_;
