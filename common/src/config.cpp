@@ -375,6 +375,9 @@ Config parseRoot(const YAML::Node& root, const std::string& source) {
       c.controller.feedback.phase_reset_gain = f.number("phase_reset_gain", 0.0, 1.0);
       c.controller.feedback.surface_gain = f.number("surface_gain", 0.0, 1.0);
       c.controller.feedback.surface_release_stance_fraction = f.number("surface_release_stance_fraction", 0.01, 0.5);
+      c.controller.feedback.surface_press_below_load_fraction =
+          f.number("surface_press_below_load_fraction", 0.01, 1.0);
+      c.controller.feedback.surface_press_speed_damper_loads = f.number("surface_press_speed_damper_loads", 0.0, 10.0);
       f.done();
     }
     {

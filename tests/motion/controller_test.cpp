@@ -354,19 +354,33 @@ TEST(LocomotionController, FeedbackWithoutAStateIsOpenLoop) {
 // offsets the targets), returns leg 0's largest target-foot offset in late
 // swing (dz, and the dx that comes with it) and the largest target change in
 // the rest of stance, where the trained path must stay as it was.
+// Also leg 0's lowest target foot against open loop in the rest of stance
+// (the stance press), and the offset it still has where the press's window
+// ends.
 struct SurfaceEffect {
   double late_swing_dz_min = 1e9, late_swing_dz_max = -1e9, late_swing_dx = 0, rest_of_stance_dq = 0;
+  double rest_of_stance_dz_min = 0, window_end_dz_max = 0;
 };
 
+// The load each stance foot reports, in mean stance loads, at a fraction of
+// its stance (in contact while it is above 0).
+using StanceLoad = double (*)(double stance_fraction);
+double fullyLoaded(double) { return 1.0; }
+
 // From 6 s on (`ground_later_m`) the ground moves: each new step measures it again.
-SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = NAN) {
+SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = NAN,
+                            StanceLoad stance_load = fullyLoaded) {
   Config surface_config = configWithFeedback(FeedbackLaw::Surface);
   LocomotionController open(configWithFeedback(FeedbackLaw::OpenLoop), defaultLibrary());
   LocomotionController surface(surface_config, defaultLibrary());
   const LegGeometry leg = LegGeometry::fromConfig(surface_config.robot);
   const FootPathParams path = FootPathParams::fromConfig(surface_config, Gait::Tripod);
   const double beta = path.duty_factor;
-  const double release = surface_config.controller.feedback.surface_release_stance_fraction * kTwoPi * beta;
+  const double release_fraction = surface_config.controller.feedback.surface_release_stance_fraction;
+  const double release = release_fraction * kTwoPi * beta;
+  const RobotParams& r = surface_config.robot;
+  const double mean_stance_load_n = (r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg)) *
+                                    surface_config.simulator.gravity_m_per_s2 / (kNumLegs * beta);
   const bool moves = !std::isnan(ground_later_m);
   LegAngles on_ground, on_later_ground;
   EXPECT_EQ(inverseKinematics(leg, {0.0, footPosition(path, 0.0).z + ground_above_plan_m}, on_ground), IkStatus::Ok);
@@ -382,7 +396,10 @@ SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = 
     sensed.valid = true;
     const LegAngles& q = moves && k * open.dt() >= switch_s ? on_later_ground : on_ground;
     for (int i = 0; i < kNumLegs; ++i) {
-      sensed.contact[i] = k > 0 && wrapPhase(cb.phase[i]) < kTwoPi * beta;  // down in the path's stance
+      const double stance_fraction = wrapPhase(cb.phase[i]) / (kTwoPi * beta);
+      const double load = k > 0 && stance_fraction < 1.0 ? stance_load(stance_fraction) : 0.0;
+      sensed.contact[i] = load > 0.0;  // down in the path's stance while it carries a load
+      sensed.normal_force_n[i] = load * mean_stance_load_n;
       sensed.q[hipIndex(i)] = q.hip;
       sensed.q[kneeIndex(i)] = q.knee;
     }
@@ -400,6 +417,10 @@ SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = 
     } else if (phase > release && phase < kTwoPi * beta) {
       effect.rest_of_stance_dq =
           std::max({effect.rest_of_stance_dq, std::abs(a.q[0] - b.q[0]), std::abs(a.q[1] - b.q[1])});
+      effect.rest_of_stance_dz_min = std::min(effect.rest_of_stance_dz_min, fb.z - fa.z);
+      if (phase > kTwoPi * beta * (1.0 - release_fraction)) {
+        effect.window_end_dz_max = std::max(effect.window_end_dz_max, std::abs(fb.z - fa.z));
+      }
     }
   }
   return effect;
@@ -424,6 +445,37 @@ TEST(LocomotionController, TheSurfaceLawLandsTheSwingOnTheMeasuredGround) {
   const SurfaceEffect moved = surfaceEffect(0.002, -0.001);
   EXPECT_NEAR(moved.late_swing_dz_min, -0.001, 1e-4);
   EXPECT_NEAR(moved.late_swing_dz_max, -0.001, 1e-4);
+}
+
+// The stance press (sensory_feedback.hpp): a landed foot that loses its load
+// in mid-stance (a bounce: no contact, no force from 0.3 to 0.5 of its
+// stance) is pressed down at the press's speed, no further than the plan's d,
+// and rises back at the same speed once loaded, so the lift-off is the
+// trained path's again. A foot that keeps its load is never pressed (the test
+// above: its rest of stance is open loop's bit for bit).
+double unloadedInMidStance(double stance_fraction) {
+  return stance_fraction > 0.3 && stance_fraction < 0.5 ? 0.0 : 1.0;
+}
+
+TEST(LocomotionController, TheStancePressKeepsAnUnloadedFootDownAndReleasesItBeforeLiftOff) {
+  const Config config = configWithFeedback(FeedbackLaw::Surface);
+  const FootPathParams path = FootPathParams::fromConfig(config, Gait::Tripod);
+  const double d = liftSurfaceOffset(path);
+  const SensoryFeedback feedback(
+      config.controller.feedback,
+      (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
+          config.simulator.gravity_m_per_s2,
+      LegGeometry::fromConfig(config.robot), config.ground.by_n_s_per_m);
+  const double v = feedback.stancePressSpeed(path.duty_factor);
+  ASSERT_GT(v, 0.0);
+  const double unloaded_s = 0.2 * path.duty_factor * config.gait.period_s;
+  const SurfaceEffect e = surfaceEffect(0.0, NAN, unloadedInMidStance);
+  // Pressed at v for the unloaded time (one tick of slack: the state is a tick old), capped at d.
+  const double expected = std::min(v * unloaded_s, d);
+  EXPECT_NEAR(e.rest_of_stance_dz_min, -expected, v / config.controller.rate_hz + 5e-5);
+  EXPECT_LT(e.rest_of_stance_dz_min, -0.5 * expected);
+  // Back on the trained path before the lift-off: the press rose at v over 0.35 of the stance.
+  EXPECT_LT(e.window_end_dz_max, 1e-9);
 }
 
 }  // namespace

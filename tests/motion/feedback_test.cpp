@@ -1,7 +1,7 @@
 // The sensory-feedback laws (sensory_feedback.hpp, docs/motion.md "Sensory
 // feedback"): Owaki 2013's Tegotae load term in this project's phase
-// convention, phase resetting at touchdown, and the surface law's estimate
-// and weight (its effect on the targets is in controller_test.cpp).
+// convention, phase resetting at touchdown, and the surface law's estimate,
+// weight and stance press (its effect on the targets is in controller_test.cpp).
 #include "hexapod/motion/sensory_feedback.hpp"
 
 #include <gtest/gtest.h>
@@ -165,6 +165,36 @@ TEST(SensoryFeedback, TheSurfaceWeightHoldsTouchdownAndLeavesLiftOffAsTrained) {
       }
     }
   }
+}
+
+// The stance press: down at v times the load deficit over its threshold,
+// back up at v when loaded or out of its window, never above the path nor
+// more than the cap below it; its window is the stance less its last
+// release fraction.
+TEST(SensoryFeedback, TheStancePressCreepsDownOnlyWhileUnloadedAndNeverPastItsCap) {
+  const double v = 0.01, dt = 0.01, below = 0.3, cap = 0.002;
+  EXPECT_DOUBLE_EQ(stancePressStep(0.0, 0.0, true, below, v, cap, dt), -v * dt);           // no load: full speed
+  EXPECT_DOUBLE_EQ(stancePressStep(0.0, 0.15, true, below, v, cap, dt), -0.5 * v * dt);    // half the deficit
+  EXPECT_DOUBLE_EQ(stancePressStep(0.0, 0.3, true, below, v, cap, dt), 0.0);               // loaded: stays on the path
+  EXPECT_DOUBLE_EQ(stancePressStep(-0.001, 1.0, true, below, v, cap, dt), -0.001 + v * dt);  // loaded: rises at v
+  EXPECT_DOUBLE_EQ(stancePressStep(-0.001, 0.0, false, below, v, cap, dt), -0.001 + v * dt);  // out of its window
+  EXPECT_DOUBLE_EQ(stancePressStep(-0.00005, 1.0, true, below, v, cap, dt), 0.0);          // never above the path
+  EXPECT_DOUBLE_EQ(stancePressStep(-0.00195, 0.0, true, below, v, cap, dt), -cap);          // never past the cap
+  EXPECT_DOUBLE_EQ(stancePressStep(0.0, 2.0, false, below, 0.0, cap, dt), 0.0);             // speed 0: no press
+  for (double beta : {0.5, 0.75, 5.0 / 6.0}) {
+    const double end = kTwoPi * beta * (1.0 - 0.15);
+    EXPECT_TRUE(stancePressWindow(0.0, beta, 0.15));
+    EXPECT_TRUE(stancePressWindow(end - 1e-9, beta, 0.15));
+    EXPECT_FALSE(stancePressWindow(end + 1e-9, beta, 0.15));
+    EXPECT_FALSE(stancePressWindow(kTwoPi - 0.1, beta, 0.15));  // swing
+  }
+  // v = kappa m g / (6 beta B_y): kappa mean stance loads of the ground's damper.
+  FeedbackParams p = params(FeedbackLaw::Surface);
+  p.surface_press_speed_damper_loads = 1.5;
+  const SensoryFeedback with_damper(p, kWeight, LegGeometry{}, 2000.0), without(p, kWeight);
+  EXPECT_DOUBLE_EQ(with_damper.meanStanceLoad(0.5), kWeight / 3.0);
+  EXPECT_DOUBLE_EQ(with_damper.stancePressSpeed(0.5), 1.5 * kWeight / 3.0 / 2000.0);
+  EXPECT_DOUBLE_EQ(without.stancePressSpeed(0.5), 0.0);
 }
 
 SensedState standingOn(double foot_z_m, const LegGeometry& leg, bool contact) {

@@ -227,6 +227,11 @@ struct FeedbackParams {
   double phase_reset_gain = 0;         // 1: phase to touchdown at each touchdown
   double surface_gain = 0;             // 1: each touchdown's measured ground height replaces the estimate
   double surface_release_stance_fraction = 0;  // the offset eases off over this fraction of the stance
+  // The stance press (sensory_feedback.hpp): a stance foot under this fraction
+  // of the mean stance load is pressed down, no faster than the speed at which
+  // the ground's damper adds this many mean stance loads (0: no press).
+  double surface_press_below_load_fraction = 0;
+  double surface_press_speed_damper_loads = 0;
 };
 
 // Skid-steering by the left and right strides (docs/steering.md): a

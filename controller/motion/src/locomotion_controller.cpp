@@ -37,7 +37,7 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       feedback_(config.controller.feedback,
                 (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
                     config.simulator.gravity_m_per_s2,
-                LegGeometry::fromConfig(config.robot)),
+                LegGeometry::fromConfig(config.robot), config.ground.by_n_s_per_m),
       leg_(LegGeometry::fromConfig(config.robot)),
       surface_release_stance_fraction_(config.controller.feedback.surface_release_stance_fraction),
       steering_(config.controller.steering) {
@@ -308,10 +308,14 @@ void LocomotionController::offsetSwings(const LegArray& lift_amplitude, WalkDire
   }
   const double beta = s_.current.duty_factor;
   const double release_rad = surface_release_stance_fraction_ * kTwoPi * beta;
+  const double press_speed = feedback_.stancePressSpeed(beta);
+  const double mean_stance_load = feedback_.meanStanceLoad(beta);
+  const double press_below = feedback_.params().surface_press_below_load_fraction;
   FeedbackMemory& memory = s_.feedback;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const double phase = s_.cpg.phase[leg];
     const double w = surfaceOffsetWeight(phase, beta, release_rad);
+    double dz = 0.0, dz_rate = 0.0;
     if (w == 0.0) {
       // Latched here, after the landing, so that a touchdown's measurement
       // reaches the target only through the next swing's ease-in. The
@@ -321,18 +325,29 @@ void LocomotionController::offsetSwings(const LegArray& lift_amplitude, WalkDire
       memory.swing_offset_m[leg] =
           memory.have_surface[leg] ? std::clamp(memory.surface_z_m[leg] - plan_z, -cap, cap) : 0.0;
       if (!surfaceMeasurable(phase, beta)) memory.surface_measured[leg] = false;  // the step is over
-      continue;
+    } else {
+      // A leg that does not lift (stride scale 0, or standing) lands nowhere new.
+      const double offset = std::min(1.0, lift_amplitude[leg]) * memory.swing_offset_m[leg];
+      dz = w * offset;
+      dz_rate = surfaceOffsetWeightSlope(phase, beta, release_rad) * s_.phase_rate[leg] * offset;
     }
-    // A leg that does not lift (stride scale 0, or standing) lands nowhere new.
-    const double offset = std::min(1.0, lift_amplitude[leg]) * memory.swing_offset_m[leg];
-    if (offset == 0.0) continue;
+    const bool in_window = stancePressWindow(phase, beta, surface_release_stance_fraction_);
+    if (!in_window && !surfaceMeasurable(phase, beta)) memory.press_armed[leg] = false;
+    if (press_speed > 0.0) {
+      const bool pressing = memory.press_armed[leg] && in_window && s_.sensed.valid && lift_amplitude[leg] >= 1.0;
+      const double press = stancePressStep(memory.stance_press_m[leg], s_.sensed.normal_force_n[leg] / mean_stance_load,
+                                           pressing, press_below, press_speed, cap, dt_);
+      // Its rate stays out of qd: it changes sign with the load, and fed
+      // forward to the PD it jerked the leg (wave random 48 -> 40 of 60).
+      memory.stance_press_m[leg] = press;
+      dz += press;
+    }
+    if (dz == 0.0 && dz_rate == 0.0) continue;
     const int hip = hipIndex(leg), knee = kneeIndex(leg);
     const LegJacobian J = legJacobian(leg_, {out.q[hip], out.q[knee]});
     const double det = J.dx_dhip * J.dz_dknee - J.dx_dknee * J.dz_dhip;
     if (std::abs(det) < 1e-6) continue;  // a straight leg cannot move its foot vertically
     // (dhip, dknee) = J^-1 (0, dz): the foot moves up by dz and not along x.
-    const double dz = w * offset;
-    const double dz_rate = surfaceOffsetWeightSlope(phase, beta, release_rad) * s_.phase_rate[leg] * offset;
     const auto move = [&](int j, int joint, double per_m) {
       const double y = out.q[j] + per_m * dz;
       out.q[j] = std::clamp(y, min_[joint], max_[joint]);

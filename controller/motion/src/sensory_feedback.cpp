@@ -63,8 +63,32 @@ double surfaceOffsetWeightSlope(double phase, double duty_factor, double release
   return 0.0;
 }
 
-SensoryFeedback::SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg)
-    : params_(params), weight_n_(robot_weight_n), leg_(leg) {}
+bool stancePressWindow(double phase, double duty_factor, double release_stance_fraction) {
+  const double p = wrapPhase(phase);
+  return p < kTwoPi * duty_factor * (1.0 - release_stance_fraction);
+}
+
+double stancePressStep(double press_m, double normalised_load, bool pressing, double below_load_fraction,
+                       double speed_m_per_s, double cap_m, double dt_s) {
+  const double deficit = pressing ? std::max(0.0, below_load_fraction - normalised_load) : 0.0;
+  // Integral, not proportional: the ground's damper turns any fast move of the
+  // foot into a load spike, so the press may only creep (header).
+  const double rate = deficit > 0.0 ? -speed_m_per_s * deficit / below_load_fraction : speed_m_per_s;
+  return std::clamp(press_m + rate * dt_s, -cap_m, 0.0);
+}
+
+SensoryFeedback::SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg,
+                                 double ground_damper_n_s_per_m)
+    : params_(params), weight_n_(robot_weight_n), leg_(leg), ground_damper_n_s_per_m_(ground_damper_n_s_per_m) {}
+
+double SensoryFeedback::meanStanceLoad(double duty_factor) const {
+  return weight_n_ / (kNumLegs * std::max(duty_factor, 1e-3));
+}
+
+double SensoryFeedback::stancePressSpeed(double duty_factor) const {
+  if (ground_damper_n_s_per_m_ <= 0.0) return 0.0;
+  return params_.surface_press_speed_damper_loads * meanStanceLoad(duty_factor) / ground_damper_n_s_per_m_;
+}
 
 void SensoryFeedback::reset() { memory_ = FeedbackMemory{}; }
 
@@ -78,7 +102,7 @@ bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, doubl
   if (params_.law == FeedbackLaw::OpenLoop || !sensed.valid) return false;
   extra_rate.fill(0.0);
   if (params_.law == FeedbackLaw::Tegotae) {
-    const double mean_stance_load = weight_n_ / (kNumLegs * std::max(duty_factor, 1e-3));
+    const double mean_stance_load = meanStanceLoad(duty_factor);
     for (int i = 0; i < kNumLegs; ++i) {
       const double n = std::clamp(sensed.normal_force_n[i] / mean_stance_load, 0.0, kMaxNormalisedLoad);
       extra_rate[i] = strength * tegotaeRate(params_.tegotae_sigma_rad_per_s, n, state.phase[i], duty_factor);
@@ -98,6 +122,7 @@ bool SensoryFeedback::apply(const SensedState& sensed, double duty_factor, doubl
             memory.have_surface[i] ? memory.surface_z_m[i] + params_.surface_gain * (z - memory.surface_z_m[i]) : z;
         memory.have_surface[i] = true;
         memory.surface_measured[i] = true;
+        memory.press_armed[i] = true;
       }
     }
   }

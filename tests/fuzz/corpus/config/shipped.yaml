@@ -72,6 +72,8 @@ controller:
     phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
     surface_gain: 0.5        # surface: fraction of each touchdown's measured ground height taken into the leg's estimate
     surface_release_stance_fraction: 0.15  # surface: the offset eases off over this much of the stance after touchdown (docs/motion.md)
+    surface_press_below_load_fraction: 0.3   # surface: a landed stance foot carrying less than this of m g / (6 beta) is pressed down
+    surface_press_speed_damper_loads: 1.5    # surface: the press's speed, at which the ground's damper adds this many mean stance loads (0: no press)
   steering:                  # skid-steering by the left and right strides (docs/steering.md), when a turn rate or heading is commanded
     heading_gain_per_rad: 4.0   # stride differential per radian of heading error from the reference
     max_differential: 0.8       # d's bound: the right legs walk stride scale s + d, the left s - d (the outer one at most max(1, |s|))

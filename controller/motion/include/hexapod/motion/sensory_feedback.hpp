@@ -44,6 +44,25 @@
 //                feet's contact points, in its simplest form (one height per
 //                leg, which also takes the body's steady pitch), not a law
 //                copied from one paper.
+//                Its stance press keeps a landed foot loaded: from the step's
+//                measured touchdown to the last surface_release_stance_fraction
+//                of the stance, a foot carrying n_i < n_min (the fraction
+//                surface_press_below_load_fraction of the mean stance load) is
+//                pressed down at v (n_min - n_i) / n_min, and rises back at v
+//                once it carries n_min again or the window ends, within the
+//                plan's d below the path. v = kappa m g / (6 beta B_y), kappa =
+//                surface_press_speed_damper_loads: the speed at which the
+//                ground's damper B_y (Table 2.2) would add kappa mean stance
+//                loads. Faster, the press's own damper force makes the load it
+//                reads swing (a press proportional to the deficit chattered at
+//                8-39 touchdowns a cycle); slower, it cannot follow the other
+//                legs' landings, which rock the body about a diagonal and
+//                unload the foot (the wave's hind feet lost contact for 10-20
+//                ms as the opposite fore foot landed). It is a coupling term on
+//                the DMPs' outputs in the sense of Ijspeert, Nakanishi,
+//                Hoffmann, Pastor & Schaal 2013 (Neural Computation 25:
+//                328-373), section 5: a feedback added to the learned
+//                attractor's output that leaves the attractor itself alone.
 //
 // n_i is the measured normal force over the mean stance load m g / (6 beta)
 // (the load a stance foot carries when 6 beta feet share the weight), so
@@ -109,6 +128,16 @@ bool surfaceMeasurable(double phase, double duty_factor);
 double surfaceOffsetWeight(double phase, double duty_factor, double release_rad);
 double surfaceOffsetWeightSlope(double phase, double duty_factor, double release_rad);
 
+// The stance press may act at this phase: in stance, before its last
+// `release_stance_fraction` (the lift-off is the path's, as the landing is).
+bool stancePressWindow(double phase, double duty_factor, double release_stance_fraction);
+
+// The stance press after one tick of dt_s (header): pressed down, m <= 0, at
+// most cap_m below the path. `pressing`: the foot is in its window and has
+// touched down this step; otherwise the press rises back to 0.
+double stancePressStep(double press_m, double normalised_load, bool pressing, double below_load_fraction,
+                       double speed_m_per_s, double cap_m, double dt_s);
+
 // The loads the laws see saturate here (impacts on the stiff ground spike well
 // above the weight; the law is about who carries the body, not the impact).
 constexpr double kMaxNormalisedLoad = 2.0;
@@ -128,14 +157,25 @@ struct FeedbackMemory {
   // new ground (cleared in late stance, past the window surfaceMeasurable gives).
   std::array<bool, kNumLegs> surface_measured{};
   LegArray swing_offset_m{};
+  // The stance press in use (m, <= 0), and whether the step's touchdown has
+  // armed it (cleared once the window ends).
+  LegArray stance_press_m{};
+  std::array<bool, kNumLegs> press_armed{};
 };
 
 class SensoryFeedback {
  public:
   // `leg` is for the surface law's forward kinematics.
-  SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg = {});
+  // `ground_damper_n_s_per_m` (B_y) sets the surface law's press speed (0: no press).
+  SensoryFeedback(const FeedbackParams& params, double robot_weight_n, const LegGeometry& leg = {},
+                  double ground_damper_n_s_per_m = 0.0);
 
   FeedbackLaw law() const { return params_.law; }
+  const FeedbackParams& params() const { return params_; }
+  // m g / (6 beta), N: what a stance foot carries when 6 beta feet share the weight.
+  double meanStanceLoad(double duty_factor) const;
+  // The stance press's speed v (header), m/s; 0 without a ground damper or kappa.
+  double stancePressSpeed(double duty_factor) const;
   void reset();
   // Applies the law for one tick: phase_reset moves `state`'s phases now,
   // tegotae fills `extra_rate` (rad/s, added to Eq 4.10's phidot). `strength`
@@ -155,6 +195,7 @@ class SensoryFeedback {
   FeedbackParams params_;
   double weight_n_;
   LegGeometry leg_;
+  double ground_damper_n_s_per_m_;
   FeedbackMemory memory_;
 };
 
