@@ -70,7 +70,7 @@ controller:
     law: open_loop           # open_loop (the thesis, Eq 4.10) | tegotae (Owaki 2013 load term) | phase_reset (at touchdown) | surface (swings land on the measured ground)
     tegotae_sigma_rad_per_s: 0.75  # tegotae: sigma at the mean stance load m g / (6 beta); 3.0 chatters more (docs/motion.md)
     phase_reset_gain: 0.15   # phase_reset: fraction of the phase's distance to touchdown removed at each touchdown
-    surface_gain: 0.5        # surface: fraction of each touchdown's measured ground height taken into the leg's estimate
+    surface_gain: 1.0        # surface: fraction of each touchdown's measured ground height taken into the leg's estimate (1: the last touchdown alone)
     surface_release_stance_fraction: 0.15  # surface: the offset eases off over this much of the stance after touchdown (docs/motion.md)
     surface_press_below_load_fraction: 0.3   # surface: a landed stance foot carrying less than this of m g / (6 beta) is pressed down
     surface_press_speed_damper_loads: 1.5    # surface: the press's speed, at which the ground's damper adds this many mean stance loads (0: no press)

@@ -441,7 +441,8 @@ TEST(LocomotionController, TheSurfaceLawLandsTheSwingOnTheMeasuredGround) {
   // A ground far from the plan moves the swing by the plan's own d at most.
   const SurfaceEffect far = surfaceEffect(0.02);
   EXPECT_NEAR(far.late_swing_dz_max, d, 1e-4);
-  // A ground that drops by 3 mm: the estimate follows it (gain 0.5 a step: 1/64 left after 6 steps).
+  // A ground that drops by 3 mm: the estimate follows it (at the config's gain, 1 or 0.5 a step:
+  // at most 1/64 left after 6 steps).
   const SurfaceEffect moved = surfaceEffect(0.002, -0.001);
   EXPECT_NEAR(moved.late_swing_dz_min, -0.001, 1e-4);
   EXPECT_NEAR(moved.late_swing_dz_max, -0.001, 1e-4);
