@@ -76,6 +76,11 @@ double fittedBackwardShift(const Config& config, FootPathParams path, double con
 
 }  // namespace
 
+double rampStretch(const Config& config) {
+  const double floor_s = config.gait.foot_path.ramp_floor_period_s;
+  return floor_s > config.gait.period_s ? floor_s / config.gait.period_s : 1.0;
+}
+
 FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkDirection direction) {
   if (gait == Gait::Stand) throw std::invalid_argument("FootPathParams: Stand has no foot path");
   const FootPathShapeParams& shape = config.gait.foot_path;
@@ -90,8 +95,7 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
   // (docs/motion.md "Faster gaits"). A longer period keeps the fractions: a
   // ramp held to its seconds there would be sharper in phase than the DMP
   // reproduces, and the tripod bounced at 1.5 and 2 s.
-  const double stretch =
-      shape.ramp_floor_period_s > config.gait.period_s ? shape.ramp_floor_period_s / config.gait.period_s : 1.0;
+  const double stretch = rampStretch(config);
   // A swing shorter than full_lift_swing_fraction of the cycle lifts
   // proportionally less, so the short swing's vertical speeds and
   // accelerations are no larger than the longer swings' (wave: 1/6 of the

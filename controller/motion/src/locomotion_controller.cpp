@@ -39,7 +39,12 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
                     config.simulator.gravity_m_per_s2,
                 LegGeometry::fromConfig(config.robot), config.ground.by_n_s_per_m),
       leg_(LegGeometry::fromConfig(config.robot)),
-      surface_release_stance_fraction_(config.controller.feedback.surface_release_stance_fraction),
+      // The release keeps its seconds below the ramps' floor period, as the
+      // path's own landing does (rampStretch): at 0.7 s a release of 0.15 of
+      // the stance let the tripod's fore feet bounce (lags 45 deg, 2
+      // touchdowns a cycle), stretched they land once (5.7 deg).
+      surface_release_stance_fraction_(
+          std::min(0.5, config.controller.feedback.surface_release_stance_fraction * rampStretch(config))),
       steering_(config.controller.steering) {
   cpg_params_.coupling_k = config.gait.coupling_k;
   const LegAngles stand = standingPose(config.robot);

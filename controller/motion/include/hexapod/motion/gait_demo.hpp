@@ -108,6 +108,10 @@ struct FootPathParams {
 //     stance below the stance line. The path is twice continuously
 //     differentiable.
 FootPoint footPosition(const FootPathParams& path, double phase);
+// How much longer in phase the path's ramps are than their cycle fractions:
+// max(1, gait.foot_path.ramp_floor_period_s / gait.period_s), so that below
+// the floor period they keep that period's seconds (gait_demo.cpp).
+double rampStretch(const Config& config);
 // The surface the lift and the landing are timed on, d = min(surface_offset_m,
 // B / 2), above the stance line (the cap keeps it below the lift's top).
 double liftSurfaceOffset(const FootPathParams& path);
