@@ -133,6 +133,10 @@ def changed(value):
     return OTHER_CHOICE[value]
 
 
+# Fields whose shipped value is the top of their range: changed downwards.
+AT_THE_TOP = {"controller.feedback.surface_gain": 0.9}  # a fraction, shipped at 1
+
+
 def set_field(config, field, value):
     node = config
     keys = field.split(".")
@@ -163,9 +167,10 @@ def test_every_config_field_that_changes_the_trained_library_is_recorded_in_it(t
         if field == "terrain.heightfield_file":  # another valid value is a grid file
             grid = tmp_path / "grid.txt"
             grid.write_text("0 0 0.1 2 2\n0 0.01\n0.01 0\n")
-            set_field(config, field, str(grid))
+            new_value = str(grid)
         else:
-            set_field(config, field, changed(value))
+            new_value = AT_THE_TOP[field] if field in AT_THE_TOP else changed(value)
+        set_field(config, field, new_value)
         for companion, companion_value in COMPANIONS.get(field, {}).items():
             set_field(config, companion, companion_value)
         config_path = tmp_path / "changed.yaml"
@@ -173,7 +178,7 @@ def test_every_config_field_that_changes_the_trained_library_is_recorded_in_it(t
         out = tmp_path / "changed.txt"
         result = subprocess.run([executable("hexapod-train"), "--config", config_path, "--out", out],
                                 capture_output=True, text=True, timeout=120)
-        assert "field '" not in result.stderr, f"{field} -> {changed(value)} is not a valid config: {result.stderr}"
+        assert "field '" not in result.stderr, f"{field} -> {new_value} is not a valid config: {result.stderr}"
         if result.returncode != 0 or models(out.read_text()) != models(base):
             changes_the_library.append(field)
             if not is_recorded(field):
