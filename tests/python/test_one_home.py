@@ -142,3 +142,10 @@ def test_the_processes_ask_for_named_priorities():
     copies = [f"{rel(path)}:{n}: {line.strip()}" for path in cpp_files() if "tests" not in path.parts
               for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1) if calls.search(line)]
     assert not copies, "priorities belong in common/include/hexapod/channels.hpp:\n" + "\n".join(copies)
+
+
+def test_the_feedback_laws_are_the_ones_the_config_parser_accepts():
+    source = (ROOT / "common" / "src" / "config.cpp").read_text()
+    choice = re.search(r'f\.choice\("law", \{([^}]*)\}\)', source)
+    assert choice, "config.cpp no longer reads controller.feedback.law with f.choice"
+    assert tuple(re.findall(r'"([a-z_]+)"', choice.group(1))) == constants.FEEDBACK_LAWS

@@ -27,6 +27,10 @@ CHANNELS = (JOINT_TARGETS, STATE, TERRAIN, CPG, GAIT_COMMAND, GAIT_COMMAND_V2, L
 # script both send leg commands): their seq is each sender's own, so a jump is no loss.
 SHARED_CHANNELS = (LEG_COMMAND,)
 
+# controller.feedback.law's values, as common/src/config.cpp accepts them (the C++
+# parser is the authority; tests/python/test_one_home.py checks the two agree).
+FEEDBACK_LAWS = ("open_loop", "tegotae", "phase_reset", "surface")
+
 # SCHED_FIFO priorities of what `run` starts under chrt (as root). The processes'
 # own requests are in common/include/hexapod/channels.hpp (controller 80, its
 # loop one above, simulator 10 in real time). The logger is put above the

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli, metrics, paths
+from . import cli, constants, metrics, paths
 from .sweep import dump_config, git_state, machine, make_config
 
 describe = ("each gait over seeded heightfields and a step up and down, open loop against feedback "
@@ -45,7 +45,7 @@ def add_arguments(parser):
                         help="simulated seconds per run (default: the distance at 70%% of the gait's design "
                              "speed, plus the start)")
     parser.add_argument("--laws", default="open_loop,tegotae",
-                        help="controller.feedback.law values compared (default open_loop,tegotae)")
+                        help="controller.feedback.law values compared: " + ", ".join(constants.FEEDBACK_LAWS) + " (default open_loop,tegotae)")
     parser.add_argument("--config", default=None, help="base config (default config/hexapod.yaml)")
     parser.add_argument("--jobs", type=int, default=0, help="runs at a time (default: the CPUs allowed)")
     parser.add_argument("--out", default=None, help="also write every run's figures to this JSON file")
@@ -194,8 +194,8 @@ def run(args) -> int:
         if g not in ("tripod", "ripple", "wave"):
             raise ValueError(f"--gaits: {g!r} is not tripod, ripple or wave")
     for law in laws:
-        if law not in ("open_loop", "tegotae", "phase_reset"):
-            raise ValueError(f"--laws: {law!r} is not open_loop, tegotae or phase_reset")
+        if law not in constants.FEEDBACK_LAWS:
+            raise ValueError(f"--laws: {law!r} is not one of {', '.join(constants.FEEDBACK_LAWS)}")
     if args.seeds < 0 or args.distance <= 0:
         raise ValueError("--seeds must be >= 0 and --distance > 0")
     base_path = Path(args.config) if args.config else paths.default_config()
