@@ -58,7 +58,7 @@ SimModel SimModel::fromConfig(const Config& c) {
   }
   m.torque_limit_n_m = c.joint_control.torque_limit_n_m;
   m.pd_spring_theta = pdSpringTheta(c.joint_control.pd_spring);
-  m.total_mass_kg = r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg);
+  m.total_mass_kg = totalMassKg(r);
   m.body_start_z_m = r.stand_height_m - r.hip_z_m + c.simulator.initial_drop_m;
   m.link_collision = c.ground.link_collision;
   m.link_contact_mu = c.ground.mu > 0 ? c.ground.mu : 1.0;

@@ -278,7 +278,7 @@ struct Entrainment {
 Entrainment entrainToImposedContacts(LocomotionController& controller, double period_s) {
   const Config& config = defaultConfig();
   const double beta = config.gait.duty_factor[0];
-  const double weight = (config.robot.body.mass_kg + 6 * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
+  const double weight = totalMassKg(config.robot) *
                         config.simulator.gravity_m_per_s2;
   const LegArray theta0 = equilibriumPhases(gaitPhaseOffsets(Gait::Tripod), 0.4);  // 0.4 rad ahead at start
   JointTargets out;
@@ -379,7 +379,7 @@ SurfaceEffect surfaceEffect(double ground_above_plan_m, double ground_later_m = 
   const double release_fraction = surface_config.controller.feedback.surface_release_stance_fraction;
   const double release = release_fraction * kTwoPi * beta;
   const RobotParams& r = surface_config.robot;
-  const double mean_stance_load_n = (r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg)) *
+  const double mean_stance_load_n = totalMassKg(r) *
                                     surface_config.simulator.gravity_m_per_s2 / (kNumLegs * beta);
   const bool moves = !std::isnan(ground_later_m);
   LegAngles on_ground, on_later_ground;
@@ -464,8 +464,7 @@ TEST(LocomotionController, TheStancePressKeepsAnUnloadedFootDownAndReleasesItBef
   const double d = liftSurfaceOffset(path);
   const SensoryFeedback feedback(
       config.controller.feedback,
-      (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
-          config.simulator.gravity_m_per_s2,
+      totalMassKg(config.robot) * config.simulator.gravity_m_per_s2,
       LegGeometry::fromConfig(config.robot), config.ground.by_n_s_per_m);
   const double v = feedback.stancePressSpeed(path.duty_factor);
   ASSERT_GT(v, 0.0);

@@ -211,7 +211,7 @@ TEST(GaitDemo, FootPathParametersFollowTheConfigByTheStatedFormulas) {
   const Config& config = defaultConfig();
   const FootPathShapeParams& shape = config.gait.foot_path;
   const RobotParams& r = config.robot;
-  const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
+  const double mass_kg = totalMassKg(r);
   EXPECT_EQ(mass_kg, 8.0);  // Table 2.1
   for (Gait gait : kWalkingGaits) {
     const int g = static_cast<int>(gait);

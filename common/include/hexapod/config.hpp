@@ -61,6 +61,9 @@ struct RobotParams {
   double stand_height_m = 0;
 };
 
+// The whole robot's mass: the body and six legs of a thigh and a shank each.
+inline double totalMassKg(const RobotParams& r) { return r.body.mass_kg + kNumLegs * (r.thigh.mass_kg + r.shank.mass_kg); }
+
 // Table 2.2 and section 2.2.
 struct GroundParams {
   double kx_n_per_m = 0;     // horizontal (x and y) spring, anchored at touchdown

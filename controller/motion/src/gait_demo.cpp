@@ -115,7 +115,7 @@ FootPathParams FootPathParams::fromConfig(const Config& config, Gait gait, WalkD
   // where the lightest-loaded feet meet the surface (a tripod's fore and hind
   // feet carry 1/4 of the weight, not the mean 1/3; docs/tuning.md).
   const RobotParams& r = config.robot;
-  const double mass_kg = r.body.mass_kg + 6.0 * (r.thigh.mass_kg + r.shank.mass_kg);
+  const double mass_kg = totalMassKg(r);
   const bool backward = direction == WalkDirection::Backward;
   const double offset_fraction =
       backward ? shape.backward.surface_offset_fraction : shape.surface_offset_fraction;

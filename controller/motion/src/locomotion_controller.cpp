@@ -35,8 +35,7 @@ LocomotionController::LocomotionController(const Config& config, const GaitLibra
       initial_gait_(config.gait.initial_gait),
       duty_factor_(config.gait.duty_factor),
       feedback_(config.controller.feedback,
-                (config.robot.body.mass_kg + kNumLegs * (config.robot.thigh.mass_kg + config.robot.shank.mass_kg)) *
-                    config.simulator.gravity_m_per_s2,
+                totalMassKg(config.robot) * config.simulator.gravity_m_per_s2,
                 LegGeometry::fromConfig(config.robot), config.ground.by_n_s_per_m),
       leg_(LegGeometry::fromConfig(config.robot)),
       // The release keeps its seconds below the ramps' floor period, as the
